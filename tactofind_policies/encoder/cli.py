@@ -1,0 +1,115 @@
+"""`tactofind encoder data|train|eval`: generate tapping data, train the encoder, score it."""
+
+from __future__ import annotations
+
+import argparse
+import json
+
+DEFAULT_DATA = "runs/touch-data"  # git-ignored
+
+
+def _data(args) -> int:
+    from .data import generate
+
+    tapping = {"friction": args.friction, "static_objects": args.static_objects,
+               "sensor_noise": args.sensor_noise, "relocalize": not args.no_relocalize}
+    summary = generate(args.out, split=args.split, poses=args.poses, jobs=args.jobs,
+                       seed=args.seed, tapping=tapping)
+    print(json.dumps({k: v for k, v in summary.items() if k != "errors"}, indent=2))
+    for err in summary["errors"][:5]:
+        print("failed rollout:", err)
+    return 0
+
+
+def _train(args) -> int:
+    from .train import TrainConfig, train
+
+    cfg = TrainConfig(arch=args.arch, loss=args.loss, minutes=args.minutes,
+                      max_steps=args.steps, seed=args.seed, threads=args.threads,
+                      batch_objects=args.batch_objects, lr=args.lr)
+    logdir = args.logdir or f"runs/encoder-{args.arch}-{args.loss}"
+    summary = train(args.data, cfg, logdir=logdir, out=args.out, resume=args.resume)
+    keep = ("weights", "steps", "train_seconds", "final_loss", "val_accuracy_5",
+            "train_objects", "train_sequences")
+    print(json.dumps({k: summary[k] for k in keep}, indent=2))
+    return 0
+
+
+def _eval(args) -> int:
+    from .dataset import load_split
+    from .evaluate import evaluate, format_result
+
+    if args.baseline:
+        from .baseline import RadialHistogramMatcher
+
+        embedder, label = RadialHistogramMatcher(), "radial-histogram baseline"
+    else:
+        import torch
+
+        from .weights import DEFAULT_WEIGHTS, load_encoder
+
+        torch.set_num_threads(max(1, args.threads))
+        embedder = load_encoder(args.weights)
+        label = f"{embedder.arch} encoder ({args.weights or DEFAULT_WEIGHTS})"
+    dataset = load_split(args.data, args.split)
+    results = []
+    for k in args.candidates:
+        res = evaluate(embedder, dataset, candidates=k, trials=args.trials, seed=args.seed)
+        results.append(res)
+        print(f"{label}, {args.split}: {format_result(res)}")
+    if args.json:
+        print(json.dumps(results, indent=2))
+    return 0
+
+
+def add_subcommand(subparsers) -> None:
+    """Add ``encoder`` with ``data``, ``train`` and ``eval``."""
+    enc = subparsers.add_parser("encoder", help="touch encoder: dataset, training, evaluation")
+    sub = enc.add_subparsers(dest="encoder_command", required=True)
+
+    p = sub.add_parser("data", help="generate radial-tapping sequences (resumable shards)")
+    p.add_argument("--out", required=True, help="dataset root; shards go to OUT/SPLIT/")
+    p.add_argument("--split", default="train", choices=["train", "val", "test"])
+    p.add_argument("--poses", type=int, default=20, help="random poses per object")
+    p.add_argument("--jobs", type=int, default=2, help="worker processes")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--friction", type=float, default=0.5)
+    p.add_argument("--sensor-noise", type=float, default=0.0)
+    p.add_argument("--static-objects", action="store_true", help="objects cannot move")
+    p.add_argument("--no-relocalize", action="store_true", help="disable hand relocalization")
+    p.set_defaults(func=_data)
+
+    p = sub.add_parser("train", help="contrastive training on a dataset (TensorBoard logs)")
+    p.add_argument("--data", required=True, help="dataset root (with train/ and maybe val/)")
+    p.add_argument("--arch", default="transformer", choices=["transformer", "lstm"])
+    p.add_argument("--loss", default="infonce", choices=["infonce", "triplet"])
+    p.add_argument("--minutes", type=float, default=20.0, help="wall-clock training budget")
+    p.add_argument("--steps", type=int, default=None, help="stop after N steps instead")
+    p.add_argument("--logdir", default=None, help="TensorBoard and checkpoint folder")
+    p.add_argument("--out", default=None, help="weights file (default LOGDIR/encoder.pt)")
+    p.add_argument("--resume", action="store_true", help="continue from LOGDIR/checkpoint.pt")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--threads", type=int, default=2, help="torch CPU threads")
+    p.add_argument("--batch-objects", type=int, default=48, help="objects per batch (x2 poses)")
+    p.add_argument("--lr", type=float, default=1e-3)
+    p.set_defaults(func=_train)
+
+    p = sub.add_parser("eval", help="identification accuracy (the paper's protocol)")
+    p.add_argument("--split", default="val", choices=["train", "val", "test"])
+    p.add_argument("--candidates", type=int, nargs="+", default=[5],
+                   help="objects per trial (several values allowed: --candidates 5 3)")
+    p.add_argument("--trials", type=int, default=500)
+    p.add_argument("--weights", default=None, help="weights file (default: shipped)")
+    p.add_argument("--data", default=DEFAULT_DATA, help="dataset root")
+    p.add_argument("--baseline", action="store_true", help="score the radial-histogram matcher")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--threads", type=int, default=1)
+    p.add_argument("--json", action="store_true", help="also print results as JSON")
+    p.set_defaults(func=_eval)
+
+
+if __name__ == "__main__":  # python -m tactofind_policies.encoder.cli ...
+    parser = argparse.ArgumentParser(prog="tactofind")
+    add_subcommand(parser.add_subparsers(dest="command", required=True))
+    ns = parser.parse_args()
+    raise SystemExit(ns.func(ns))

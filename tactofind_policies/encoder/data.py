@@ -1,0 +1,150 @@
+"""Dataset generation: radial-tapping rollouts of every object of a split at many random poses.
+
+Jobs are (object, pose index) pairs mapped over worker processes. Each job's seed is a hash of
+(base seed, object name, pose index), so a sequence does not depend on scheduling, on the number
+of workers or on which objects were generated before; each object's poses go to one shard,
+written atomically once all of its poses are done, and a rerun skips complete shards (resume).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import multiprocessing as mp
+import time
+from pathlib import Path
+
+import numpy as np
+from tqdm import tqdm
+
+from .dataset import TouchSequence, shard_complete, shard_name, write_manifest, write_shard
+
+DEFAULT_TAPPING = {"friction": 0.5, "static_objects": False, "sensor_noise": 0.0,
+                   "relocalize": True}
+
+# Per-process state, set by _init_worker (fork inherits injected callables in tests).
+_STATE: dict = {}
+
+
+def job_seed(base_seed: int, object_name: str, pose: int) -> int:
+    """Seed of one rollout: a stable hash of (base seed, object, pose), in [0, 2**31)."""
+    digest = hashlib.sha256(f"{int(base_seed)}|{object_name}|{int(pose)}".encode()).digest()
+    return int.from_bytes(digest[:8], "little") % (2**31)
+
+
+def _default_tap_fn():
+    try:
+        from tactofind_policies.tapping import tap_object
+    except ImportError as exc:
+        raise RuntimeError(
+            "tactofind_policies.tapping (the radial-tapping policy) is not available; "
+            "dataset generation needs it"
+        ) from exc
+    return tap_object
+
+
+def _default_objects(split: str) -> list:
+    from tactofind_envs.objects import load_object_set
+
+    return list(load_object_set(split=split))
+
+
+def _init_worker(split: str, objects, tap_fn, tapping: dict) -> None:
+    """Load the object set and the tapping function once per process."""
+    objects = objects if objects is not None else _default_objects(split)
+    _STATE["assets"] = {a.name: a for a in objects}
+    _STATE["tap_fn"] = tap_fn if tap_fn is not None else _default_tap_fn()
+    _STATE["tapping"] = dict(tapping)
+
+
+def _run_job(job: tuple[str, int, int]) -> tuple[TouchSequence, str | None]:
+    """Tap one object at one pose; a failed rollout becomes an empty sequence plus its error."""
+    name, pose, seed = job
+    try:
+        rec = _STATE["tap_fn"](_STATE["assets"][name], seed=seed, **_STATE["tapping"])
+        seq = TouchSequence(
+            np.asarray(rec.points, np.float32).reshape(-1, 3),
+            np.asarray(rec.finger, np.int64).reshape(-1),
+            np.asarray(rec.tap, np.int64).reshape(-1),
+            name, pose, seed, float(rec.displacement),
+        )
+        return seq, None
+    except Exception as exc:  # keep the run going; the shard records an empty rollout
+        empty = TouchSequence(np.zeros((0, 3), np.float32), np.zeros(0, np.int64),
+                              np.zeros(0, np.int64), name, pose, seed, float("nan"))
+        return empty, f"{name} pose {pose} (seed {seed}): {type(exc).__name__}: {exc}"
+
+
+def generate(
+    out: str | Path,
+    split: str = "train",
+    poses: int = 20,
+    jobs: int = 2,
+    seed: int = 0,
+    tapping: dict | None = None,
+    objects: list | None = None,
+    tap_fn=None,
+    progress: bool = True,
+) -> dict:
+    """Generate (or resume) ``out/split``; returns a summary dict (also saved as the manifest).
+
+    ``objects`` (assets with ``name``/``family``) and ``tap_fn`` (``tap_object``'s signature)
+    default to the project's object set and tapping policy; tests inject synthetic ones.
+    """
+    if poses < 1:
+        raise ValueError(f"poses must be >= 1, got {poses}")
+    if jobs < 1:
+        raise ValueError(f"jobs must be >= 1, got {jobs}")
+    tapping = {**DEFAULT_TAPPING, **(tapping or {})}
+    split_dir = Path(out) / split
+    split_dir.mkdir(parents=True, exist_ok=True)
+    for stale in split_dir.glob(".tmp-*"):  # left by a killed run; never a complete shard
+        stale.unlink()
+    assets = objects if objects is not None else _default_objects(split)
+    if not assets:
+        raise ValueError(f"object split {split!r} has no objects")
+    family = {a.name: str(getattr(a, "family", "")) for a in assets}
+    todo = [a.name for a in assets if not shard_complete(split_dir / shard_name(a.name), poses)]
+    work = [(n, p, job_seed(seed, n, p)) for n in todo for p in range(poses)]
+    start = time.perf_counter()
+    buffers: dict[str, list[TouchSequence]] = {n: [] for n in todo}
+    errors: list[str] = []
+    init = (split, objects, tap_fn, tapping)
+    bar = tqdm(total=len(work), desc=f"tapping {split}", unit="roll", disable=not progress)
+
+    def collect(result):
+        seq, err = result
+        if err:
+            errors.append(err)
+        buf = buffers[seq.object_name]
+        buf.append(seq)
+        if len(buf) == poses:
+            buf.sort(key=lambda s: s.pose)
+            write_shard(split_dir / shard_name(seq.object_name), buf, family[seq.object_name])
+            buffers[seq.object_name] = []
+        bar.update(1)
+
+    if jobs == 1 or len(work) <= 1:
+        _init_worker(*init)
+        for job in work:
+            collect(_run_job(job))
+    else:
+        ctx = mp.get_context("fork" if "fork" in mp.get_all_start_methods() else "spawn")
+        with ctx.Pool(jobs, initializer=_init_worker, initargs=init) as pool:
+            for result in pool.imap_unordered(_run_job, work, chunksize=1):
+                collect(result)
+    bar.close()
+    elapsed = time.perf_counter() - start
+    previous = split_dir / "manifest.json"
+    total = elapsed
+    if previous.is_file() and todo != [a.name for a in assets]:  # a resumed run: add up
+        total += float(json.loads(previous.read_text()).get("total_seconds", 0.0))
+    summary = {
+        "split": split, "poses": poses, "seed": seed, "jobs": jobs, "tapping": tapping,
+        "objects": len(assets), "generated_objects": len(todo), "rollouts": len(work),
+        "failed_rollouts": len(errors), "errors": errors[:50],
+        "seconds": round(elapsed, 2), "total_seconds": round(total, 2),
+        "seconds_per_rollout": round(elapsed * jobs / max(1, len(work)), 3),
+    }
+    write_manifest(split_dir, summary)
+    return summary
