@@ -157,8 +157,8 @@ def train(data: str | Path, cfg: TrainConfig, logdir: str | Path = "runs/encoder
         step += 1
         dt = time.perf_counter() - t0
         elapsed += dt
-        losses.append(float(loss))
-        writer.add_scalar("train/loss", float(loss), step)
+        losses.append(float(loss.detach()))
+        writer.add_scalar("train/loss", losses[-1], step)
         writer.add_scalar("train/lr", opt.param_groups[0]["lr"], step)
         bar.update(1 if cfg.max_steps else dt)
         bar.set_postfix(loss=f"{np.mean(losses[-50:]):.3f}", step=step)

@@ -46,9 +46,10 @@ def save_weights(path: str | Path, model: torch.nn.Module, arch: str, config: di
                  n_rot: int = 2, max_len: int = 256, meta: dict | None = None) -> Path:
     """Write a weights file (and a ``.json`` sidecar with ``meta`` for people) atomically."""
     path = Path(path)
+    meta = json.loads(json.dumps(meta or {}, default=str))  # plain types: weights_only loads
     payload = {
         "format": FORMAT, "version": VERSION, "arch": arch, "config": dict(config),
-        "n_rot": int(n_rot), "max_len": int(max_len), "meta": dict(meta or {}),
+        "n_rot": int(n_rot), "max_len": int(max_len), "meta": meta,
         "state_dict": {k: v.detach().cpu().clone() for k, v in model.state_dict().items()},
     }
     _atomic_write(path, lambda fh: torch.save(payload, fh))

@@ -1,0 +1,160 @@
+"""Touch dataset generation (atomic, resumable, seeded), evaluation protocol, training and CLI."""
+
+from __future__ import annotations
+
+import argparse
+
+import numpy as np
+import pytest
+import torch
+from test_encoder_synth import fake_tap, make_assets, make_dataset
+
+from tactofind_policies.encoder import RadialHistogramMatcher, load_encoder
+from tactofind_policies.encoder.cli import add_subcommand
+from tactofind_policies.encoder.data import generate, job_seed
+from tactofind_policies.encoder.dataset import (
+    TouchSequence,
+    load_split,
+    read_shard,
+    shard_complete,
+    write_shard,
+)
+from tactofind_policies.encoder.evaluate import evaluate, flatten, make_trials
+from tactofind_policies.encoder.train import TrainConfig, train
+
+torch.set_num_threads(1)
+
+
+def _read_all(root, split="train"):
+    ds = load_split(root, split)
+    return {n: [(s.points.tobytes(), s.seed) for s in v] for n, v in ds.by_object.items()}
+
+
+def test_shard_round_trip_and_bad_shard(tmp_path):
+    seqs = make_dataset(1, 3).by_object["shape_000"]
+    path = write_shard(tmp_path / "a.npz", seqs, family="synthetic")
+    back = read_shard(path)
+    assert [s.pose for s in back] == [s.pose for s in seqs]
+    np.testing.assert_array_equal(back[1].points, seqs[1].points)
+    assert back[0].finger.dtype == np.int64 and back[0].points.dtype == np.float32
+    assert shard_complete(path, 3) and not shard_complete(path, 4)
+    (tmp_path / "bad.npz").write_bytes(b"PK\x03\x04 truncated")
+    assert not shard_complete(tmp_path / "bad.npz", 1)
+    with pytest.raises(ValueError, match="bad.npz"):
+        read_shard(tmp_path / "bad.npz")
+    with pytest.raises(ValueError, match="one object per shard"):
+        write_shard(tmp_path / "c.npz", [seqs[0], TouchSequence(seqs[0].points, seqs[0].finger,
+                                                                 seqs[0].tap, "other")])
+    assert not list(tmp_path.glob(".tmp-*"))
+
+
+def test_job_seed_is_stable_and_distinct():
+    assert job_seed(0, "mug", 3) == job_seed(0, "mug", 3)
+    assert len({job_seed(0, "mug", p) for p in range(50)}) == 50
+    assert job_seed(1, "mug", 3) != job_seed(0, "mug", 3)
+    assert job_seed(0, "mug", 0) == 1817139185  # fixed across processes and runs
+
+
+def test_generate_is_deterministic_resumable_and_parallel(tmp_path):
+    assets = make_assets(4)
+    calls = []
+
+    def counting_tap(asset, seed, **kw):
+        calls.append((asset.name, seed))
+        return fake_tap(asset, seed, **kw)
+
+    s1 = generate(tmp_path / "a", poses=3, jobs=1, seed=7, objects=assets, tap_fn=counting_tap,
+                  progress=False)
+    assert s1["rollouts"] == 12 and len(calls) == 12 and s1["failed_rollouts"] == 0
+    (tmp_path / "a" / "train" / "shape_002.npz").unlink()  # as if killed before this shard
+    calls.clear()
+    s2 = generate(tmp_path / "a", poses=3, jobs=1, seed=7, objects=assets, tap_fn=counting_tap,
+                  progress=False)
+    assert s2["generated_objects"] == 1 and {c[0] for c in calls} == {"shape_002"}
+    generate(tmp_path / "b", poses=3, jobs=2, seed=7, objects=assets, tap_fn=fake_tap,
+             progress=False)
+    assert _read_all(tmp_path / "a") == _read_all(tmp_path / "b")
+    generate(tmp_path / "c", poses=3, jobs=1, seed=8, objects=assets, tap_fn=fake_tap,
+             progress=False)
+    assert _read_all(tmp_path / "a") != _read_all(tmp_path / "c")
+    assert load_split(tmp_path / "a", "train").manifest["poses"] == 3
+
+
+def test_failed_rollouts_are_recorded_not_fatal(tmp_path):
+    def flaky(asset, seed, **kw):
+        if asset.name == "shape_001":
+            raise RuntimeError("simulator exploded")
+        return fake_tap(asset, seed)
+
+    s = generate(tmp_path, poses=2, jobs=1, objects=make_assets(2), tap_fn=flaky,
+                 progress=False)
+    assert s["failed_rollouts"] == 2 and "simulator exploded" in s["errors"][0]
+    ds = load_split(tmp_path, "train")
+    assert len(ds.by_object["shape_001"][0].points) == 0
+    assert ds.filtered(min_points=1).objects == ["shape_000"]
+
+
+def test_trials_follow_the_protocol():
+    ds = make_dataset(8, 3)
+    flat, index = flatten(ds)
+    owner = {i: n for n, idx in index.items() for i in idx}
+    for tr in make_trials(index, 5, 50, seed=1):
+        names = [owner[c] for c in tr.candidates]
+        assert len(set(names)) == 5 and names[tr.answer] == owner[tr.query]
+        assert tr.candidates[tr.answer] != tr.query  # the target at another pose
+    assert make_trials(index, 3, 20, 4) == make_trials(index, 3, 20, 4)
+    with pytest.raises(ValueError, match="candidates"):
+        make_trials(index, 9, 10)
+
+
+def test_baseline_and_oracle_on_synthetic_shapes():
+    ds = make_dataset(20, 4)
+    res = evaluate(RadialHistogramMatcher(), ds, candidates=5, trials=200)
+    assert res["accuracy"] > 0.6 and 0 < res["stderr"] < 0.05
+
+    assert RadialHistogramMatcher().embed(np.zeros((0, 3))).tolist()[0] == 1.0
+
+
+def test_train_end_to_end_with_resume(tmp_path):
+    ds_root = tmp_path / "data"
+    assets = make_assets(10)
+    generate(ds_root, poses=4, jobs=1, objects=assets, tap_fn=fake_tap, progress=False)
+    generate(ds_root, split="val", poses=3, jobs=1, objects=make_assets(6, seed=5),
+             tap_fn=fake_tap, progress=False)
+    small = {"dim": 32, "layers": 1, "heads": 2, "ff": 64, "out_dim": 32}
+    cfg = TrainConfig(max_steps=6, batch_objects=8, threads=1, model=small, warmup_steps=2)
+    out = train(ds_root, cfg, logdir=tmp_path / "log", progress=False)
+    assert out["steps"] == 6 and out["val_accuracy_5"] is not None
+    assert (tmp_path / "log" / "checkpoint.pt").is_file()
+    assert list((tmp_path / "log").glob("events.out.tfevents.*"))
+    enc = load_encoder(out["weights"])
+    assert enc.arch == "transformer" and enc.meta["steps"] == 6
+    cfg2 = TrainConfig(max_steps=9, batch_objects=8, threads=1, model=small, warmup_steps=2)
+    again = train(ds_root, cfg2, logdir=tmp_path / "log", resume=True, progress=False)
+    assert again["steps"] == 9
+    with pytest.raises(ValueError, match="checkpoint"):
+        train(ds_root, TrainConfig(arch="lstm", max_steps=1, threads=1), logdir=tmp_path / "log",
+              resume=True, progress=False)
+
+
+def test_cli_parses_the_documented_commands():
+    parser = argparse.ArgumentParser()
+    add_subcommand(parser.add_subparsers(dest="command", required=True))
+    a = parser.parse_args(["encoder", "data", "--out", "d", "--split", "val", "--poses", "5"])
+    assert (a.out, a.split, a.poses, a.jobs, a.seed) == ("d", "val", 5, 2, 0) and callable(a.func)
+    a = parser.parse_args(["encoder", "train", "--data", "d", "--arch", "lstm", "--loss",
+                           "triplet", "--minutes", "1.5", "--resume"])
+    assert (a.arch, a.loss, a.minutes, a.resume) == ("lstm", "triplet", 1.5, True)
+    a = parser.parse_args(["encoder", "eval", "--split", "test", "--candidates", "5", "3"])
+    assert a.candidates == [5, 3] and a.trials == 500
+
+
+def test_cli_eval_runs_baseline(tmp_path, capsys):
+    generate(tmp_path, split="val", poses=3, jobs=1, objects=make_assets(6), tap_fn=fake_tap,
+             progress=False)
+    parser = argparse.ArgumentParser()
+    add_subcommand(parser.add_subparsers(dest="command", required=True))
+    a = parser.parse_args(["encoder", "eval", "--data", str(tmp_path), "--baseline",
+                           "--candidates", "3", "--trials", "40"])
+    assert a.func(a) == 0
+    assert "3 candidates" in capsys.readouterr().out
