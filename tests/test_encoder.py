@@ -173,3 +173,28 @@ def test_bad_weight_files_give_clear_errors(tmp_path):
 def test_synthetic_assets_are_distinct():
     names = [a.name for a in make_assets(5)]
     assert len(set(names)) == 5
+
+
+def test_dataset_sample_round_trip(tmp_path):
+    from tactofind_policies.encoder.dataset import load_sample, save_sample
+
+    ds = make_dataset(5, 3)
+    back = load_sample(save_sample(ds, tmp_path / "s.json", objects=4, poses=2))
+    assert back.objects == ds.objects[:4] and len(back) == 8
+    np.testing.assert_allclose(back.by_object["shape_000"][1].points,
+                               ds.by_object["shape_000"][1].points, atol=1e-4)
+
+
+def test_shipped_weights_load_and_beat_chance():
+    """The packaged encoder scores well above chance on its packaged val excerpt."""
+    from tactofind_policies.encoder.dataset import load_sample
+    from tactofind_policies.encoder.evaluate import evaluate
+    from tactofind_policies.encoder.weights import DEFAULT_WEIGHTS, WEIGHTS_DIR
+
+    sample = WEIGHTS_DIR / "val_sample.json"
+    if not DEFAULT_WEIGHTS.is_file() or not sample.is_file():
+        pytest.skip("no shipped encoder weights yet (train on real tapping data first)")
+    enc = load_encoder()
+    assert enc.arch == "transformer" and enc.meta.get("train_sequences", 0) > 0
+    res = evaluate(enc, load_sample(sample), candidates=5, trials=200, seed=0)
+    assert res["accuracy"] > 0.2 + 0.15, res

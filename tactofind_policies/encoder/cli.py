@@ -14,7 +14,7 @@ def _data(args) -> int:
     tapping = {"friction": args.friction, "static_objects": args.static_objects,
                "sensor_noise": args.sensor_noise, "relocalize": not args.no_relocalize}
     summary = generate(args.out, split=args.split, poses=args.poses, jobs=args.jobs,
-                       seed=args.seed, tapping=tapping)
+                       seed=args.seed, tapping=tapping, object_set=args.object_set)
     print(json.dumps({k: v for k, v in summary.items() if k != "errors"}, indent=2))
     for err in summary["errors"][:5]:
         print("failed rollout:", err)
@@ -28,7 +28,20 @@ def _train(args) -> int:
                       max_steps=args.steps, seed=args.seed, threads=args.threads,
                       batch_objects=args.batch_objects, lr=args.lr)
     logdir = args.logdir or f"runs/encoder-{args.arch}-{args.loss}"
-    summary = train(args.data, cfg, logdir=logdir, out=args.out, resume=args.resume)
+    out = args.out
+    if args.ship:
+        from .weights import DEFAULT_WEIGHTS
+
+        out = DEFAULT_WEIGHTS
+    summary = train(args.data, cfg, logdir=logdir, out=out, resume=args.resume)
+    if args.ship:
+        from .dataset import save_sample
+        from .train import resolve_split
+        from .weights import WEIGHTS_DIR
+
+        val = resolve_split(args.data, "val")
+        if val is not None:  # the excerpt the shipped-weights test scores
+            save_sample(val, WEIGHTS_DIR / "val_sample.json")
     keep = ("weights", "steps", "train_seconds", "final_loss", "val_accuracy_5",
             "train_objects", "train_sequences")
     print(json.dumps({k: summary[k] for k in keep}, indent=2))
@@ -77,6 +90,7 @@ def add_subcommand(subparsers) -> None:
     p.add_argument("--sensor-noise", type=float, default=0.0)
     p.add_argument("--static-objects", action="store_true", help="objects cannot move")
     p.add_argument("--no-relocalize", action="store_true", help="disable hand relocalization")
+    p.add_argument("--object-set", default=None, help="folder of your own meshes")
     p.set_defaults(func=_data)
 
     p = sub.add_parser("train", help="contrastive training on a dataset (TensorBoard logs)")
@@ -88,6 +102,8 @@ def add_subcommand(subparsers) -> None:
     p.add_argument("--logdir", default=None, help="TensorBoard and checkpoint folder")
     p.add_argument("--out", default=None, help="weights file (default LOGDIR/encoder.pt)")
     p.add_argument("--resume", action="store_true", help="continue from LOGDIR/checkpoint.pt")
+    p.add_argument("--ship", action="store_true",
+                   help="write the package's default weights (and a val excerpt for its test)")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--threads", type=int, default=2, help="torch CPU threads")
     p.add_argument("--batch-objects", type=int, default=48, help="objects per batch (x2 poses)")

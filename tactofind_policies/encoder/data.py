@@ -43,15 +43,16 @@ def _default_tap_fn():
     return tap_object
 
 
-def _default_objects(split: str) -> list:
+def _default_objects(split: str, object_set: str | None = None) -> list:
     from tactofind_envs.objects import load_object_set
 
-    return list(load_object_set(split=split))
+    if object_set is None:
+        return list(load_object_set(split=split))
+    return list(load_object_set(split=split, object_set=str(object_set)))
 
 
-def _init_worker(split: str, objects, tap_fn, tapping: dict) -> None:
-    """Load the object set and the tapping function once per process."""
-    objects = objects if objects is not None else _default_objects(split)
+def _init_worker(objects, tap_fn, tapping: dict) -> None:
+    """Index the assets and resolve the tapping function once per process."""
     _STATE["assets"] = {a.name: a for a in objects}
     _STATE["tap_fn"] = tap_fn if tap_fn is not None else _default_tap_fn()
     _STATE["tapping"] = dict(tapping)
@@ -85,11 +86,13 @@ def generate(
     objects: list | None = None,
     tap_fn=None,
     progress: bool = True,
+    object_set: str | Path | None = None,
 ) -> dict:
     """Generate (or resume) ``out/split``; returns a summary dict (also saved as the manifest).
 
     ``objects`` (assets with ``name``/``family``) and ``tap_fn`` (``tap_object``'s signature)
-    default to the project's object set and tapping policy; tests inject synthetic ones.
+    default to the project's object set (or the user's folder ``object_set``) and tapping
+    policy; tests inject synthetic ones.
     """
     if poses < 1:
         raise ValueError(f"poses must be >= 1, got {poses}")
@@ -100,7 +103,7 @@ def generate(
     split_dir.mkdir(parents=True, exist_ok=True)
     for stale in split_dir.glob(".tmp-*"):  # left by a killed run; never a complete shard
         stale.unlink()
-    assets = objects if objects is not None else _default_objects(split)
+    assets = objects if objects is not None else _default_objects(split, object_set)
     if not assets:
         raise ValueError(f"object split {split!r} has no objects")
     family = {a.name: str(getattr(a, "family", "")) for a in assets}
@@ -109,7 +112,7 @@ def generate(
     start = time.perf_counter()
     buffers: dict[str, list[TouchSequence]] = {n: [] for n in todo}
     errors: list[str] = []
-    init = (split, objects, tap_fn, tapping)
+    init = (assets, tap_fn, tapping)
     bar = tqdm(total=len(work), desc=f"tapping {split}", unit="roll", disable=not progress)
 
     def collect(result):

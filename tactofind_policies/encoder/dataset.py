@@ -162,3 +162,31 @@ def load_split(root: str | Path, split: str | None = None) -> TouchDataset:
     if manifest.is_file():
         dataset.manifest = json.loads(manifest.read_text())
     return dataset
+
+
+def save_sample(dataset: TouchDataset, path: str | Path, objects: int = 12, poses: int = 3,
+                min_points: int = 3) -> Path:
+    """A small JSON excerpt of a dataset (first objects/poses, 0.1 mm rounding), for tests.
+
+    The shipped weights come with such an excerpt of the val split, so a test can check that
+    they beat chance without the simulator.
+    """
+    data = dataset.filtered(min_points=min_points, min_poses=poses)
+    rows = [{"object": s.object_name, "pose": s.pose,
+             "points": np.round(np.asarray(s.points, float), 4).tolist(),
+             "finger": np.asarray(s.finger).tolist(), "tap": np.asarray(s.tap).tolist()}
+            for name in data.objects[:objects] for s in data.by_object[name][:poses]]
+    path = Path(path)
+    tmp = path.with_suffix(".tmp")
+    tmp.write_text(json.dumps({"version": SHARD_VERSION, "sequences": rows}))
+    os.replace(tmp, path)
+    return path
+
+
+def load_sample(path: str | Path) -> TouchDataset:
+    """Read an excerpt written by ``save_sample``."""
+    rows = json.loads(Path(path).read_text())["sequences"]
+    return TouchDataset.from_sequences([
+        TouchSequence(np.asarray(r["points"], np.float32).reshape(-1, 3),
+                      np.asarray(r["finger"], np.int64), np.asarray(r["tap"], np.int64),
+                      r["object"], int(r["pose"])) for r in rows])
