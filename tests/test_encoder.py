@@ -26,9 +26,9 @@ SMALL = {"transformer": {"dim": 32, "layers": 2, "heads": 4, "ff": 64, "out_dim"
          "lstm": {"dim": 32, "layers": 1, "out_dim": 32}}
 
 
-def _encoder(arch: str = "transformer", seed: int = 0) -> TouchEncoder:
+def _encoder(arch: str = "transformer", seed: int = 0, n_rot: int = 3) -> TouchEncoder:
     torch.manual_seed(seed)
-    return TouchEncoder(build_model(arch, **SMALL[arch]), arch, SMALL[arch])
+    return TouchEncoder(build_model(arch, **SMALL[arch]), arch, SMALL[arch], n_rot=n_rot)
 
 
 def _sequence(i: int = 0):
@@ -44,9 +44,9 @@ def _rotate(points, angle, pivot=(0.3, -0.2)):
     return out.astype(np.float32)
 
 
-@pytest.mark.parametrize("arch", ["transformer", "lstm"])
-def test_embedding_is_unit_norm_and_invariant_to_rotation_about_z(arch):
-    enc = _encoder(arch)
+@pytest.mark.parametrize("arch,n_rot", [("transformer", 3), ("lstm", 3), ("transformer", 2)])
+def test_embedding_is_unit_norm_and_invariant_to_rotation_about_z(arch, n_rot):
+    enc = _encoder(arch, n_rot=n_rot)
     pts, fin, tap = _sequence()
     z0 = enc.embed(pts, fin, tap)
     assert z0.shape == (32,) and abs(np.linalg.norm(z0) - 1) < 1e-5

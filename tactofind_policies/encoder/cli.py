@@ -26,7 +26,7 @@ def _train(args) -> int:
 
     cfg = TrainConfig(arch=args.arch, loss=args.loss, minutes=args.minutes,
                       max_steps=args.steps, seed=args.seed, threads=args.threads,
-                      batch_objects=args.batch_objects, lr=args.lr)
+                      batch_objects=args.batch_objects, lr=args.lr, n_rot=args.frame_order)
     logdir = args.logdir or f"runs/encoder-{args.arch}-{args.loss}"
     out = args.out
     if args.ship:
@@ -108,6 +108,8 @@ def add_subcommand(subparsers) -> None:
     p.add_argument("--threads", type=int, default=2, help="torch CPU threads")
     p.add_argument("--batch-objects", type=int, default=48, help="objects per batch (x2 poses)")
     p.add_argument("--lr", type=float, default=1e-3)
+    p.add_argument("--frame-order", type=int, default=3, choices=[2, 3, 4],
+                   help="canonical-frame symmetry (2: principal axis, 3: finger directions)")
     p.set_defaults(func=_train)
 
     p = sub.add_parser("eval", help="identification accuracy (the paper's protocol)")

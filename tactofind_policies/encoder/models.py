@@ -2,11 +2,12 @@
 
 A tapping sequence is a sparse point cloud in tap order (points, finger, tap). Features are made
 pose-invariant before any network sees them: xy is taken relative to the sequence's centroid and
-rotated about z into the frame of its principal axis (z is kept as measured height). The principal
-axis is defined only up to a half turn, so inference averages the embeddings of the ``n_rot``
-frames ``theta + 2*pi*k/n_rot``; with the default ``n_rot=2`` this makes the embedding exactly
-invariant to rotating the input about z whenever the xy covariance is not isotropic, and the
-training augmentation (random frame choice, yaw jitter) keeps it close to invariant when it is.
+rotated about z into a canonical frame (z is kept as measured height). The frame is the phase of
+the ``n_rot``-fold moment of the xy points (``n_rot=2``: the principal axis; the default 3: the
+three radial finger directions of a tapping sequence), defined modulo ``2*pi/n_rot``, so inference
+averages the embeddings of the ``n_rot`` frames ``theta + 2*pi*k/n_rot``. That makes embeddings
+exactly invariant to rotating the input about z whenever the moment does not vanish; training
+augmentation (random frame choice, yaw jitter) keeps them close to invariant when it nearly does.
 """
 
 from __future__ import annotations
@@ -24,13 +25,17 @@ NUM_FINGERS = 3
 FEATURES = 8  # x, y, z, r, finger one-hot (3), tap
 
 
-def principal_angle(xy: np.ndarray) -> float:
-    """Angle of the major axis of centred xy points (radians, defined modulo pi)."""
+def principal_angle(xy: np.ndarray, order: int = 2) -> float:
+    """Phase of the ``order``-fold moment of centred xy points: arg(sum (x + iy)^order) / order.
+
+    Order 2 is the major axis of the xy covariance (PCA); order 3 locks onto the three radial
+    finger directions of a tapping sequence. The angle rotates with the input and is defined
+    modulo 2*pi/order; 0 when the moment vanishes (fewer than two points).
+    """
     if len(xy) < 2:
         return 0.0
-    cxx, cyy = float(np.mean(xy[:, 0] ** 2)), float(np.mean(xy[:, 1] ** 2))
-    cxy = float(np.mean(xy[:, 0] * xy[:, 1]))
-    return 0.5 * math.atan2(2.0 * cxy, cxx - cyy)
+    moment = np.sum((xy[:, 0] + 1j * xy[:, 1]) ** order)
+    return float(np.angle(moment)) / order if abs(moment) > 0 else 0.0
 
 
 def sequence_features(
@@ -41,10 +46,12 @@ def sequence_features(
     max_len: int | None = None,
     rng: np.random.Generator | None = None,
     augment: bool = False,
+    frame_order: int = 3,
 ) -> np.ndarray:
     """Per-contact features (T', FEATURES) in the sequence's canonical frame.
 
-    ``angle_offset`` is added to the principal angle (the inference views). With ``augment`` (and
+    ``angle_offset`` is added to the canonical angle (``principal_angle`` of ``frame_order``;
+    the inference views use offsets ``2*pi*k/frame_order``). With ``augment`` (and
     an ``rng``), contacts are dropped at random, xy gets millimetre jitter and the frame a small
     yaw jitter, as the simulator's own noise would do. Sequences longer than ``max_len`` are
     subsampled (evenly at inference, at random in training), keeping tap order.
@@ -73,7 +80,7 @@ def sequence_features(
     xy = points[:, :2] - points[:, :2].mean(axis=0) if n else np.zeros((0, 2))
     if augment and rng is not None:
         xy = xy + rng.normal(0.0, 0.002, size=xy.shape)
-    theta = principal_angle(xy) + angle_offset
+    theta = principal_angle(xy, frame_order) + angle_offset
     if augment and rng is not None:
         theta += rng.normal(0.0, 0.15)
     c, s = math.cos(theta), math.sin(theta)
@@ -178,7 +185,7 @@ class TouchEncoder:
     averaging. An empty sequence maps to a fixed unit vector (the first basis vector).
     """
 
-    def __init__(self, model: nn.Module, arch: str, config: dict, n_rot: int = 2,
+    def __init__(self, model: nn.Module, arch: str, config: dict, n_rot: int = 3,
                  max_len: int = 256, meta: dict | None = None):
         self.model = model.eval()
         self.arch, self.config = arch, dict(config)
@@ -202,7 +209,8 @@ class TouchEncoder:
             total = torch.zeros(len(chunk), self.dim)
             for off in offsets:
                 feats = [sequence_features(*sequences[i], angle_offset=off,
-                                           max_len=self.max_len) for i in chunk]
+                                           max_len=self.max_len, frame_order=self.n_rot)
+                         for i in chunk]
                 total += self.model(*collate(feats))
             out[chunk] = nn.functional.normalize(total, dim=-1).numpy()
         return out

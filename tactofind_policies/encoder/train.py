@@ -42,7 +42,7 @@ class TrainConfig:
     temperature: float = 0.1
     margin: float = 0.2
     max_len: int = 128
-    n_rot: int = 2
+    n_rot: int = 3  # canonical-frame order (see models.py)
     seed: int = 0
     threads: int = 2
     ckpt_seconds: float = 60.0
@@ -84,7 +84,8 @@ class PairSampler:
                 seq = self.seqs[obj][k]
                 off = 2.0 * math.pi * rng.integers(self.n_rot) / self.n_rot
                 feats.append(sequence_features(*seq.as_tuple(), angle_offset=off,
-                                               max_len=self.max_len, rng=rng, augment=True))
+                                               max_len=self.max_len, rng=rng, augment=True,
+                                               frame_order=self.n_rot))
                 labels.append(int(obj))
         x, lengths = collate(feats)
         return x, lengths, torch.tensor(labels)

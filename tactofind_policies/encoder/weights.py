@@ -43,7 +43,7 @@ def _atomic_write(path: Path, write) -> None:
 
 
 def save_weights(path: str | Path, model: torch.nn.Module, arch: str, config: dict,
-                 n_rot: int = 2, max_len: int = 256, meta: dict | None = None) -> Path:
+                 n_rot: int = 3, max_len: int = 256, meta: dict | None = None) -> Path:
     """Write a weights file (and a ``.json`` sidecar with ``meta`` for people) atomically."""
     path = Path(path)
     meta = json.loads(json.dumps(meta or {}, default=str))  # plain types: weights_only loads
@@ -103,5 +103,5 @@ def load_encoder(path: str | Path | None = None) -> TouchEncoder:
             f"with config {payload['config']}: {exc}"
         ) from exc
     return TouchEncoder(model, payload["arch"], payload["config"],
-                        n_rot=payload.get("n_rot", 2), max_len=payload.get("max_len", 256),
+                        n_rot=payload.get("n_rot", 3), max_len=payload.get("max_len", 256),
                         meta=payload.get("meta"))
