@@ -54,7 +54,7 @@ def _default_objects(split: str, object_set: str | None = None) -> list:
 def _init_worker(objects, tap_fn, tapping: dict) -> None:
     """Index the assets and resolve the tapping function once per process."""
     _STATE["assets"] = {a.name: a for a in objects}
-    _STATE["tap_fn"] = tap_fn if tap_fn is not None else _default_tap_fn()
+    _STATE["tap_fn"] = tap_fn
     _STATE["tapping"] = dict(tapping)
 
 
@@ -103,6 +103,7 @@ def generate(
     split_dir.mkdir(parents=True, exist_ok=True)
     for stale in split_dir.glob(".tmp-*"):  # left by a killed run; never a complete shard
         stale.unlink()
+    tap_fn = tap_fn if tap_fn is not None else _default_tap_fn()  # fail before any work
     assets = objects if objects is not None else _default_objects(split, object_set)
     if not assets:
         raise ValueError(f"object split {split!r} has no objects")
