@@ -1,0 +1,295 @@
+"""The base env: model and data, seeding, scene randomisation, robot observations, rendering.
+
+Tasks (tactofind_envs/tasks/) subclass TactoFindEnv and add their spaces, macro actions and
+metrics. Like Gymnasium's MujocoEnv it exposes ``model``, ``data``, ``frame_skip`` and ``dt``.
+"""
+
+from __future__ import annotations
+
+import math
+
+import gymnasium as gym
+import mujoco
+import numpy as np
+from gymnasium import spaces
+from gymnasium.utils import EzPickle
+
+from tactofind_envs import constants as C
+from tactofind_envs import scene
+from tactofind_envs.controllers import Controller, PhysicsError
+from tactofind_envs.hand import Hand
+from tactofind_envs.object_pool import resolve_object_pool
+
+CONTROL_MODES = ("primitive", "joint")
+SETTLE_SECONDS = 0.3  # objects settle this long after placement, before the episode starts
+# Joint control: largest change of each setpoint per env step (action 1.0).
+JOINT_DELTA = np.array([0.01, 0.01, 0.01, 0.05] + [0.1] * 9)
+
+
+def _check_range(name: str, value, low: float, high: float | None = None) -> float:
+    try:
+        value = float(value)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be a number, got {value!r}") from None
+    upper = math.inf if high is None else high
+    if not (low <= value <= upper) or math.isnan(value):
+        raise ValueError(f"{name}={value} is out of range; valid: {low} <= {name} <= {upper}")
+    return value
+
+
+class TactoFindEnv(gym.Env, EzPickle):
+    """Base of every TactoFind task; not registered itself (see the tasks' docstrings)."""
+
+    metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 25}
+    max_num_objects = 8
+
+    def __init__(
+        self,
+        num_objects: int = 3,
+        object_split: str = "train",
+        object_set=None,
+        friction: float = 0.5,
+        mass_range: tuple[float, float] | None = None,
+        sensor_noise: float = 0.0,
+        static_objects: bool = False,
+        control: str = "primitive",
+        render_mode: str | None = None,
+        frame_skip: int = 20,
+        width: int = 480,
+        height: int = 480,
+        camera: str = "bin_view",
+    ):
+        EzPickle.__init__(
+            self, num_objects=num_objects, object_split=object_split, object_set=object_set,
+            friction=friction, mass_range=mass_range, sensor_noise=sensor_noise,
+            static_objects=static_objects, control=control, render_mode=render_mode,
+            frame_skip=frame_skip, width=width, height=height, camera=camera,
+        )
+        if control not in CONTROL_MODES:
+            raise ValueError(f"control={control!r} is not one of {CONTROL_MODES}")
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ValueError(f"render_mode={render_mode!r} is not one of {self.metadata['render_modes']}")
+        if not isinstance(num_objects, (int, np.integer)) or not 1 <= num_objects <= self.max_num_objects:
+            raise ValueError(f"num_objects={num_objects!r}; valid: an integer 1..{self.max_num_objects}")
+        self.friction = _check_range("friction", friction, 0.0, 5.0)
+        if self.friction <= 0:
+            raise ValueError(f"friction={friction} must be positive (valid: 0 < friction <= 5)")
+        if mass_range is not None:
+            if len(mass_range) != 2:
+                raise ValueError(f"mass_range={mass_range!r}; valid: (low, high) in kg")
+            low = _check_range("mass_range[0]", mass_range[0], 0.0)
+            high = _check_range("mass_range[1]", mass_range[1], low)
+            if low <= 0:
+                raise ValueError(f"mass_range={mass_range!r}: masses must be positive kg (0 < low <= high)")
+            mass_range = (low, high)
+        self.mass_range = mass_range
+        self.sensor_noise = _check_range("sensor_noise", sensor_noise, 0.0, 10.0)
+        if not isinstance(frame_skip, (int, np.integer)) or frame_skip < 1:
+            raise ValueError(f"frame_skip={frame_skip!r}; valid: a positive integer")
+        self.num_objects = int(num_objects)
+        self.object_split = object_split
+        self.object_pool = resolve_object_pool(object_split, object_set)
+        if len(self.object_pool) < self.num_objects:
+            raise ValueError(
+                f"num_objects={num_objects} exceeds the {len(self.object_pool)} objects available"
+            )
+        scene.check_fits(self.object_pool, self.num_objects)
+        self.static_objects = bool(static_objects)
+        self.control = control
+        self.render_mode = render_mode
+        self.frame_skip = int(frame_skip)
+        self.width, self.height, self.camera = width, height, camera
+
+        self._scene_assets: tuple | None = None
+        self._renderer = None
+        self._needs_reset = True
+        self._load_scene(self.object_pool[: self.num_objects])
+        if camera not in C.CAMERAS:
+            raise ValueError(f"camera={camera!r} is not one of {C.CAMERAS}")
+
+    # -- scene ------------------------------------------------------------------------------
+    def _load_scene(self, assets: tuple) -> None:
+        """Switch to a compiled scene with these objects (compiled once, then cached)."""
+        if assets == self._scene_assets:
+            return
+        self._scene = scene.compile_scene(assets, static=self.static_objects)
+        self.model = self._scene.model
+        self.data = mujoco.MjData(self.model)
+        self.hand = Hand(self.model)
+        self.objects = list(assets)
+        self._scene_assets = assets
+        bodies = [o.body for o in self._scene.objects]
+        self._base_mass = self.model.body_mass[bodies].copy()
+        self._base_inertia = self.model.body_inertia[bodies].copy()
+        self._world_geoms = np.array(
+            [self.model.geom(n).id for n in (C.TABLE_GEOM, *C.BIN_WALL_GEOMS)]
+        )
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None
+
+    @property
+    def dt(self) -> float:
+        """Seconds of simulated time per env step in joint control."""
+        return self.model.opt.timestep * self.frame_skip
+
+    def _randomise_physics(self) -> None:
+        model = self.model
+        object_geoms = np.concatenate([o.geoms for o in self._scene.objects])
+        model.geom_friction[object_geoms, 0] = self.friction
+        model.geom_friction[self._world_geoms, 0] = self.friction
+        if self.mass_range is not None:
+            bodies = [o.body for o in self._scene.objects]
+            masses = self.np_random.uniform(*self.mass_range, size=len(bodies))
+            scale = masses / self._base_mass
+            model.body_mass[bodies] = masses
+            model.body_inertia[bodies] = self._base_inertia * scale[:, None]
+
+    def read_contacts(self, data: mujoco.MjData) -> np.ndarray:
+        """Binary contact per fingertip: touch force (plus Gaussian noise of ``sensor_noise``
+        newtons, drawn from the env's generator) above CONTACT_THRESHOLD_N."""
+        force = data.sensordata[self.hand.touch_adr]
+        if self.sensor_noise > 0:
+            force = force + self.np_random.normal(0.0, self.sensor_noise, C.NUM_FINGERS)
+        return force > C.CONTACT_THRESHOLD_N
+
+    def reset_scene(self, *, seed: int | None = None, options: dict | None = None) -> None:
+        """Draw objects and poses, place them, park the hand and let the objects settle."""
+        gym.Env.reset(self, seed=seed)
+        options = options or {}
+        names = options.get("objects")
+        if names is not None:
+            by_name = {a.name: a for a in self.object_pool}
+            missing = [n for n in names if n not in by_name]
+            if missing or len(names) != self.num_objects:
+                raise ValueError(
+                    f"options['objects']={names!r}: need {self.num_objects} names from the pool"
+                    + (f"; unknown: {missing}" if missing else "")
+                )
+            assets = tuple(by_name[n] for n in names)
+        else:
+            picks = self.np_random.choice(len(self.object_pool), self.num_objects, replace=False)
+            assets = tuple(self.object_pool[i] for i in sorted(picks))
+        self._load_scene(assets)
+        mujoco.mj_resetData(self.model, self.data)
+        self._randomise_physics()
+        self.placements = scene.sample_placements(self.np_random, assets)
+        scene.apply_placements(self._scene, self.data, self.placements)
+        self.hand.set_home(self.data)
+        mujoco.mj_forward(self.model, self.data)
+        self.controller = Controller(
+            self.model, self.data, self.hand, self.read_contacts, self._on_substep
+        )
+        self.controller.hold(SETTLE_SECONDS)
+        self.initial_object_positions = scene.object_positions(self._scene, self.data)
+        self._needs_reset = False
+
+    def _on_substep(self) -> None:
+        """Hook after every physics substep (frame capture for videos)."""
+
+    # -- ground truth, for info and metrics only (never in observations) ----------------------
+    def object_positions(self) -> np.ndarray:
+        return scene.object_positions(self._scene, self.data)
+
+    def object_displacements(self) -> np.ndarray:
+        """(K,) horizontal distance each object moved since the episode began, m."""
+        delta = self.object_positions() - self.initial_object_positions
+        return np.linalg.norm(delta[:, :2], axis=1)
+
+    # -- robot observation ------------------------------------------------------------------
+    @staticmethod
+    def robot_observation_space() -> dict[str, spaces.Box]:
+        low = np.array([C.JOINT_RANGES[n][0] for n in C.ROBOT_JOINTS], np.float32)
+        high = np.array([C.JOINT_RANGES[n][1] for n in C.ROBOT_JOINTS], np.float32)
+        return {
+            "tip_pos": spaces.Box(-1.0, 1.0, (9,), np.float32),
+            "contact": spaces.Box(0.0, 1.0, (3,), np.float32),
+            "contact_area": spaces.Box(0.0, 50.0, (3,), np.float32),
+            "joints": spaces.Box(low - 0.2, high + 0.2, (13,), np.float32),
+        }
+
+    def robot_observation(self, contact: np.ndarray) -> dict[str, np.ndarray]:
+        return {
+            "tip_pos": self.hand.tip_positions(self.data).reshape(-1).astype(np.float32),
+            "contact": contact.astype(np.float32),
+            "contact_area": np.minimum(self.hand.contact_area(self.data), 50.0).astype(np.float32),
+            "joints": self.hand.joint_positions(self.data).astype(np.float32),
+        }
+
+    # -- joint control ----------------------------------------------------------------------
+    def joint_action_space(self) -> spaces.Box:
+        return spaces.Box(-1.0, 1.0, (len(C.ROBOT_ACTUATORS),), np.float32)
+
+    def apply_joint_action(self, action: np.ndarray) -> np.ndarray:
+        """Move every setpoint by action * JOINT_DELTA (action clipped to [-1, 1]), run
+        frame_skip substeps; returns contacts latched over those substeps."""
+        action = np.clip(np.asarray(action, np.float64), -1.0, 1.0)
+        ctl = self.controller
+        low, high = self.hand.ctrl_low, self.hand.ctrl_high
+        new_mount = np.clip(ctl.mount_setpoint + action[:4] * JOINT_DELTA[:4], low[:4], high[:4])
+        velocity = (new_mount - ctl.mount_setpoint) / self.dt
+        ctl.mount_setpoint = new_mount
+        ctl.finger_setpoint = np.clip(
+            ctl.finger_setpoint + action[4:] * JOINT_DELTA[4:], low[4:], high[4:]
+        )
+        latched = np.zeros(C.NUM_FINGERS, bool)
+        ctl._apply(velocity / self.frame_skip)
+        for _ in range(self.frame_skip):
+            ctl.substep()
+            latched |= self.read_contacts(self.data)
+        ctl._apply()
+        ctl.check_physics()
+        return latched
+
+    # -- gymnasium API ----------------------------------------------------------------------
+    def validate_action(self, action):
+        if self._needs_reset:
+            raise gym.error.ResetNeeded("call reset() before step()")
+        arr = np.asarray(action)
+        if arr.dtype.kind in "fc" and not np.isfinite(arr).all():
+            raise ValueError(f"action contains NaN or infinite values: {action!r}")
+        if isinstance(self.action_space, spaces.Discrete):
+            if arr.size != 1 or not float(arr.reshape(-1)[0]).is_integer():
+                raise ValueError(f"action {action!r} is not a valid index of {self.action_space}")
+            return int(arr.reshape(-1)[0])
+        if arr.shape != self.action_space.shape:
+            raise ValueError(f"action shape {arr.shape} != {self.action_space.shape}")
+        return arr
+
+    def step(self, action):
+        action = self.validate_action(action)
+        try:
+            obs, reward, terminated, info = self._task_step(action)
+            truncated = False
+        except PhysicsError as error:
+            self._needs_reset = True
+            obs, reward, terminated, truncated = self._observation(), 0.0, False, True
+            info = {"physics_error": str(error), "is_success": False}
+        if self.render_mode == "human":
+            self.render()
+        return obs, float(reward), bool(terminated), truncated, info
+
+    def render(self):
+        if self.render_mode is None:
+            gym.logger.warn("render() called without a render_mode; pass render_mode to make()")
+            return None
+        if self._renderer is None:
+            from gymnasium.envs.mujoco.mujoco_rendering import MujocoRenderer
+
+            self._renderer = MujocoRenderer(
+                self.model, self.data, width=self.width, height=self.height,
+                camera_name=self.camera,
+            )
+        return self._renderer.render(self.render_mode)
+
+    def close(self):
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None
+
+    # -- task hooks ---------------------------------------------------------------------------
+    def _task_step(self, action):  # -> obs, reward, terminated, info
+        raise NotImplementedError
+
+    def _observation(self):
+        raise NotImplementedError

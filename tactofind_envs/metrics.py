@@ -1,0 +1,35 @@
+"""The paper's localization metrics: K-means on an occupancy map, matching to true centres."""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.optimize import linear_sum_assignment
+from sklearn.cluster import KMeans
+
+SUCCESS_RADIUS = 0.075  # m, Table I: every true centre within 7.5 cm of a predicted one
+
+
+def kmeans_centres(points: np.ndarray, k: int, seed: int = 0) -> np.ndarray:
+    """(k, 2) cluster centres of occupied cell centres (fewer points than k: repeat them)."""
+    points = np.asarray(points, float).reshape(-1, 2)
+    if len(points) == 0:
+        return np.zeros((k, 2))
+    if len(np.unique(points, axis=0)) <= k:
+        uniq = np.unique(points, axis=0)
+        return np.resize(uniq, (k, 2)) if len(uniq) < k else uniq
+    return KMeans(n_clusters=k, n_init=4, random_state=seed).fit(points).cluster_centers_
+
+
+def match_centres(predicted: np.ndarray, truth: np.ndarray) -> np.ndarray:
+    """Distances between true and predicted centres under the best one-to-one assignment."""
+    cost = np.linalg.norm(truth[:, None, :2] - predicted[None, :, :2], axis=2)
+    rows, cols = linear_sum_assignment(cost)
+    return cost[rows, cols]
+
+
+def localization_metrics(predicted: np.ndarray, truth: np.ndarray) -> dict:
+    errors = match_centres(predicted, truth)
+    return {
+        "center_error": float(errors.mean()),
+        "is_success": bool(np.all(errors <= SUCCESS_RADIUS)),
+    }
