@@ -83,14 +83,14 @@ class Controller:
     def sync_setpoints(self) -> None:
         """Take the current actuator targets as setpoints (after reset or joint control)."""
         self.mount_setpoint = self.data.ctrl[self.hand.mount_act].copy()
-        self.finger_setpoint = self.data.ctrl[self.hand.finger_act].copy()
+        self.finger_setpoint = self.data.ctrl[self.hand.finger_act].reshape(-1).copy()
 
     def _apply(self, mount_velocity: np.ndarray | None = None) -> None:
         ctrl = self.data.ctrl
         lead = np.zeros(4) if mount_velocity is None else self.hand.mount_lead * mount_velocity
         lead[3] = 0.0  # the yaw servo is a plain position actuator with its own kv
         ctrl[self.hand.mount_act] = self.mount_setpoint + lead
-        ctrl[self.hand.finger_act] = self.finger_setpoint
+        ctrl[self.hand.finger_act.reshape(-1)] = self.finger_setpoint
 
     def substep(self) -> None:
         mujoco.mj_step(self.model, self.data)
