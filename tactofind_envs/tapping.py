@@ -1,0 +1,140 @@
+"""Radial tapping (the paper's interaction for identification), as guarded finger moves.
+
+One tap: with the hand centred on the object's estimated centre and the fingers open, close all
+fingers; each finger stops on its own first contact and its fingertip position is recorded;
+then the fingers open again. Taps go up the object in steps of TAP_STEP, and after each tap the
+centre estimate follows the contacts by exponential smoothing (relocalization):
+c_new = gamma * c_old + (1 - gamma) * mean(contact points).
+
+Points live in a fixed slot per (level, finger), so a buffer of MAX_LEVELS * 3 points says by its
+layout which tap and which finger produced each point.
+"""
+
+from __future__ import annotations
+
+import functools
+from dataclasses import dataclass, field
+
+import mujoco
+import numpy as np
+
+from tactofind_envs import constants as C
+from tactofind_envs import paths
+from tactofind_envs.controllers import TAP_SPEED, Controller
+
+TAP_STEP = 0.01  # m between tap levels
+TAP_BASE = 0.015  # m, lowest fingertip-centre height of the lowest tap's sweep
+MAX_LEVELS = 20  # levels 0..19 cover 1.5-20.5 cm, the tallest objects of the set
+CLOSED_J1 = 0.04  # rad, fingertips meet 15 mm from the centre line (open pose J2 kept)
+GAMMA = 0.5  # smoothing of the relocalization update
+APPROACH_SPEED = 0.15  # m/s, guarded descent to the first tap level
+SAFE_TIP_HEIGHT = 0.23  # m
+
+
+@functools.lru_cache(maxsize=1)
+def sweep_drop() -> float:
+    """Mount height minus the lowest fingertip-centre height during a closing sweep (m)."""
+    model = mujoco.MjModel.from_xml_path(str(paths.xml_dir() / "dclaw.xml"))
+    data = mujoco.MjData(model)
+    z_mount = 0.5
+    lowest = np.inf
+    j1_index = [model.joint(f"{f}_j1").qposadr[0] for f in C.FINGERS]
+    j2_index = [model.joint(f"{f}_j2").qposadr[0] for f in C.FINGERS]
+    data.qpos[model.joint("dclaw_mount_z").qposadr[0]] = z_mount
+    for j1 in np.linspace(C.OPEN_FINGER_POSE[1], CLOSED_J1, 60):
+        data.qpos[j1_index] = j1
+        data.qpos[j2_index] = C.OPEN_FINGER_POSE[2]
+        mujoco.mj_kinematics(model, data)
+        lowest = min(lowest, data.site(C.TIP_SITES[0]).xpos[2])
+    return z_mount - lowest
+
+
+def level_mount_z(level: int) -> float:
+    return TAP_BASE + level * TAP_STEP + sweep_drop()
+
+
+def closed_pose() -> np.ndarray:
+    return np.array([C.OPEN_FINGER_POSE[0], CLOSED_J1, C.OPEN_FINGER_POSE[2]])
+
+
+@dataclass
+class TapBuffer:
+    """Contact points of one object, a slot per (level, finger); plus the centre estimate."""
+
+    centre: np.ndarray  # (2,) current centre estimate (x, y), m
+    points: np.ndarray = field(default_factory=lambda: np.zeros((MAX_LEVELS * 3, 3)))
+    mask: np.ndarray = field(default_factory=lambda: np.zeros(MAX_LEVELS * 3, bool))
+    taps: int = 0
+    successful_taps: int = 0  # contacts recorded (one per finger that touched)
+    last_points: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
+
+    def record(self, level: int, contact: np.ndarray, tips: np.ndarray) -> None:
+        self.taps += 1
+        slots = level * 3 + np.flatnonzero(contact)
+        self.points[slots] = tips[contact]
+        self.mask[slots] = True
+        self.successful_taps += int(contact.sum())
+        self.last_points = tips[contact].copy()
+
+    def relocalize(self, gamma: float = GAMMA) -> None:
+        if len(self.last_points):
+            self.centre = gamma * self.centre + (1 - gamma) * self.last_points[:, :2].mean(0)
+
+    def sequence(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(points (T, 3), finger (T,), tap level (T,)) in tap order, for the encoder."""
+        slots = np.flatnonzero(self.mask)
+        return self.points[slots].astype(np.float32), slots % 3, slots // 3
+
+
+class Tapper:
+    """Moves the hand for taps: to a level on a centre, one guarded closing, open again."""
+
+    def __init__(self, controller: Controller):
+        self.ctl = controller
+        self.level: int | None = None  # level the hand is at, None when lifted clear
+
+    def lift_clear(self) -> None:
+        ctl = self.ctl
+        mount = ctl.hand.mount_position(ctl.data)
+        tips = ctl.hand.tip_positions(ctl.data)[:, 2].min() - C.TIP_RADIUS
+        ctl.move_fingers(C.OPEN_FINGER_POSE)
+        ctl.move_mount((mount[0], mount[1], mount[2] + SAFE_TIP_HEIGHT - tips))
+        self.level = None
+
+    def go_to(self, centre: np.ndarray, level: int) -> None:
+        """Hand over ``centre`` with the fingers open at tap ``level``: a lift and a guarded
+        descent when coming from elsewhere, a short move when already beside the object."""
+        ctl = self.ctl
+        z = level_mount_z(level)
+        mount = ctl.hand.mount_position(ctl.data)
+        if self.level is None or np.linalg.norm(mount[:2] - centre) > 0.03:
+            self.lift_clear()
+            ctl.move_mount((centre[0], centre[1], ctl.mount_setpoint[2]))
+        descending = z < ctl.hand.mount_position(ctl.data)[2] - 0.002
+        ctl.move_mount((centre[0], centre[1], z), speed=APPROACH_SPEED, guard=descending)
+        self.level = level
+
+    def tap(self) -> tuple[np.ndarray, np.ndarray]:
+        """Close until each finger touches, open again; returns (contact, tip positions)."""
+        result = self.ctl.close_fingers(closed_pose(), speed=TAP_SPEED)
+        self.ctl.move_fingers(C.OPEN_FINGER_POSE)
+        return result.contact, result.tips
+
+
+def tap_object_up(tapper: Tapper, buffer: TapBuffer, relocalize: bool = True,
+                  gamma: float = GAMMA) -> TapBuffer:
+    """The paper's tapping of one object: level by level from the bottom until a tap finds
+    nothing above the last contact (the top), relocalizing after every tap."""
+    seen = False
+    for level in range(MAX_LEVELS):
+        tapper.go_to(buffer.centre, level)
+        contact, tips = tapper.tap()
+        buffer.record(level, contact, tips)
+        if relocalize:
+            buffer.relocalize(gamma)
+        if contact.any():
+            seen = True
+        elif seen or level >= 2:
+            break
+    tapper.lift_clear()
+    return buffer
