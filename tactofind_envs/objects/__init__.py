@@ -1,0 +1,32 @@
+"""The object set: generated household-like objects, novel-object splits, and user meshes.
+
+``load_object_set(split="train")`` returns the committed set's assets (from
+``meshes/catalog.json``); ``load_object_set(object_set="path/to/folder")`` decomposes and caches
+the user's own meshes. Each :class:`ObjectAsset` builds a MuJoCo spec of one jointless body.
+"""
+
+from __future__ import annotations
+
+import os
+
+os.environ.setdefault("MUJOCO_GL", "egl")  # before mujoco is imported, for offscreen rendering
+
+from tactofind_envs.objects.asset import ObjectAsset, StablePose  # noqa: E402
+from tactofind_envs.objects.catalog import SPLITS, committed_assets  # noqa: E402
+
+
+def load_object_set(split: str = "train", object_set: str | None = None,
+                    rescale: float | None = None) -> list[ObjectAsset]:
+    """Assets of the committed set's ``split``, or of the user's folder ``object_set``.
+
+    ``rescale`` (m) scales each user mesh so its largest dimension equals it; it applies to
+    user meshes only (the committed set is already sized like the paper's objects).
+    """
+    if object_set is None:
+        return committed_assets(split)
+    from tactofind_envs.objects.user import load_user_set
+
+    return load_user_set(object_set, rescale=rescale, split=split)
+
+
+__all__ = ["ObjectAsset", "StablePose", "SPLITS", "load_object_set"]

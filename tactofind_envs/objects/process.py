@@ -1,0 +1,224 @@
+"""Turn one watertight solid into an object asset: frame, visual mesh, convex parts, metadata.
+
+Steps, in order (every one deterministic, so the same input gives byte-identical files):
+1. scale into the paper's size range (largest dimension 8-20 cm, at most 16 cm across, 20 cm
+   tall) when the caller asks for it, and move the origin to the centre of mass;
+2. a decimated visual mesh (manifold3d's ``simplify``, which keeps it watertight);
+3. collision parts: the convex hull alone when the solid is nearly convex, otherwise coacd with a
+   fixed seed and at most ``MAX_PARTS`` parts, each capped at ``MAX_PART_VERTS`` vertices by
+   farthest-point sampling of its hull (a subset of the hull, so parts never grow);
+4. mass and inertia from trimesh at a density in 400-600 kg/m^3 chosen so the mass is in
+   0.05-0.6 kg, like the paper's light household items;
+5. stable poses from trimesh on the collision hull, merged when they rest on nearly the same
+   side (neighbouring facets of a curved flank), kept only if the object, dropped in MuJoCo in
+   that pose, lands and stays (:func:`tactofind_envs.objects.physics.settle`).
+"""
+
+from __future__ import annotations
+
+import colorsys
+from pathlib import Path
+
+import coacd
+import manifold3d as mf
+import mujoco
+import numpy as np
+import trimesh
+
+from tactofind_envs.objects.asset import object_spec
+from tactofind_envs.objects.meshio import quantize, write_obj
+from tactofind_envs.objects.physics import settle
+
+MAX_PARTS = 8
+MAX_PART_VERTS = 64
+CONVEX_RATIO = 0.97  # volume / hull volume above which one hull is the collision shape
+COACD = dict(threshold=0.08, max_convex_hull=MAX_PARTS, resolution=1000, mcts_iterations=60,
+             mcts_nodes=20, preprocess_mode="off", max_ch_vertex=MAX_PART_VERTS)
+VISUAL_TOLERANCE = 2e-4  # m: visual mesh within 0.2 mm of the generated surface
+MASS_RANGE = (0.05, 0.6)
+DENSITY_RANGE = (400.0, 600.0)
+MIN_POSE_PROBABILITY = 0.03
+MAX_POSES = 6
+SAME_POSE_ANGLE = 0.45  # rad: poses whose down directions differ less are merged
+
+
+class MeshError(ValueError):
+    """A mesh that cannot become an object (empty, open, zero volume...); names its source."""
+
+
+def manifold_to_trimesh(solid: mf.Manifold) -> trimesh.Trimesh:
+    mesh = solid.to_mesh()
+    return trimesh.Trimesh(np.asarray(mesh.vert_properties, np.float64)[:, :3],
+                           np.asarray(mesh.tri_verts, np.int64), process=False)
+
+
+def trimesh_to_manifold(mesh: trimesh.Trimesh) -> mf.Manifold:
+    solid = mf.Manifold(mf.Mesh(np.asarray(mesh.vertices, np.float32),
+                                np.asarray(mesh.faces, np.uint32)))
+    if solid.status() != mf.Error.NoError or solid.is_empty():
+        raise MeshError(f"not a closed manifold ({solid.status().name})")
+    return solid
+
+
+def fit_scale(extents: np.ndarray, volume: float) -> float:
+    """Uniform scale that brings a generated object into the paper's size and mass range.
+
+    First the volume (so a density in DENSITY_RANGE gives a mass in MASS_RANGE), then the size
+    limits, which win: largest dimension >= 8 cm, at most 16 cm across and 20 cm tall.
+    """
+    across, tall, largest = max(extents[0], extents[1]), extents[2], max(extents)
+    v_lo, v_hi = MASS_RANGE[0] / DENSITY_RANGE[1], MASS_RANGE[1] / DENSITY_RANGE[0]
+    scale = float(np.clip(volume, v_lo * 1.05, v_hi * 0.95) / volume) ** (1 / 3)
+    scale = max(scale, 0.08 / largest)
+    scale = min(scale, 0.16 / across, 0.20 / tall)
+    return float(scale)
+
+
+def _fps(points: np.ndarray, k: int) -> np.ndarray:
+    """Deterministic farthest-point sample of k points, starting from the lowest-index extreme."""
+    chosen = [int(np.argmax(np.linalg.norm(points - points.mean(0), axis=1)))]
+    dist = np.linalg.norm(points - points[chosen[0]], axis=1)
+    for _ in range(k - 1):
+        nxt = int(np.argmax(dist))
+        chosen.append(nxt)
+        dist = np.minimum(dist, np.linalg.norm(points - points[nxt], axis=1))
+    return points[sorted(chosen)]
+
+
+def convex_part(points: np.ndarray) -> trimesh.Trimesh | None:
+    """Convex hull of points, capped at MAX_PART_VERTS vertices; None if degenerate."""
+    try:
+        hull = trimesh.convex.convex_hull(quantize(points))
+        if len(hull.vertices) > MAX_PART_VERTS:
+            hull = trimesh.convex.convex_hull(_fps(np.asarray(hull.vertices), MAX_PART_VERTS))
+    except Exception:  # qhull fails on flat or tiny parts
+        return None
+    if hull.volume < 1e-9:
+        return None
+    return trimesh.Trimesh(quantize(hull.vertices), hull.faces, process=False)
+
+
+def decompose(mesh: trimesh.Trimesh, seed: int) -> list[trimesh.Trimesh]:
+    """Convex collision parts of a watertight mesh (see module docstring, step 3)."""
+    hull = mesh.convex_hull
+    if mesh.volume / hull.volume > CONVEX_RATIO:
+        return [convex_part(hull.vertices)]
+    coacd.set_log_level("error")
+    raw = coacd.run_coacd(coacd.Mesh(np.asarray(mesh.vertices), np.asarray(mesh.faces)),
+                          seed=int(seed) % (2**31), **COACD)
+    parts = [p for p in (convex_part(np.asarray(v)) for v, _ in raw) if p is not None]
+    if not parts:
+        return [convex_part(hull.vertices)]
+    # coacd returns parts in a stable order for a fixed seed; sort anyway for tidy files.
+    parts.sort(key=lambda p: tuple(np.round(p.centroid, 4)))
+    return parts
+
+
+def _density(volume: float, rng: np.random.Generator) -> float:
+    d = float(rng.uniform(*DENSITY_RANGE))
+    return float(np.clip(d, MASS_RANGE[0] / volume, MASS_RANGE[1] / volume))
+
+
+def _rgba(rng: np.random.Generator) -> list[float]:
+    r, g, b = colorsys.hsv_to_rgb(float(rng.uniform()), float(rng.uniform(0.35, 0.75)),
+                                  float(rng.uniform(0.6, 0.95)))
+    return [round(r, 3), round(g, 3), round(b, 3), 1.0]
+
+
+def _mat2quat(rot: np.ndarray) -> list[float]:
+    q = np.zeros(4)
+    mujoco.mju_mat2Quat(q, np.ascontiguousarray(rot, np.float64).ravel())
+    return (q if q[0] >= 0 else -q).tolist()
+
+
+def stable_poses(collision_verts: np.ndarray, visual_verts: np.ndarray, spec_fn) -> list[dict]:
+    """Poses from trimesh on the collision hull, checked by dropping the object in MuJoCo."""
+    hull = trimesh.convex.convex_hull(collision_verts)
+    transforms, probs = trimesh.poses.compute_stable_poses(hull, center_mass=np.zeros(3))
+    every = np.vstack([collision_verts, visual_verts])
+    merged: list[list] = []  # [transform, probability, down direction in the object frame]
+    for tf, prob in zip(transforms, probs, strict=True):
+        down = -tf[2, :3]  # the world's -z seen from the object frame
+        for m in merged:
+            if float(np.dot(m[2], down)) > np.cos(SAME_POSE_ANGLE):
+                m[1] += float(prob)
+                break
+        else:
+            merged.append([tf, float(prob), down])
+    merged.sort(key=lambda m: -m[1])
+    poses = []
+    for tf, prob, _ in merged:
+        if prob < MIN_POSE_PROBABILITY or len(poses) >= MAX_POSES:
+            continue
+        quat = np.round(_mat2quat(tf[:3, :3]), 8)
+        rot = np.zeros(9)
+        mujoco.mju_quat2Mat(rot, quat / np.linalg.norm(quat))
+        rotated = every @ rot.reshape(3, 3).T
+        z = -float((collision_verts @ rot.reshape(3, 3).T)[:, 2].min())
+        if not settle(spec_fn(), quat, z).rests():
+            continue
+        poses.append({"quat": [float(x) for x in quat], "z": round(z, 6),
+                      "probability": float(prob),
+                      "radius_xy": round(float(np.linalg.norm(rotated[:, :2], axis=1).max()), 6),
+                      "height": round(float(rotated[:, 2].max()) + z, 6)})
+    total = sum(p["probability"] for p in poses)
+    for p in poses:
+        p["probability"] = round(p["probability"] / total, 6)
+    poses.sort(key=lambda p: -p["probability"])
+    return poses
+
+
+def process_solid(solid: mf.Manifold, out_dir: Path, rel_dir: str, seed: int,
+                  rescale: str | float | None = "fit") -> dict:
+    """Write ``visual.obj`` and ``collision.obj`` into ``out_dir``; return the catalog entry.
+
+    ``rescale``: ``"fit"`` (generated objects: into the size range), a float (scale so the
+    largest dimension equals it, in m) or None (keep the size). Raises MeshError when the solid
+    cannot make an object (for example, no pose in which it rests).
+    """
+    rng = np.random.default_rng([int(seed), 7])
+    lo, hi = solid.bounding_box()[:3], solid.bounding_box()[3:]
+    extents = np.asarray(hi) - np.asarray(lo)
+    if rescale == "fit":
+        solid = solid.scale((fit_scale(extents, solid.volume()),) * 3)
+    elif rescale is not None:
+        solid = solid.scale((float(rescale) / float(max(extents)),) * 3)
+    com = manifold_to_trimesh(solid).center_mass
+    solid = solid.translate(tuple(-com)).simplify(VISUAL_TOLERANCE)
+    visual = manifold_to_trimesh(solid)
+    visual.apply_translation(-visual.center_mass)  # simplification moved the centre of mass
+    visual = trimesh.Trimesh(quantize(visual.vertices), visual.faces, process=False)
+    if not visual.is_watertight or visual.volume <= 0:
+        raise MeshError("mesh is not watertight with positive volume after processing")
+    parts = decompose(visual, seed)
+    volume = float(visual.volume)
+    density = _density(volume, rng)
+    visual.density = density
+    mass = float(visual.mass)
+    inertia = visual.moment_inertia
+    full = [inertia[0, 0], inertia[1, 1], inertia[2, 2], inertia[0, 1], inertia[0, 2],
+            inertia[1, 2]]
+    com_q = [round(float(x), 7) for x in visual.center_mass]
+    full = [float(f"{x:.6e}") for x in full]
+    rgba = _rgba(rng)
+    part_verts = [np.asarray(p.vertices) for p in parts]
+
+    def spec_fn():
+        return object_spec(visual.vertices, visual.faces, part_verts, mass, com_q, full, rgba)
+
+    poses = stable_poses(np.vstack(part_verts), np.asarray(visual.vertices), spec_fn)
+    if not poses:
+        raise MeshError("the object rests in none of its trimesh stable poses")
+    out_dir = Path(out_dir)
+    vis_sha = write_obj(out_dir / "visual.obj", [("visual", visual.vertices, visual.faces)])
+    col_sha = write_obj(out_dir / "collision.obj",
+                        [(f"part_{i:02d}", p.vertices, p.faces) for i, p in enumerate(parts)])
+    return {
+        "mass": round(mass, 6), "volume": float(f"{volume:.6e}"), "density": round(density, 3),
+        "extents": [round(float(x), 6) for x in visual.extents], "com": com_q, "inertia": full,
+        "rgba": rgba, "num_parts": len(parts),
+        "part_vertices": [len(p.vertices) for p in parts], "visual_faces": len(visual.faces),
+        "stable_poses": poses,
+        "files": {"visual": {"path": f"{rel_dir}/visual.obj", "sha256": vis_sha},
+                  "collision": {"path": f"{rel_dir}/collision.obj", "sha256": col_sha}},
+    }

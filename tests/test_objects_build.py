@@ -1,0 +1,55 @@
+"""Reproducible builds and the command line of the object set."""
+
+from __future__ import annotations
+
+import argparse
+import json
+
+import pytest
+
+from tactofind_envs.cli import build_parser
+from tactofind_envs.objects.catalog import build_entry, default_root, plan, read_catalog
+from tactofind_envs.objects.cli import build
+from tactofind_envs.objects.generators import FAMILIES, generate
+
+
+def _committed(name):
+    return next(e for e in read_catalog()["objects"] if e["name"] == name)
+
+
+@pytest.mark.parametrize("name", ["mug_train_00", "prism_val_01"])
+def test_rebuilding_an_object_gives_identical_bytes(tmp_path, name):
+    item = next(p for p in plan() if p.name == name)
+    entry = build_entry(item, tmp_path)
+    committed = _committed(name)
+    assert json.dumps(entry, sort_keys=True) == json.dumps(committed, sort_keys=True)
+    for kind in ("visual", "collision"):
+        rel = committed["files"][kind]["path"]
+        assert (tmp_path / rel).read_bytes() == (default_root() / rel).read_bytes()
+
+
+def test_build_only_writes_a_catalog_and_no_temp_files(tmp_path):
+    entries, seconds = build(jobs=1, out=tmp_path, only="cone_test_00", progress=False)
+    assert [e["name"] for e in entries] == ["cone_test_00"] and seconds > 0
+    assert [e["name"] for e in read_catalog(tmp_path)["objects"]] == ["cone_test_00"]
+    assert not [p for p in tmp_path.rglob("*") if p.name.endswith(".tmp")]
+
+
+def test_generators_are_deterministic_and_watertight():
+    for family in FAMILIES:
+        a, _ = generate(family, 123, "val")
+        b, _ = generate(family, 123, "val")
+        assert a.volume() == b.volume() > 0 and a.genus() == b.genus()
+        mesh = a.to_mesh()
+        assert len(mesh.tri_verts) > 0
+    with pytest.raises(ValueError, match="unknown family"):
+        generate("teapot", 0, "train")
+
+
+def test_cli_has_objects_build_and_show():
+    parser = build_parser()
+    args = parser.parse_args(["objects", "build", "--jobs", "2", "--only", "cup_val_00"])
+    assert args.jobs == 2 and args.only == "cup_val_00" and callable(args.func)
+    args = parser.parse_args(["objects", "show", "--split", "val", "--out", "sheet.png"])
+    assert args.split == "val" and args.out == "sheet.png" and callable(args.func)
+    assert isinstance(args, argparse.Namespace)

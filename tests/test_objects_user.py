@@ -1,0 +1,152 @@
+"""The user's own meshes: folders of files or of sub-folders, rescale, cache, clear errors."""
+
+from __future__ import annotations
+
+import os
+
+import numpy as np
+import pytest
+import trimesh
+
+from tactofind_envs.objects import load_object_set
+from tactofind_envs.objects import user as user_mod
+from tactofind_envs.objects.generators import generate
+from tactofind_envs.objects.physics import settle
+from tactofind_envs.objects.process import MeshError, manifold_to_trimesh
+
+
+@pytest.fixture
+def cache(tmp_path, monkeypatch):
+    root = tmp_path / "cache"
+    monkeypatch.setenv("TACTOFIND_CACHE", str(root))
+    return root
+
+
+def _snapshot(root):
+    if not root.exists():
+        return {}
+    return {p.relative_to(root): p.read_bytes() for p in root.rglob("*") if p.is_file()}
+
+
+def _generated(family, seed):
+    return manifold_to_trimesh(generate(family, seed, "train")[0])
+
+
+@pytest.fixture
+def user_folder(tmp_path):
+    folder = tmp_path / "my_objects"
+    folder.mkdir()
+    _generated("box", 1).export(folder / "Soap Bar.stl")
+    (folder / "mug").mkdir()
+    _generated("mug", 2).export(folder / "mug" / "model.obj")
+    (folder / "README.md").write_text("my objects\n")
+    return folder
+
+
+def test_user_folder_end_to_end(user_folder, cache):
+    assets = load_object_set(object_set=str(user_folder))
+    assert sorted(a.name for a in assets) == ["user_mug", "user_soap_bar"]
+    for asset in assets:
+        assert asset.split == "user" and asset.family == "user"
+        assert 0.05 <= asset.mass <= 0.6 and asset.stable_poses
+        spec = asset.build_spec()
+        spec.compile()
+        pose = asset.stable_poses[0]
+        assert settle(asset.build_spec(), pose.quat, pose.z).rests()
+    try:  # the tasks are another part of the suite; use one when it is registered
+        import gymnasium as gym
+
+        import tactofind_envs  # noqa: F401
+
+        env = gym.make("TactoFind/Localize-v0", object_set=str(user_folder), num_objects=2)
+    except (ImportError, gym.error.Error, TypeError) as err:
+        pytest.skip(f"no task to run the user set in yet ({err})")
+    env.reset(seed=0)
+    env.step(env.action_space.sample())
+    env.close()
+
+
+def test_second_load_uses_the_cache(user_folder, cache, monkeypatch):
+    first = load_object_set(object_set=user_folder)
+    before = _snapshot(cache)
+
+    def boom(*args, **kwargs):
+        raise AssertionError("rebuilt although cached")
+
+    monkeypatch.setattr(user_mod, "build_user_object", boom)
+    second = load_object_set(object_set=user_folder)
+    assert first == second and _snapshot(cache) == before
+
+
+def test_rescale_sets_the_largest_dimension(user_folder, cache):
+    (asset,) = [a for a in load_object_set(object_set=user_folder, rescale=0.1)
+                if a.name == "user_soap_bar"]
+    assert abs(max(asset.extents) - 0.1) < 1e-3
+
+
+@pytest.mark.parametrize("content, message", [
+    (b"", "empty"),
+    (b"solid x\n facet normal 0 0 1\n outer loop\n vertex 0 0 0\n vertex garbage", "mesh"),
+    (bytes(np.random.default_rng(0).integers(0, 256, 4096, dtype=np.uint8)), "mesh"),
+])
+def test_bad_files_name_the_file(tmp_path, cache, content, message):
+    folder = tmp_path / "bad"
+    folder.mkdir()
+    _generated("cone", 3).export(folder / "good.stl")
+    bad = folder / "broken.stl"
+    bad.write_bytes(content)
+    with pytest.raises(MeshError, match=message) as info:
+        load_object_set(object_set=folder)
+    assert str(bad) in str(info.value)
+
+
+def test_non_mesh_file_names_the_file(tmp_path, cache):
+    folder = tmp_path / "bad"
+    folder.mkdir()
+    (folder / "table.csv").write_text("a,b\n1,2\n")
+    with pytest.raises(MeshError, match="not a mesh file") as info:
+        load_object_set(object_set=folder)
+    assert "table.csv" in str(info.value)
+    (folder / "table.csv").unlink()
+    (folder / "notes.obj").write_text("this is not geometry\n")
+    with pytest.raises(MeshError, match="notes.obj"):
+        load_object_set(object_set=folder)
+
+
+def test_open_mesh_is_rejected_after_repair(tmp_path, cache):
+    folder = tmp_path / "open"
+    folder.mkdir()
+    sheet = trimesh.creation.box((0.1, 0.1, 0.1))
+    sheet.update_faces(np.arange(len(sheet.faces)) >= 6)  # drop half the box: one big hole
+    sheet.export(folder / "open_box.obj")
+    with pytest.raises(MeshError, match="open_box.obj"):
+        load_object_set(object_set=folder)
+    assert _snapshot(cache) == {}
+
+
+def test_failed_build_leaves_the_cache_unchanged(user_folder, cache, monkeypatch):
+    load_object_set(object_set=user_folder)  # fill the cache with the two good objects
+    before = _snapshot(cache)
+    _generated("cup", 4).export(user_folder / "late.ply")
+
+    def fail_midway(solid, out_dir, *args, **kwargs):
+        (out_dir / "visual.obj").write_text("half written")
+        raise KeyboardInterrupt  # an interrupted build, not just an error
+
+    monkeypatch.setattr(user_mod, "process_solid", fail_midway)
+    with pytest.raises(KeyboardInterrupt):
+        load_object_set(object_set=user_folder)
+    assert _snapshot(cache) == before
+    assert sorted(os.listdir(cache)) == sorted({p.parts[0] for p in before})
+
+
+def test_implausible_size_asks_for_rescale(tmp_path, cache):
+    folder = tmp_path / "mm"
+    folder.mkdir()
+    mesh = _generated("box", 5)
+    mesh.apply_scale(1000.0)  # millimetres
+    mesh.export(folder / "in_mm.stl")
+    with pytest.raises(MeshError, match="rescale"):
+        load_object_set(object_set=folder)
+    (asset,) = load_object_set(object_set=folder, rescale=0.12)
+    assert abs(max(asset.extents) - 0.12) < 1e-3
