@@ -7,6 +7,8 @@ import gymnasium as gym
 # id -> (entry point, max_episode_steps for primitive control, for joint control)
 _TASKS = {
     "TactoFind/Localize-v0": ("tactofind_envs.tasks.localize:LocalizeEnv", 120, 450),
+    "TactoFind/Identify-v0": ("tactofind_envs.tasks.identify:IdentifyEnv", 200, 650),
+    "TactoFind/Grasp-v0": ("tactofind_envs.tasks.grasp:GraspEnv", 20, 300),
 }
 TASK_IDS = tuple(_TASKS)
 

@@ -31,6 +31,20 @@ APPROACH_SPEED = 0.15  # m/s, guarded descent to the first tap level
 SAFE_TIP_HEIGHT = 0.23  # m
 
 
+OPEN_TIP_RADIUS = 0.11  # m, fingertip distance from the hand's axis in the open pose
+FINGER_ANGLES = np.array([-np.pi / 3, np.pi / 3, np.pi])  # finger directions at yaw 0
+
+
+def wall_safe_yaw(centre: np.ndarray) -> float:
+    """Hand yaw that keeps the open fingertips furthest inside the bin walls: near a wall the
+    wall falls between two fingers instead of under one."""
+    yaws = np.linspace(-np.pi / 3, np.pi / 3, 25)
+    angles = yaws[:, None] + FINGER_ANGLES[None, :]
+    tips = centre[None, None, :] + OPEN_TIP_RADIUS * np.stack([np.cos(angles), np.sin(angles)], -1)
+    reach = np.abs(tips).max(axis=(1, 2))
+    return float(yaws[np.argmin(reach + 1e-3 * np.abs(yaws))])
+
+
 @functools.lru_cache(maxsize=1)
 def sweep_drop() -> float:
     """Mount height minus the lowest fingertip-centre height during a closing sweep (m)."""
@@ -109,7 +123,7 @@ class Tapper:
         mount = ctl.hand.mount_position(ctl.data)
         if self.level is None or np.linalg.norm(mount[:2] - centre) > 0.03:
             self.lift_clear()
-            ctl.move_mount((centre[0], centre[1], ctl.mount_setpoint[2]))
+            ctl.move_mount((centre[0], centre[1], ctl.mount_setpoint[2]), yaw=wall_safe_yaw(centre))
         descending = z < ctl.hand.mount_position(ctl.data)[2] - 0.002
         ctl.move_mount((centre[0], centre[1], z), speed=APPROACH_SPEED, guard=descending)
         self.level = level
