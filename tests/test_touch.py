@@ -1,0 +1,156 @@
+"""Fingertip touch: presses on a fixed box register on the tip's end and side, free air reads
+exactly zero, the binary threshold is CONTACT_THRESHOLD_N, and observed tip positions are the
+sites' forward kinematics."""
+
+from __future__ import annotations
+
+import gymnasium as gym
+import mujoco
+import numpy as np
+import pytest
+from conftest import PRESS_BOX, Rig
+
+import tactofind_envs  # noqa: F401
+from tactofind_envs import constants as C
+from tactofind_envs.primitives import PrimitiveAsset
+from tactofind_envs.tasks.localize import LocalizeEnv
+
+FINGERS = range(C.NUM_FINGERS)
+
+
+def _normals(rig, finger, geoms):
+    return [rig.data.contact.frame[i][:3].copy() for i in rig.tip_contacts(finger, geoms)]
+
+
+def test_press_on_tip_end_registers(box_rig):
+    rig = box_rig
+    box = rig.scene.objects[0].geoms
+    assert (rig.forces() == 0.0).all()
+    result = rig.controller.descend()
+    assert result.stopped_on_contact and result.contact.all()
+    # The tips touch the box top (z = 0.08) with their ends: vertical contact normals.
+    for f in FINGERS:
+        normals = _normals(rig, f, box)
+        assert normals, f"finger {f} has no contact with the box"
+        assert all(abs(n[2]) > 0.95 for n in normals)
+    np.testing.assert_allclose(result.tips[:, 2] - C.TIP_RADIUS, 0.08, atol=1.5e-3)
+    # Press on: a light held contact still reads above the threshold.
+    rig.controller.mount_setpoint[2] -= 0.001
+    rig.controller.hold(0.3)
+    forces = rig.forces()
+    print(f"end press: held forces {np.round(forces, 3)} N, area {rig.hand.contact_area(rig.data)}")
+    assert (forces > C.CONTACT_THRESHOLD_N).all()
+    assert (rig.hand.contact_area(rig.data) > 0).all()
+
+
+SIDE_BOX = PrimitiveAsset("side_box", "box", (0.03, 0.03, 0.02))
+STRAIGHT = (0.0, 0.0, 0.0)  # fingers straight down: tip axes vertical
+
+
+def test_press_on_tip_side_registers():
+    # Straight fingers, tips 1.5 cm above the table; a guarded sideways move of the mount pushes
+    # finger 1's tip into the side of a fixed box: the contact lies on the tip's cylindrical side.
+    rig = Rig([SIDE_BOX], static=True, positions=[(0.15, 0.052)], fingers=STRAIGHT)
+    drop = rig.hand.tip_positions(rig.data)[0, 2] - 0.015
+    rig = Rig([SIDE_BOX], static=True, positions=[(0.15, 0.052)], fingers=STRAIGHT,
+              mount=(0.0, 0.0, C.HOME_MOUNT[2] - drop, 0.0))
+    box = rig.scene.objects[0].geoms
+    assert (rig.forces() == 0.0).all()
+    z = rig.hand.mount_position(rig.data)[2]
+    result = rig.controller.move_mount((0.1, 0.0, z), speed=0.05, guard=True)
+    assert result.stopped_on_contact
+    np.testing.assert_array_equal(result.contact, [False, True, False])
+    g = rig.hand.tip_geoms[1]
+    contacts = rig.tip_contacts(1, box)
+    assert contacts
+    axis = rig.data.geom_xmat[g].reshape(3, 3)[:, 2]
+    for i in contacts:
+        assert abs(rig.data.contact.frame[i][0]) > 0.99  # normal along x: the box's side face
+        along = (rig.data.contact.pos[i] - rig.data.geom_xpos[g]) @ axis
+        assert abs(along) <= rig.model.geom_size[g, 1] + 1e-6  # on the cylinder, not the end
+    rig.controller.mount_setpoint[0] += 0.001
+    rig.controller.hold(0.3)
+    forces = rig.forces()
+    print(f"side press: held forces {np.round(forces, 3)} N")
+    assert forces[1] > C.CONTACT_THRESHOLD_N and forces[0] == 0.0 and forces[2] == 0.0
+    assert rig.hand.contact_area(rig.data)[1] > 0
+
+
+def test_closing_fingers_on_box_sides_registers():
+    # Fingers open around the box with the tips at mid-height, then closed onto its faces.
+    rig = Rig([PRESS_BOX], static=True, positions=[(0.0, 0.0)], fingers=C.OPEN_FINGER_POSE,
+              mount=(0.0, 0.0, 0.25, 0.0))
+    box = rig.scene.objects[0].geoms
+    assert (rig.forces() == 0.0).all()
+    result = rig.controller.close_fingers((0.0, 0.9, 0.9))
+    assert result.contact.all()
+    for f in FINGERS:
+        normals = _normals(rig, f, box)
+        assert normals, f"finger {f} has no contact with the box"
+        assert all(abs(n[2]) < 0.2 for n in normals), normals  # horizontal: a side face
+    rig.controller.hold(0.3)
+    forces = rig.forces()
+    print(f"closing on box: held forces {np.round(forces, 3)} N")
+    assert (forces > C.CONTACT_THRESHOLD_N).all()
+    assert (rig.hand.contact_area(rig.data) > 0).all()
+
+
+def test_free_air_reads_exactly_zero():
+    rig = Rig([PRESS_BOX], static=True, positions=[(0.2, 0.2)])
+    ctl = rig.controller
+    ctl.move_mount((-0.1, -0.1, 0.4))
+    ctl.move_fingers(C.OPEN_FINGER_POSE)
+    ctl.move_fingers((0.3, 0.8, 0.8))
+    ctl.hold(0.2)
+    assert (rig.forces() == 0.0).all()
+    assert (rig.hand.contact_area(rig.data) == 0.0).all()
+    assert not rig.contacts(rig.data).any()
+
+
+def test_threshold_classifies_as_documented():
+    env = LocalizeEnv(object_set="primitives", num_objects=1)
+    env.reset(seed=0)
+    adr = env.hand.touch_adr
+    assert (env.data.sensordata[adr] == 0.0).all()
+    assert not env.read_contacts(env.data).any()
+    env.data.sensordata[adr] = [C.CONTACT_THRESHOLD_N * 0.99, C.CONTACT_THRESHOLD_N,
+                                C.CONTACT_THRESHOLD_N * 1.01]
+    np.testing.assert_array_equal(env.read_contacts(env.data), [False, False, True])
+    env.data.sensordata[adr] = [5e-4, 0.05, 0.7]  # noise floor, light hold, first touch
+    np.testing.assert_array_equal(env.read_contacts(env.data), [False, True, True])
+    assert C.CONTACT_THRESHOLD_N == pytest.approx(0.02)
+    env.close()
+
+
+def test_sensor_noise_is_gaussian_in_newtons():
+    noise = 0.05
+    env = LocalizeEnv(object_set="primitives", num_objects=1, sensor_noise=noise)
+    env.reset(seed=0)
+    env.data.sensordata[env.hand.touch_adr] = 0.0
+    rate = np.mean([env.read_contacts(env.data) for _ in range(4000)])
+    # P(N(0, 0.05) > 0.02) = 1 - Phi(0.4) = 0.345
+    assert rate == pytest.approx(0.345, abs=0.03)
+    env.close()
+
+
+@pytest.mark.parametrize("control", ["primitive", "joint"])
+def test_observed_tip_positions_are_site_positions(control):
+    env = gym.make("TactoFind/Localize-v0", object_set="primitives", control=control)
+    obs, _ = env.reset(seed=1)
+    env.action_space.seed(1)
+    raw = env.unwrapped
+    for _ in range(5 if control == "primitive" else 30):
+        expected = raw.data.site_xpos[raw.hand.tip_sites].reshape(-1).astype(np.float32)
+        np.testing.assert_array_equal(obs["tip_pos"], expected)
+        sensors = np.concatenate([raw.data.sensor(n).data for n in C.TIP_POS_SENSORS])
+        np.testing.assert_allclose(obs["tip_pos"], sensors, atol=1e-6)
+        obs, *_ = env.step(env.action_space.sample())
+    env.close()
+
+
+def test_contact_area_zero_in_air_positive_in_press(box_rig):
+    assert (box_rig.hand.contact_area(box_rig.data) == 0).all()
+    box_rig.controller.descend()
+    box_rig.controller.hold(0.1)
+    mujoco.mj_forward(box_rig.model, box_rig.data)
+    assert (box_rig.hand.contact_area(box_rig.data) > 0).all()
