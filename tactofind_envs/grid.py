@@ -31,3 +31,57 @@ class ProbeGrid:
         if np.any(ij < 0) or np.any(ij >= n):
             return None
         return int(ij[0] * n + ij[1])
+
+
+SAFE_TIP_HEIGHT = 0.23  # m, fingertips clear every object (the set is at most 0.20 m tall)
+TABLE_BAND = 0.006  # m, a contact with the tips this close to the table is the table itself
+
+
+class OccupancyMap:
+    """The paper's binary occupancy map H[i, j], filled by guarded probes."""
+
+    def __init__(self, grid: ProbeGrid):
+        self.grid = grid
+        self.probed = np.zeros(grid.num_cells, bool)
+        self.occupied = np.zeros(grid.num_cells, bool)
+        self.contact_height = np.zeros(grid.num_cells)
+
+    def probe(self, controller, cell: int):
+        """Hand above the cell at a safe height, guarded descent, lift; returns the descent's
+        ContactResult. A stop above the table band marks the cell occupied."""
+        hand, data = controller.hand, controller.data
+        lowest_now = hand.tip_positions(data)[:, 2].min() - C.TIP_RADIUS
+        safe_z = float(hand.mount_position(data)[2] + SAFE_TIP_HEIGHT - lowest_now)
+        x, y = self.grid.centres[cell]
+        controller.move_fingers(C.PROBE_FINGER_POSE)
+        controller.move_mount((x, y, safe_z), yaw=0.0)
+        result = controller.descend()
+        lowest = result.tips[:, 2].min() - C.TIP_RADIUS
+        self.probed[cell] = True
+        if result.stopped_on_contact and lowest > TABLE_BAND:
+            self.occupied[cell] = True
+            self.contact_height[cell] = lowest
+        controller.move_mount((x, y, safe_z))
+        return result
+
+    def mark_contacts(self, contact: np.ndarray, tips: np.ndarray) -> bool:
+        """Joint control: cells under touching fingertips; True when a new cell is occupied."""
+        changed = False
+        for finger in np.flatnonzero(contact):
+            cell = self.grid.cell_of(tips[finger, :2])
+            if cell is None:
+                continue
+            height = tips[finger, 2] - C.TIP_RADIUS
+            self.probed[cell] = True
+            if height > TABLE_BAND and not self.occupied[cell]:
+                self.occupied[cell] = True
+                self.contact_height[cell] = height
+                changed = True
+        return changed
+
+    def observation(self) -> dict:
+        return {
+            "probed": self.probed.astype(np.float32),
+            "occupied": self.occupied.astype(np.float32),
+            "contact_height": self.contact_height.astype(np.float32),
+        }

@@ -8,11 +8,9 @@ from gymnasium.utils import EzPickle
 
 from tactofind_envs import constants as C
 from tactofind_envs.base_env import TactoFindEnv
-from tactofind_envs.grid import ProbeGrid
+from tactofind_envs.grid import OccupancyMap, ProbeGrid
 from tactofind_envs.metrics import kmeans_centres, localization_metrics
 
-SAFE_TIP_HEIGHT = 0.23  # m, fingertips clear every object (the set is at most 0.20 m tall)
-TABLE_BAND = 0.006  # m, a contact with the tips this close to the table is the table itself
 LOSS_CAP = 0.25  # m, centre error counted when nothing has been found yet
 TIME_COST = 0.005  # reward per simulated second
 INVALID_COST = 0.01
@@ -97,10 +95,7 @@ class LocalizeEnv(TactoFindEnv):
     # -- episode ------------------------------------------------------------------------------
     def reset(self, *, seed=None, options=None):
         self.reset_scene(seed=seed, options=options)
-        n = self.grid.num_cells
-        self.probed = np.zeros(n, bool)
-        self.occupied = np.zeros(n, bool)
-        self.contact_height = np.zeros(n)
+        self.map = OccupancyMap(self.grid)
         self._contact = np.zeros(C.NUM_FINGERS, bool)
         self._steps = 0
         self._loss = LOSS_CAP
@@ -109,42 +104,16 @@ class LocalizeEnv(TactoFindEnv):
     def action_masks(self) -> np.ndarray:
         if self.control != "primitive":
             return np.ones(1, bool)
-        return np.append(~self.probed, True)
+        return np.append(~self.map.probed, True)
 
     def _observation(self):
-        obs = self.robot_observation(self._contact)
-        obs["probed"] = self.probed.astype(np.float32)
-        obs["occupied"] = self.occupied.astype(np.float32)
-        obs["contact_height"] = self.contact_height.astype(np.float32)
-        return obs
-
-    # -- probing ------------------------------------------------------------------------------
-    def probe(self, cell: int) -> bool:
-        """Guarded probe of one cell; returns whether an object was touched."""
-        ctl = self.controller
-        safe_z = self._safe_mount_z()
-        x, y = self.grid.centres[cell]
-        ctl.move_mount((x, y, safe_z))
-        result = ctl.descend()
-        lowest = result.tips[:, 2].min() - C.TIP_RADIUS
-        hit = bool(result.stopped_on_contact and lowest > TABLE_BAND)
-        self.probed[cell] = True
-        self._contact = result.contact
-        if hit:
-            self.occupied[cell] = True
-            self.contact_height[cell] = lowest
-        ctl.move_mount((x, y, safe_z))
-        return hit
-
-    def _safe_mount_z(self) -> float:
-        tips = self.hand.tip_positions(self.data)[:, 2].min() - C.TIP_RADIUS
-        return float(self.hand.mount_position(self.data)[2] + SAFE_TIP_HEIGHT - tips)
+        return {**self.robot_observation(self._contact), **self.map.observation()}
 
     def predicted_centres(self) -> np.ndarray:
-        return kmeans_centres(self.grid.centres[self.occupied], self.num_objects)
+        return kmeans_centres(self.grid.centres[self.map.occupied], self.num_objects)
 
     def _centre_loss(self) -> float:
-        if not self.occupied.any():
+        if not self.map.occupied.any():
             return LOSS_CAP
         errors = localization_metrics(self.predicted_centres(), self.object_positions())
         return min(errors["center_error"], LOSS_CAP)
@@ -158,19 +127,21 @@ class LocalizeEnv(TactoFindEnv):
         if self.control == "primitive":
             if action == self.grid.num_cells:
                 done = True
-            elif self.probed[action]:
+            elif self.map.probed[action]:
                 info["reward_invalid"] = -INVALID_COST
             else:
-                changed = self.probe(action)
+                result = self.map.probe(self.controller, action)
+                self._contact = result.contact
+                changed = bool(self.map.occupied[action])
         else:
             self._contact = self.apply_joint_action(action)
-            changed = self._mark_joint_contacts()
+            changed = self.map.mark_contacts(self._contact, self.hand.tip_positions(self.data))
             done = self._steps >= JOINT_HORIZON
         loss = self._centre_loss() if changed else self._loss
         info["reward_progress"] = 10.0 * (self._loss - loss)
         self._loss = loss
         info["reward_time"] = -TIME_COST * (self.data.time - t0)
-        info["probes"] = int(self.probed.sum())
+        info["probes"] = int(self.map.probed.sum())
         info["sim_time"] = float(self.data.time)
         if done:
             info.update(self.episode_metrics())
@@ -178,21 +149,6 @@ class LocalizeEnv(TactoFindEnv):
             self._needs_reset = True
         reward = sum(v for k, v in info.items() if k.startswith("reward_"))
         return self._observation(), reward, done, info
-
-    def _mark_joint_contacts(self) -> bool:
-        changed = False
-        tips = self.hand.tip_positions(self.data)
-        for finger in np.flatnonzero(self._contact):
-            cell = self.grid.cell_of(tips[finger, :2])
-            if cell is None:
-                continue
-            height = tips[finger, 2] - C.TIP_RADIUS
-            self.probed[cell] = True
-            if height > TABLE_BAND and not self.occupied[cell]:
-                self.occupied[cell] = True
-                self.contact_height[cell] = height
-                changed = True
-        return changed
 
     def episode_metrics(self) -> dict:
         predicted = self.predicted_centres()

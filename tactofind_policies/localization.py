@@ -1,0 +1,77 @@
+"""Localization: the paper's grid probing, and a particle-filter baseline (Murali et al. 2018)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from tactofind_policies.base import ScriptedPolicy
+
+
+class GridProbePolicy(ScriptedPolicy):
+    """Probe every cell of the grid once, in order, then end (the env clusters with K-means)."""
+
+    def __init__(self, num_cells: int):
+        super().__init__()
+        self.num_cells = num_cells
+
+    def act(self, obs, state) -> int:
+        unprobed = np.flatnonzero(obs["probed"] < 0.5)
+        return int(unprobed[0]) if len(unprobed) else self.num_cells
+
+
+class ParticleFilterPolicy(ScriptedPolicy):
+    """Particle-filter localization in the spirit of Murali et al. (2018).
+
+    Each particle is a joint hypothesis of the K object centres (discs of a nominal radius).
+    A probe's outcome (touch or not) reweights particles by a likelihood with a miss/false-alarm
+    rate; particles are resampled with jitter. The next probe is the unprobed cell where the
+    particles disagree most (predicted occupancy nearest 0.5); after ``budget`` probes the
+    policy declares. The env still scores by clustering the occupancy map, so the answer is the
+    filter's: its probes are where the map gets its cells.
+    """
+
+    def __init__(self, centres: np.ndarray, num_objects: int, budget: int | None = None,
+                 particles: int = 2000, radius: float = 0.05, seed: int = 0):
+        super().__init__()
+        self.centres = np.asarray(centres)
+        self.k = num_objects
+        self.budget = budget or len(self.centres) // 2
+        self.n = particles
+        self.radius = radius
+        self.half = float(np.abs(self.centres).max()) + 0.02
+        self.seed = seed
+
+    def new_state(self):
+        rng = np.random.default_rng(self.seed)
+        return {"rng": rng, "p": rng.uniform(-self.half, self.half, (self.n, self.k, 2)),
+                "seen": np.zeros(len(self.centres), bool)}
+
+    def _occupancy(self, particles: np.ndarray, cells: np.ndarray) -> np.ndarray:
+        d = np.linalg.norm(particles[:, None, :, :] - cells[None, :, None, :], axis=-1)
+        return (d.min(axis=2) < self.radius).astype(float)  # (n, cells)
+
+    def act(self, obs, state) -> int:
+        probed = obs["probed"] > 0.5
+        rng, particles = state["rng"], state["p"]
+        new = probed & ~state["seen"]
+        if new.any():
+            occ = self._occupancy(particles, self.centres[new])
+            hit = obs["occupied"][new] > 0.5
+            like = np.where(occ == hit[None, :], 0.9, 0.1).prod(axis=1)
+            weights = like / like.sum()
+            idx = rng.choice(self.n, self.n, p=weights)
+            particles = particles[idx] + rng.normal(0, 0.01, particles.shape)
+            state["p"] = np.clip(particles, -self.half, self.half)
+            state["seen"] = probed.copy()
+        if probed.sum() >= self.budget or probed.all():
+            return len(self.centres)
+        occ = self._occupancy(state["p"][:500], self.centres).mean(axis=0)
+        occ[probed] = np.inf
+        return int(np.argmin(np.abs(occ - 0.5)))
+
+    def estimate(self, row: int = 0) -> np.ndarray:
+        """(K, 2) centres: K-means over the particles' object hypotheses."""
+        from tactofind_envs.metrics import kmeans_centres
+
+        particles = self._states[row]["p"].reshape(-1, 2)
+        return kmeans_centres(particles[:: max(1, len(particles) // 3000)], self.k)
