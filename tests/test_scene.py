@@ -1,0 +1,185 @@
+"""Scene assembly: placements never overlap and stay in the bin, objects come to rest, physics
+randomisation edits the model in place, and reset/step speed is measured (printed, not asserted)."""
+
+from __future__ import annotations
+
+import itertools
+import time
+
+import mujoco
+import numpy as np
+import pytest
+
+from tactofind_envs import constants as C
+from tactofind_envs import scene
+from tactofind_envs.primitives import default_primitives
+from tactofind_envs.tasks.localize import LocalizeEnv
+
+PRIMS = default_primitives()
+
+
+@pytest.mark.parametrize("k", [1, 3, 5])
+def test_placements_never_overlap_and_stay_inside(k):
+    for seed in range(200):
+        rng = np.random.default_rng(seed)
+        assets = [PRIMS[i] for i in rng.permutation(len(PRIMS))[:k]]
+        placements = scene.sample_placements(rng, assets)
+        assert len(placements) == k
+        for p in placements:
+            assert np.abs(p.pos[:2]).max() + p.radius_xy <= C.BIN_HALF_SIZE - scene.WALL_CLEARANCE + 1e-12
+            assert p.pos[2] > 0
+            assert np.linalg.norm(p.quat) == pytest.approx(1.0)
+        for a, b in itertools.combinations(placements, 2):
+            gap = np.hypot(*(a.pos[:2] - b.pos[:2])) - a.radius_xy - b.radius_xy
+            assert gap > scene.OBJECT_GAP, (seed, gap)
+
+
+def _penetration(data) -> float:
+    if data.ncon == 0:
+        return 0.0
+    return float(max(0.0, -data.contact.dist[: data.ncon].min()))
+
+
+def _object_pairs_in_contact(model, data, sc) -> list:
+    geom_obj = {int(g): k for k, o in enumerate(sc.objects) for g in o.geoms}
+    pairs = []
+    for i in range(data.ncon):
+        g0, g1 = (int(g) for g in data.contact.geom[i])
+        if g0 in geom_obj and g1 in geom_obj and geom_obj[g0] != geom_obj[g1]:
+            pairs.append((geom_obj[g0], geom_obj[g1]))
+    return pairs
+
+
+def _check_rest(env, label):
+    sc = env._scene
+    # Placed poses (before settling) touch nothing but the floor.
+    speeds, pens = [], []
+    for o in sc.objects:
+        v = env.data.qvel[o.dof : o.dof + 6]
+        speeds.append((np.linalg.norm(v[:3]), np.linalg.norm(v[3:])))
+    pen = _penetration(env.data)
+    assert pen < 0.001, f"{label}: penetration {pen * 1e3:.2f} mm after settling"
+    assert not _object_pairs_in_contact(env.model, env.data, sc), label
+    for pos in env.object_positions():
+        assert np.abs(pos[:2]).max() < C.BIN_HALF_SIZE, label
+    lin = max(s[0] for s in speeds)
+    ang = max(s[1] for s in speeds)
+    assert lin < 0.01 and ang < 0.2, f"{label}: still moving ({lin:.4f} m/s, {ang:.3f} rad/s)"
+    pens.append(pen)
+    return pen, lin, ang
+
+
+def test_placed_objects_touch_nothing_before_settling():
+    env = LocalizeEnv(object_set="primitives", num_objects=5)
+    for seed in range(10):
+        env.reset(seed=seed)
+        # Re-place the drawn poses and look at the contacts before any physics step.
+        mujoco.mj_resetData(env.model, env.data)
+        scene.apply_placements(env._scene, env.data, env.placements)
+        env.hand.set_home(env.data)
+        mujoco.mj_forward(env.model, env.data)
+        assert env.data.ncon == 0, f"seed {seed}: {env.data.ncon} contacts at placement"
+    env.close()
+
+
+def test_objects_come_to_rest_primitives():
+    env = LocalizeEnv(object_set="primitives", num_objects=5)
+    worst = (0.0, 0.0, 0.0)
+    for seed in range(10):
+        env.reset(seed=seed)
+        worst = np.maximum(worst, _check_rest(env, f"seed {seed}"))
+    print(f"primitives after settling: max penetration {worst[0] * 1e3:.3f} mm, "
+          f"max speed {worst[1]:.2e} m/s, {worst[2]:.2e} rad/s")
+    env.close()
+
+
+def test_objects_come_to_rest_mesh_set():
+    env = LocalizeEnv(object_split="train", num_objects=1)
+    worst = (0.0, 0.0, 0.0)
+    for seed in range(6):
+        env.reset(seed=seed)
+        worst = np.maximum(worst, _check_rest(env, f"seed {seed} {[a.name for a in env.objects]}"))
+    print(f"mesh set after settling: max penetration {worst[0] * 1e3:.3f} mm, "
+          f"max speed {worst[1]:.2e} m/s, {worst[2]:.2e} rad/s")
+    env.close()
+
+
+def test_friction_and_mass_randomised_without_recompiling():
+    env = LocalizeEnv(object_set="primitives", num_objects=3, friction=0.3, mass_range=(0.05, 0.4))
+    names = [a.name for a in PRIMS[:3]]
+    env.reset(seed=0, options={"objects": names})
+    model = env.model
+    bodies = [o.body for o in env._scene.objects]
+    geoms = np.concatenate([o.geoms for o in env._scene.objects])
+    masses = env.model.body_mass[bodies].copy()
+    ratio = env.model.body_inertia[bodies] / env._base_inertia
+    np.testing.assert_allclose(ratio, np.repeat((masses / env._base_mass)[:, None], 3, axis=1))
+    assert ((masses >= 0.05) & (masses <= 0.4)).all()
+    np.testing.assert_array_equal(env.model.geom_friction[geoms, 0], 0.3)
+    for seed in (1, 2, 3):
+        env.reset(seed=seed, options={"objects": names})
+        assert env.model is model  # same model object: edited, not recompiled
+        new = env.model.body_mass[bodies]
+        assert not np.array_equal(new, masses)
+        assert ((new >= 0.05) & (new <= 0.4)).all()
+        masses = new.copy()
+    # A different set of objects switches to another compiled model.
+    env.reset(seed=4, options={"objects": [a.name for a in PRIMS[2:5]]})
+    assert env.model is not model
+    env.close()
+
+
+def test_same_seed_same_masses_and_poses():
+    a = LocalizeEnv(object_set="primitives", mass_range=(0.1, 0.3))
+    b = LocalizeEnv(object_set="primitives", mass_range=(0.1, 0.3))
+    a.reset(seed=11)
+    b.reset(seed=11)
+    np.testing.assert_array_equal(a.model.body_mass, b.model.body_mass)
+    np.testing.assert_array_equal(a.data.qpos, b.data.qpos)
+
+
+def _median_reset(env, n, options_fn):
+    times = []
+    for i in range(n):
+        t0 = time.perf_counter()
+        env.reset(seed=100 + i, options=options_fn(i))
+        times.append(time.perf_counter() - t0)
+    return float(np.median(times))
+
+
+def test_reset_time_measured():
+    env = LocalizeEnv(object_set="primitives", num_objects=3)
+    names = [a.name for a in PRIMS[:3]]
+    same = _median_reset(env, 10, lambda i: {"objects": names})
+    combos = [list(c) for c in itertools.combinations([a.name for a in PRIMS], 3)]
+    scene._compile_cached.cache_clear()
+    cold = _median_reset(env, len(combos), lambda i: {"objects": combos[i]})
+    warm = _median_reset(env, len(combos), lambda i: {"objects": combos[i]})
+    print(f"reset time (primitives, K=3): same objects {same * 1e3:.1f} ms, new objects "
+          f"{cold * 1e3:.1f} ms (compile), changed objects cached {warm * 1e3:.1f} ms")
+    env.close()
+    mesh = LocalizeEnv(object_split="train", num_objects=1)
+    pool = [a.name for a in mesh.object_pool]
+    same = _median_reset(mesh, 5, lambda i: {"objects": pool[:1]})
+    cold = _median_reset(mesh, 5, lambda i: {"objects": pool[1 + i : 2 + i]})
+    print(f"reset time (mesh set, K=1): same objects {same * 1e3:.1f} ms, new objects "
+          f"{cold * 1e3:.1f} ms (compile)")
+    mesh.close()
+
+
+def test_physics_steps_per_second_measured():
+    for label, kwargs in (("primitives K=3", {"object_set": "primitives", "num_objects": 3}),
+                          ("mesh set K=1", {"object_split": "train", "num_objects": 1})):
+        env = LocalizeEnv(control="joint", **kwargs)
+        env.reset(seed=0)
+        rng = np.random.default_rng(0)
+        substeps, t0 = 0, time.perf_counter()
+        for _ in range(100):
+            action = rng.uniform(-1, 1, 13).astype(np.float32)
+            action[2] = rng.uniform(-1.0, 0.2)  # sink into the bin, touching things
+            env.step(action)
+            substeps += env.frame_skip
+        elapsed = time.perf_counter() - t0
+        print(f"full scene ({label}), joint control with contacts: {substeps / elapsed:.0f} "
+              f"physics steps/s, {100 / elapsed:.0f} env steps/s on one core")
+        env.close()
