@@ -19,6 +19,7 @@ import argparse
 import datetime
 import os
 import platform
+import resource
 import statistics
 import sys
 import tempfile
@@ -48,8 +49,8 @@ def folder_sizes(root: Path) -> tuple[int, int, int]:
 
 def compare_trees(a: Path, b: Path) -> list[str]:
     """Relative paths whose bytes differ (or exist on one side only)."""
-    rel_a = {p.relative_to(a) for p in a.rglob("*") if p.is_file()}
-    rel_b = {p.relative_to(b) for p in b.rglob("*") if p.is_file()}
+    rel_a = {p.relative_to(a) for p in a.rglob("*") if p.is_file() and p.name != "README.md"}
+    rel_b = {p.relative_to(b) for p in b.rglob("*") if p.is_file() and p.name != "README.md"}
     diff = sorted(str(p) for p in rel_a ^ rel_b)
     diff += sorted(str(p) for p in rel_a & rel_b if (a / p).read_bytes() != (b / p).read_bytes())
     return diff
@@ -88,12 +89,18 @@ def main(argv: list[str] | None = None) -> int:
              f"{os.cpu_count()} CPUs, {platform.platform()}; Python {platform.python_version()}, "
              f"mujoco {mujoco.__version__}, numpy {np.__version__}  ", ""]
     if not args.skip_build:
+        before = resource.getrusage(resource.RUSAGE_CHILDREN)
+        load = os.getloadavg()[0]
         with tempfile.TemporaryDirectory() as tmp:
             entries, seconds = build(jobs=args.jobs, out=Path(tmp), progress=True)
             diff = compare_trees(Path(tmp), root)
+        after = resource.getrusage(resource.RUSAGE_CHILDREN)
+        cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
         lines += [f"Full rebuild of {len(entries)} objects with --jobs {args.jobs}: "
-                  f"**{seconds:.0f} s** wall; files differing from the committed meshes/: "
-                  f"**{len(diff)}** {diff[:5] if diff else ''}", ""]
+                  f"**{seconds:.0f} s** wall, {cpu:.0f} s CPU in the workers (load average "
+                  f"{load:.1f} at the start, on a machine shared with other jobs); files "
+                  f"differing from the committed meshes/: **{len(diff)}** {diff[:5] or ''}",
+                  ""]
     counts = Counter((e["family"], e["split"]) for e in objects)
     families = sorted({e["family"] for e in objects})
     lines += ["| family | " + " | ".join(SPLITS) + " | total |", "|---" * (len(SPLITS) + 2) + "|"]

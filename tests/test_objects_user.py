@@ -1,4 +1,7 @@
-"""The user's own meshes: folders of files or of sub-folders, rescale, cache, clear errors."""
+"""The user's own meshes: folders of files or of sub-folders, rescale, cache, clear errors.
+
+The fixture folder mixes STL, OBJ (in a sub-folder), GLB and PLY files and a README.
+"""
 
 from __future__ import annotations
 
@@ -39,13 +42,16 @@ def user_folder(tmp_path):
     _generated("box", 1).export(folder / "Soap Bar.stl")
     (folder / "mug").mkdir()
     _generated("mug", 2).export(folder / "mug" / "model.obj")
+    _generated("cone", 6).export(folder / "lamp.glb")
+    _generated("superquadric", 7).export(folder / "pebble.ply")
     (folder / "README.md").write_text("my objects\n")
     return folder
 
 
 def test_user_folder_end_to_end(user_folder, cache):
     assets = load_object_set(object_set=str(user_folder))
-    assert sorted(a.name for a in assets) == ["user_mug", "user_soap_bar"]
+    assert sorted(a.name for a in assets) == ["user_lamp", "user_mug", "user_pebble",
+                                             "user_soap_bar"]
     for asset in assets:
         assert asset.split == "user" and asset.family == "user"
         assert 0.05 <= asset.mass <= 0.6 and asset.stable_poses

@@ -13,12 +13,11 @@ from __future__ import annotations
 import dataclasses
 import json
 import os
+from functools import lru_cache
 from pathlib import Path
 
 from tactofind_envs.objects.asset import ObjectAsset
-from tactofind_envs.objects.generators import generate
 from tactofind_envs.objects.meshio import atomic_write_bytes
-from tactofind_envs.objects.process import MeshError, process_solid
 
 SPLITS = ("train", "val", "test")
 SET_SEED = 20240501
@@ -69,6 +68,10 @@ def default_root() -> Path:
 
 def build_entry(item: PlanEntry, root: Path) -> dict:
     """Generate, process and write one object under ``root/<name>/``; return its entry."""
+    # Imported here: loading the committed set needs neither coacd nor manifold3d.
+    from tactofind_envs.objects.generators import generate
+    from tactofind_envs.objects.process import MeshError, process_solid
+
     last_error = None
     for attempt in range(MAX_ATTEMPTS):
         seed = item.seed + attempt
@@ -102,10 +105,21 @@ def read_catalog(root: Path | None = None) -> dict:
     return json.loads(path.read_text())
 
 
+@lru_cache(maxsize=16)
+def _assets(root: str, mtime_ns: int, size: int) -> tuple[ObjectAsset, ...]:
+    """All assets of a catalog, memoised per file version (assets are immutable)."""
+    del mtime_ns, size  # part of the key only: a rebuilt catalog is read again
+    return tuple(ObjectAsset.from_entry(e, Path(root)) for e in read_catalog(root)["objects"])
+
+
 def committed_assets(split: str | None = None, root: Path | None = None) -> list[ObjectAsset]:
     """Assets of the committed set, optionally of one split, in catalog order."""
     if split is not None and split not in SPLITS:
         raise ValueError(f"object_split={split!r} is not valid; choose one of {SPLITS}")
     root = Path(root or default_root())
-    objects = read_catalog(root)["objects"]
-    return [ObjectAsset.from_entry(e, root) for e in objects if split in (None, e["split"])]
+    path = root / "catalog.json"
+    if not path.exists():
+        raise FileNotFoundError(f"{path} not found: run `tactofind objects build` to create it")
+    stat = path.stat()
+    every = _assets(str(root), stat.st_mtime_ns, stat.st_size)
+    return [a for a in every if split in (None, a.split)]
