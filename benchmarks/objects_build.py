@@ -59,7 +59,8 @@ def compare_trees(a: Path, b: Path) -> list[str]:
 def five_object_speed(repeats: int = 3, seconds: float = 5.0) -> tuple[float, list[str], int]:
     """Median physics steps per second of the five most complex objects on a table."""
     assets = [a for s in SPLITS for a in load_object_set(split=s)]
-    heavy = sorted(assets, key=lambda a: (-a.num_parts, a.name))[:5]
+    verts = {e["name"]: sum(e["part_vertices"]) for e in read_catalog()["objects"]}
+    heavy = sorted(assets, key=lambda a: (-a.num_parts, -verts[a.name], a.name))[:5]
     model = table_scene([a.build_spec() for a in heavy], table_half=0.4).compile()
     spacing = 2 * max(a.stable_poses[0].radius_xy for a in heavy) + 0.01
     nstep = int(round(seconds / model.opt.timestep))
@@ -119,11 +120,12 @@ def main(argv: list[str] | None = None) -> int:
               f"vertices per part: median {statistics.median(verts):g}, max {max(verts)}  ",
               f"Visual triangles per object: median {statistics.median(faces):g}, max {max(faces)}",
               ""]
+    load = os.getloadavg()[0]
     rate, names, ncon = five_object_speed()
     lines += [f"Five-object scene ({', '.join(names)}; table, free bodies, dt 0.0025, "
-              f"implicitfast, elliptic, impratio 10; 5 s simulated, median of 3, one thread): "
-              f"**{rate:,.0f} steps/s** ({rate * 0.0025:.0f}x real time), {ncon} contacts at rest",
-              ""]
+              f"implicitfast, elliptic, impratio 10; 5 s simulated, median of 3, one thread; "
+              f"load average {load:.1f}): **{rate:,.0f} steps/s** ({rate * 0.0025:.0f}x real "
+              f"time), {ncon} contacts at rest", ""]
     text = "\n".join(lines)
     args.out.parent.mkdir(parents=True, exist_ok=True)
     args.out.write_text(text)

@@ -54,16 +54,19 @@ def plan() -> list[PlanEntry]:
 
 
 def default_root() -> Path:
-    """The meshes folder: ``meshes/`` of a source checkout, else the installed package copy.
+    """The meshes folder, as :func:`tactofind_envs.paths.meshes_dir` finds it.
 
-    ``TACTOFIND_MESHES`` overrides both (for building into a scratch folder).
+    ``TACTOFIND_MESHES`` overrides it (for building into a scratch folder); before the first
+    build, when no catalog exists anywhere, it is the source checkout's ``meshes/``.
     """
     if os.environ.get("TACTOFIND_MESHES"):
         return Path(os.environ["TACTOFIND_MESHES"])
-    here = Path(__file__).resolve().parents[2] / "meshes"
-    if (here / "catalog.json").exists() or not (Path(__file__).parents[1] / "meshes").exists():
-        return here
-    return Path(__file__).resolve().parents[1] / "meshes"
+    from tactofind_envs.paths import meshes_dir
+
+    try:
+        return meshes_dir()
+    except FileNotFoundError:
+        return Path(__file__).resolve().parents[2] / "meshes"
 
 
 def build_entry(item: PlanEntry, root: Path) -> dict:

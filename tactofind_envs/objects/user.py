@@ -3,11 +3,12 @@
 Each object is loaded with trimesh, repaired if it is not watertight (merge vertices, fix
 winding and normals, fill holes), optionally rescaled so its largest dimension equals
 ``rescale`` metres, and processed like the generated set (convex decomposition, visual mesh,
-mass, checked stable poses). The result is cached under the user cache directory
-(``$TACTOFIND_CACHE``, else ``$XDG_CACHE_HOME/tactofind/objects``, else
-``~/.cache/tactofind/objects``) in a folder keyed by the content hash of the mesh file(s) and the
-rescale, so a second load costs a JSON read. Each object is built in a temporary folder that is
-renamed into place only when complete: a failed or interrupted build leaves the cache as it was.
+mass, checked stable poses). The result is cached in ``objects/`` under the suite's user cache
+(``$TACTOFIND_CACHE``, else ``$XDG_CACHE_HOME/tactofind``, else ``~/.cache/tactofind``; see
+:func:`tactofind_envs.paths.cache_dir`) in a folder keyed by the content hash of the mesh
+file(s) and the rescale, so a second load costs a JSON read. Each object is built in a
+temporary folder that is renamed into place only when complete: a failed or interrupted build
+leaves the cache as it was.
 Problems raise :class:`MeshError` naming the file and what is wrong.
 """
 
@@ -35,11 +36,10 @@ CACHE_VERSION = "v1"
 
 
 def cache_root() -> Path:
-    """Where decomposed user meshes are cached (see module docstring)."""
-    if os.environ.get("TACTOFIND_CACHE"):
-        return Path(os.environ["TACTOFIND_CACHE"])
-    base = os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache"
-    return Path(base) / "tactofind" / "objects"
+    """Where decomposed user meshes are cached: ``objects/`` in the suite's user cache."""
+    from tactofind_envs.paths import cache_dir
+
+    return cache_dir() / "objects"
 
 
 def _safe_name(stem: str) -> str:
