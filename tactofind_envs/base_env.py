@@ -22,6 +22,7 @@ from tactofind_envs.object_pool import resolve_object_pool
 
 CONTROL_MODES = ("primitive", "joint")
 SETTLE_SECONDS = 0.3  # objects settle this long after placement, before the episode starts
+PLACEMENT_REDRAWS = 20  # draws of a new object set when one does not fit in the bin
 # Joint control: largest change of each setpoint per env step (action 1.0).
 JOINT_DELTA = np.array([0.01, 0.01, 0.01, 0.05] + [0.1] * 9)
 
@@ -170,10 +171,19 @@ class TactoFindEnv(gym.Env, EzPickle):
         else:
             picks = self.np_random.choice(len(self.object_pool), self.num_objects, replace=False)
             assets = tuple(self.object_pool[i] for i in sorted(picks))
+        for attempt in range(PLACEMENT_REDRAWS):
+            try:
+                placements = scene.sample_placements(self.np_random, assets)
+                break
+            except ValueError:
+                if names is not None or attempt == PLACEMENT_REDRAWS - 1:
+                    raise
+                picks = self.np_random.choice(len(self.object_pool), self.num_objects, replace=False)
+                assets = tuple(self.object_pool[i] for i in sorted(picks))
         self._load_scene(assets)
         mujoco.mj_resetData(self.model, self.data)
         self._randomise_physics()
-        self.placements = scene.sample_placements(self.np_random, assets)
+        self.placements = placements
         scene.apply_placements(self._scene, self.data, self.placements)
         self.hand.set_home(self.data)
         mujoco.mj_forward(self.model, self.data)
@@ -208,11 +218,13 @@ class TactoFindEnv(gym.Env, EzPickle):
             "joints": spaces.Box(low - 0.2, high + 0.2, (13,), np.float32),
         }
 
-    def robot_observation(self, contact: np.ndarray) -> dict[str, np.ndarray]:
+    def robot_observation(self, contact: np.ndarray, area: np.ndarray | None = None):
+        """Robot keys; ``contact`` (and ``area``, default: now) as the last action sensed them."""
+        area = self.hand.contact_area(self.data) if area is None else area
         return {
             "tip_pos": self.hand.tip_positions(self.data).reshape(-1).astype(np.float32),
             "contact": contact.astype(np.float32),
-            "contact_area": np.minimum(self.hand.contact_area(self.data), 50.0).astype(np.float32),
+            "contact_area": np.minimum(area, 50.0).astype(np.float32),
             "joints": self.hand.joint_positions(self.data).astype(np.float32),
         }
 

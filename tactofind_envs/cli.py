@@ -10,6 +10,7 @@ import argparse
 import importlib
 
 COMMAND_MODULES = [
+    "tactofind_policies.retrieve_cli",
     "tactofind_envs.objects.cli",
     "tactofind_policies.encoder.cli",
 ]

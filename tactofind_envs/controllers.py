@@ -46,6 +46,7 @@ class ContactResult:
     tips: np.ndarray  # (3, 3) tip positions at each finger's first contact (else at the end)
     stopped_on_contact: bool  # a fingertip touch or the mount's force guard stopped the move
     force_stop: bool = False  # the force guard (not a fingertip) stopped it
+    area: np.ndarray | None = None  # (3,) contact-area proxy when the move ended, cm^2
 
 
 _WARNINGS = (
@@ -157,7 +158,8 @@ class Controller:
                     self.mount_setpoint = self.hand.mount_position(self.data)
                     self._apply()
                     self.check_physics()
-                    return ContactResult(touched.copy(), tips_at, True, not touched.any())
+                    return ContactResult(touched.copy(), tips_at, True, not touched.any(),
+                                         self.hand.contact_area(self.data))
             if not move.any():
                 settle_steps += 1
                 err = self.hand.mount_position(self.data) - target
@@ -228,4 +230,5 @@ class Controller:
         self.check_physics()
         untouched = ~touched
         tips_at[untouched] = self.hand.tip_positions(self.data)[untouched]
-        return ContactResult(touched, tips_at, bool(touched.any()))
+        return ContactResult(touched, tips_at, bool(touched.any()), False,
+                             self.hand.contact_area(self.data))

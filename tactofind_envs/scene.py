@@ -22,6 +22,8 @@ from tactofind_envs import paths
 
 WALL_CLEARANCE = 0.015  # m between an object's footprint circle and the inner wall
 OBJECT_GAP = 0.03  # m between two objects' footprint circles (they must not touch)
+MAX_FOOTPRINT = 0.09  # m, resting poses wider than this (long objects lying down) are skipped
+# when the object has a more compact one, so five objects fit in the 0.5 m bin
 DROP_CLEARANCE = 0.001  # m above the resting height, so nothing starts in contact
 
 
@@ -108,9 +110,10 @@ class Placement:
 
 
 def check_fits(assets: Sequence, num_objects: int) -> None:
-    """Raise ValueError when num_objects footprints cannot fit in the bin (area bound)."""
+    """Raise ValueError when even the num_objects most compact objects, each in its most
+    compact resting pose, cannot fit in the bin (an area bound for random placement)."""
     free_side = 2 * (C.BIN_HALF_SIZE - WALL_CLEARANCE)
-    radii = sorted((max(p.radius_xy for p in a.stable_poses) for a in assets), reverse=True)
+    radii = sorted(min(p.radius_xy for p in a.stable_poses) for a in assets)
     needed = sum(math.pi * (r + OBJECT_GAP / 2) ** 2 for r in radii[:num_objects])
     # Random sequential placement of discs rarely exceeds ~50 % coverage.
     if needed > 0.5 * free_side**2:
@@ -127,7 +130,8 @@ def sample_placements(
     """Non-overlapping resting poses inside the bin, one per asset, in the assets' order."""
     placements: list[Placement] = []
     for asset in assets:
-        poses = asset.stable_poses
+        compact = [p for p in asset.stable_poses if p.radius_xy <= MAX_FOOTPRINT]
+        poses = compact or [min(asset.stable_poses, key=lambda p: p.radius_xy)]
         probs = np.array([p.probability for p in poses], float)
         for _ in range(max_tries):
             pose = poses[int(rng.choice(len(poses), p=probs / probs.sum()))]

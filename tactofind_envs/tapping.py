@@ -128,11 +128,12 @@ class Tapper:
         ctl.move_mount((centre[0], centre[1], z), speed=APPROACH_SPEED, guard=descending)
         self.level = level
 
-    def tap(self) -> tuple[np.ndarray, np.ndarray]:
-        """Close until each finger touches, open again; returns (contact, tip positions)."""
+    def tap(self):
+        """Close until each finger touches, open again; returns the closing's ContactResult
+        (contacts, tip positions at contact, contact area before opening)."""
         result = self.ctl.close_fingers(closed_pose(), speed=TAP_SPEED)
         self.ctl.move_fingers(C.OPEN_FINGER_POSE)
-        return result.contact, result.tips
+        return result
 
 
 def tap_object_up(tapper: Tapper, buffer: TapBuffer, relocalize: bool = True,
@@ -142,8 +143,9 @@ def tap_object_up(tapper: Tapper, buffer: TapBuffer, relocalize: bool = True,
     seen = False
     for level in range(MAX_LEVELS):
         tapper.go_to(buffer.centre, level)
-        contact, tips = tapper.tap()
-        buffer.record(level, contact, tips)
+        result = tapper.tap()
+        contact = result.contact
+        buffer.record(level, contact, result.tips)
         if relocalize:
             buffer.relocalize(gamma)
         if contact.any():

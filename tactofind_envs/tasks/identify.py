@@ -8,7 +8,7 @@ from gymnasium.utils import EzPickle
 
 from tactofind_envs import constants as C
 from tactofind_envs.base_env import SETTLE_SECONDS, TactoFindEnv
-from tactofind_envs.scene import apply_placements, sample_placements, yaw_quat, quat_mul
+from tactofind_envs.scene import Placement, apply_placements, quat_mul, yaw_quat
 from tactofind_envs.tapping import MAX_LEVELS, TAP_BASE, TAP_STEP, TapBuffer, Tapper, tap_object_up
 
 SLOTS = MAX_LEVELS * 3
@@ -104,14 +104,14 @@ class IdentifyEnv(TactoFindEnv):
         n = self.num_objects
         self.target_index = int(options.get("target_index", self.np_random.integers(n)))
         self.target = self.present_target(self.target_index)
-        self.placements = sample_placements(self.np_random, self.objects)
-        apply_placements(self._scene, self.data, self.placements)
+        apply_placements(self._scene, self.data, self.placements)  # the bin poses of reset_scene
         self.controller.hold(SETTLE_SECONDS)
         self.initial_object_positions = self.object_positions()
         noise = self.np_random.normal(0.0, self.localization_noise, (n, 2))
         self.buffers = [TapBuffer(centre=p[:2] + e) for p, e in zip(self.initial_object_positions, noise)]
         self.tapper = Tapper(self.controller)
         self._contact = np.zeros(C.NUM_FINGERS, bool)
+        self._area = None
         self._votes = np.zeros(n)
         self._steps = 0
         return self._observation(), {}
@@ -125,7 +125,7 @@ class IdentifyEnv(TactoFindEnv):
                 pos = np.array([0.0, 0.0, pose.z + 0.001])
             else:
                 pos = np.array([PARK_X, -0.3 + 0.15 * k, pose.z + 0.001])
-            presentation.append(type(self.placements[0])(pos, quat_mul(yaw_quat(0.0), pose.quat),
+            presentation.append(Placement(pos, quat_mul(yaw_quat(0.0), pose.quat),
                                                          pose.radius_xy, pose.height))
         apply_placements(self._scene, self.data, presentation)
         self.controller.hold(SETTLE_SECONDS)
@@ -141,7 +141,7 @@ class IdentifyEnv(TactoFindEnv):
         return np.concatenate([np.ones(n * MAX_LEVELS, bool), relocalize, np.ones(n, bool)])
 
     def _observation(self):
-        obs = self.robot_observation(self._contact)
+        obs = self.robot_observation(self._contact, self._area)
         obs["target_points"] = self.target.points.reshape(-1).astype(np.float32)
         obs["target_mask"] = self.target.mask.astype(np.float32)
         obs["candidate_points"] = np.concatenate([b.points.reshape(-1) for b in self.buffers]).astype(np.float32)
@@ -160,8 +160,9 @@ class IdentifyEnv(TactoFindEnv):
             if action < n * MAX_LEVELS:
                 j, level = divmod(action, MAX_LEVELS)
                 self.tapper.go_to(self.buffers[j].centre, level)
-                self._contact, tips = self.tapper.tap()
-                self.buffers[j].record(level, self._contact, tips)
+                result = self.tapper.tap()
+                self._contact, self._area = result.contact, result.area
+                self.buffers[j].record(level, self._contact, result.tips)
             elif action < n * (MAX_LEVELS + 1):
                 buffer = self.buffers[action - n * MAX_LEVELS]
                 if len(buffer.last_points):
@@ -172,7 +173,7 @@ class IdentifyEnv(TactoFindEnv):
                 declared = action - n * (MAX_LEVELS + 1)
         else:
             action = np.clip(np.asarray(action, float), -1, 1)
-            self._contact = self.apply_joint_action(action[:13])
+            self._contact, self._area = self.apply_joint_action(action[:13]), None
             self._votes += action[13:]
             self._record_joint_contacts()
             if self._steps >= JOINT_HORIZON:

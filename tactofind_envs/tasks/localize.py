@@ -97,6 +97,7 @@ class LocalizeEnv(TactoFindEnv):
         self.reset_scene(seed=seed, options=options)
         self.map = OccupancyMap(self.grid)
         self._contact = np.zeros(C.NUM_FINGERS, bool)
+        self._area = None
         self._steps = 0
         self._loss = LOSS_CAP
         return self._observation(), {"probes": 0, "sim_time": 0.0}
@@ -107,7 +108,7 @@ class LocalizeEnv(TactoFindEnv):
         return np.append(~self.map.probed, True)
 
     def _observation(self):
-        return {**self.robot_observation(self._contact), **self.map.observation()}
+        return {**self.robot_observation(self._contact, self._area), **self.map.observation()}
 
     def predicted_centres(self) -> np.ndarray:
         return kmeans_centres(self.grid.centres[self.map.occupied], self.num_objects)
@@ -131,10 +132,10 @@ class LocalizeEnv(TactoFindEnv):
                 info["reward_invalid"] = -INVALID_COST
             else:
                 result = self.map.probe(self.controller, action)
-                self._contact = result.contact
+                self._contact, self._area = result.contact, result.area
                 changed = bool(self.map.occupied[action])
         else:
-            self._contact = self.apply_joint_action(action)
+            self._contact, self._area = self.apply_joint_action(action), None
             changed = self.map.mark_contacts(self._contact, self.hand.tip_positions(self.data))
             done = self._steps >= JOINT_HORIZON
         loss = self._centre_loss() if changed else self._loss

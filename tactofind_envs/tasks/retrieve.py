@@ -136,22 +136,24 @@ class RetrieveEnv(IdentifyEnv):
             if not valid:
                 info["reward_invalid"] = -INVALID_COST
             elif action < cluster:
-                self._contact = self.map.probe(self.controller, action).contact
+                result = self.map.probe(self.controller, action)
+                self._contact, self._area = result.contact, result.area
                 self.tapper.level = None
             elif action < tap:
                 self._cluster()
             elif action < reloc:
                 j, level = divmod(action - tap, MAX_LEVELS)
                 self.tapper.go_to(self.buffers[j].centre, level)
-                self._contact, tips = self.tapper.tap()
-                self.buffers[j].record(level, self._contact, tips)
+                result = self.tapper.tap()
+                self._contact, self._area = result.contact, result.area
+                self.buffers[j].record(level, self._contact, result.tips)
             elif action < grasp:
                 self.buffers[action - reloc].relocalize()
             else:
                 j, level = divmod(action - grasp, GRASP_LEVELS)
                 grasped = self._grasp(j, level)
         else:
-            self._contact = self.apply_joint_action(action)
+            self._contact, self._area = self.apply_joint_action(action), None
             self.map.mark_contacts(self._contact, self.hand.tip_positions(self.data))
             grasped = self._joint_hold_check()
         info["reward_time"] = -TIME_COST * (self.data.time - t0)

@@ -1,0 +1,124 @@
+"""`tactofind retrieve`: the whole TactoFind pipeline on one scene, with plots and a video."""
+
+from __future__ import annotations
+
+import argparse
+import time
+from pathlib import Path
+
+import numpy as np
+
+PHASES = ("localize", "cluster", "identify", "grasp")
+VIDEO_FPS = 25
+VIDEO_SPEEDUP = 8  # the video runs this many times faster than simulated time
+
+
+def add_subcommand(subparsers) -> None:
+    parser = subparsers.add_parser("retrieve", help="run the full retrieval on a default scene")
+    parser.add_argument("--objects", type=int, default=3, help="objects in the bin (default 3)")
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--target", default=None, help="name of the target object")
+    parser.add_argument("--split", default="val", choices=("train", "val", "test"))
+    parser.add_argument("--object-set", default=None, help="folder of your own meshes")
+    parser.add_argument("--out", type=Path, default=Path("retrieve_out"))
+    parser.add_argument("--video", action="store_true", help="also write retrieve.mp4 (slower)")
+    parser.set_defaults(func=run)
+
+
+def _reset_options(env, target: str | None, seed: int) -> dict | None:
+    if target is None:
+        return None
+    base = env.unwrapped
+    names = [a.name for a in base.object_pool]
+    if target not in names:
+        raise SystemExit(f"--target {target!r} is not in the object set (e.g. {names[:5]})")
+    rng = np.random.default_rng(seed)
+    others = [n for n in names if n != target]
+    picks = list(rng.choice(others, base.num_objects - 1, replace=False))
+    slot = int(rng.integers(base.num_objects))
+    picks.insert(slot, target)
+    return {"objects": picks, "target_index": slot}
+
+
+def _phase(base, action: int) -> str:
+    m = base.grid.num_cells
+    if action < m:
+        return "localize"
+    if action == m:
+        return "cluster"
+    return "grasp" if action >= base._offsets[4] else "identify"
+
+
+def run(args) -> int:
+    import gymnasium as gym
+    from tqdm import tqdm
+
+    import tactofind_envs  # noqa: F401  (registers the ids)
+    from tactofind_policies import scripted_policy
+    from tactofind_policies.retrieve_plots import plot_occupancy, plot_taps
+
+    args.out.mkdir(parents=True, exist_ok=True)
+    env = gym.make("TactoFind/Retrieve-v0", num_objects=args.objects, object_split=args.split,
+                   object_set=args.object_set,
+                   render_mode="rgb_array" if args.video else None, width=640, height=480)
+    base = env.unwrapped
+    writer = None
+    if args.video:
+        import imageio.v2 as imageio
+
+        writer = imageio.get_writer(args.out / "retrieve.mp4", fps=VIDEO_FPS)
+        every = int(round(VIDEO_SPEEDUP / (VIDEO_FPS * base.model.opt.timestep)))
+        counter = {"n": 0}
+
+        def capture():  # frames stream to the file; nothing accumulates in memory
+            counter["n"] += 1
+            if counter["n"] % every == 0:
+                writer.append_data(base.render())
+
+        base._on_substep = capture
+    policy = scripted_policy(env)
+    start = time.perf_counter()
+    obs, info = env.reset(seed=args.seed, options=_reset_options(env, args.target, args.seed))
+    names = [a.name for a in base.objects]
+    print(f"bin: {', '.join(names)}; target: {names[base.target_index]} "
+          f"({len(base.target.sequence()[0])} contacts at the known pose)")
+    counts = dict.fromkeys(PHASES, 0)
+    with tqdm(unit="action", desc="retrieve") as bar:
+        while True:
+            action, _ = policy.predict(obs)
+            phase = _phase(base, int(action))
+            counts[phase] += 1
+            bar.set_postfix_str(f"phase: {phase}", refresh=False)
+            bar.update()
+            obs, reward, terminated, truncated, info = env.step(action)
+            if terminated or truncated:
+                break
+    print("actions per phase: " + ", ".join(f"{p} {n}" for p, n in counts.items()))
+    wall = time.perf_counter() - start
+
+    truth = base.initial_object_positions[:, :2]
+    predicted = np.array([b.centre for b in base.buffers])
+    print(f"localization: {'ok' if info.get('localized') else 'failed'}, centre error "
+          f"{100 * info.get('center_error', float('nan')):.1f} cm")
+    for j, c in enumerate(predicted):
+        nearest = int(np.argmin(np.linalg.norm(truth - c, axis=1)))
+        score = policy.identify.last_scores[j] if policy.identify.last_scores is not None else np.nan
+        print(f"  candidate {j}: centre ({c[0]:+.3f}, {c[1]:+.3f}) m, nearest true object "
+              f"{names[nearest]} at ({truth[nearest][0]:+.3f}, {truth[nearest][1]:+.3f}), "
+              f"similarity {score:.3f}")
+    grasped = info.get("grasped_index", -1)
+    print(f"grasp: lifted {names[grasped] if grasped >= 0 else 'nothing'}; "
+          f"{'SUCCESS' if info.get('is_success') else 'FAILURE'} "
+          f"(target {names[base.target_index]}); {info.get('successful_taps')} contacts, "
+          f"{info.get('probes')} probes, mean displacement {100 * info['displacement']:.2f} cm; "
+          f"{base.data.time:.0f} s simulated in {wall:.1f} s")
+
+    plot_occupancy(base, predicted, truth, args.out / "occupancy.png")
+    plot_taps(base, args.out / "taps.png")
+    written = ["occupancy.png", "taps.png"]
+    if writer is not None:
+        writer.close()
+        written.append("retrieve.mp4")
+    env.close()
+    print(f"wrote {', '.join(str(args.out / w) for w in written)}")
+    return 0
