@@ -1,0 +1,124 @@
+"""Reference policies complete their tasks, through evaluate_policy and from observations only."""
+
+from __future__ import annotations
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from stable_baselines3.common.evaluation import evaluate_policy
+
+import tactofind_envs  # noqa: F401
+from tactofind_envs.primitives import PrimitiveAsset, default_primitives
+from tactofind_policies import scripted_policy
+from tactofind_policies.encoder import RadialHistogramMatcher
+from tactofind_policies.identification import TappingIdentifyPolicy
+
+CYLINDER = PrimitiveAsset("cylinder", "cylinder", (0.04, 0.06), density=400)
+
+
+class ObservationsOnly(gym.Wrapper):
+    """Hides info and the simulator: a policy that still runs reads observations only."""
+
+    def reset(self, **kwargs):
+        obs, _ = self.env.reset(**kwargs)
+        return obs, {}
+
+    def step(self, action):
+        obs, reward, terminated, truncated, _ = self.env.step(action)
+        return obs, reward, terminated, truncated, {}
+
+    @property
+    def unwrapped(self):
+        raise AttributeError("the simulator is hidden from the policy")
+
+
+def run_episode(env, policy, seed):
+    obs, _ = env.reset(seed=seed)
+    policy.reset()
+    steps = 0
+    while True:
+        action, _ = policy.predict(obs)
+        obs, reward, terminated, truncated, info = env.step(action)
+        steps += 1
+        if terminated or truncated:
+            return info, steps
+
+
+def test_grid_probe_localizes_one_object():
+    env = gym.make("TactoFind/Localize-v0", num_objects=1, object_set=[CYLINDER])
+    info, steps = run_episode(env, scripted_policy(env), seed=0)
+    assert steps == env.unwrapped.grid.num_cells + 1
+    assert info["is_success"] and info["center_error"] < 0.03
+    assert info["displacement"] < 0.005
+
+
+def test_caging_grasp_lifts_a_cylinder_through_evaluate_policy():
+    env = gym.make("TactoFind/Grasp-v0", object_set=[CYLINDER])
+    policy = scripted_policy(env)
+    successes = []
+    for seed in range(3):
+        info, _ = run_episode(env, policy, seed)
+        successes.append(info["is_success"])
+    assert sum(successes) >= 2, successes
+    mean_reward, _ = evaluate_policy(policy, env, n_eval_episodes=2, warn=False)
+    assert mean_reward > 0.5  # success bonus (+1) and lift potential (+1) minus time cost
+
+
+def test_tapping_identifies_primitives_from_observations_only():
+    env = gym.make("TactoFind/Identify-v0", object_set="primitives")
+    policy = TappingIdentifyPolicy(5, matcher=RadialHistogramMatcher())
+    hidden = ObservationsOnly(env)
+    with pytest.raises(AttributeError):
+        _ = hidden.unwrapped
+    obs, _ = hidden.reset(seed=0)
+    policy.reset()
+    for _ in range(400):
+        action, _ = policy.predict(obs)
+        obs, _, terminated, truncated, _ = hidden.step(action)
+        if terminated or truncated:
+            break
+    assert terminated
+    # the same policy on the same seed, this time reading info: it named the target
+    info, _ = run_episode(env, policy, seed=0)
+    assert info["is_success"] and info["successful_taps"] > 50
+
+
+def test_no_relocalization_variant_never_relocalizes():
+    env = gym.make("TactoFind/Identify-v0", object_set="primitives", num_objects=3)
+    policy = scripted_policy(env, "no_relocalization")
+    k, levels = 3, 20
+    obs, _ = env.reset(seed=1)
+    actions = []
+    while True:
+        action, _ = policy.predict(obs)
+        actions.append(int(action))
+        obs, _, terminated, truncated, info = env.step(action)
+        if terminated or truncated:
+            break
+    assert not any(k * levels <= a < k * (levels + 1) for a in actions)
+
+
+def test_scripted_policy_rejects_unknown_variant_and_joint_control():
+    env = gym.make("TactoFind/Grasp-v0", object_set="primitives")
+    with pytest.raises(ValueError, match="variant"):
+        scripted_policy(env, "nonsense")
+    joint = gym.make("TactoFind/Grasp-v0", object_set="primitives", control="joint")
+    with pytest.raises(ValueError, match="primitive"):
+        scripted_policy(joint)
+
+
+def test_particle_filter_estimates_inside_the_bin():
+    env = gym.make("TactoFind/Localize-v0", num_objects=1, object_set=default_primitives()[:2])
+    policy = scripted_policy(env, "particle_filter")
+    info, steps = run_episode(env, policy, seed=0)
+    estimate = policy.estimate()
+    assert estimate.shape == (1, 2) and np.all(np.abs(estimate) < 0.26)
+    assert steps <= env.unwrapped.grid.num_cells
+
+
+def test_retrieve_cli_writes_its_files(tmp_path):
+    from tactofind_envs.cli import main
+
+    assert main(["retrieve", "--seed", "0", "--out", str(tmp_path)]) == 0
+    for name in ("occupancy.png", "taps.png"):
+        assert (tmp_path / name).stat().st_size > 1000
