@@ -15,7 +15,6 @@ from multiprocessing import Pool
 from pathlib import Path
 
 import numpy as np
-
 from common import mean_se, provenance
 
 RESULTS = Path(__file__).resolve().parent / "results" / "localization.md"
@@ -58,14 +57,16 @@ def run_scene(job):
             break
     wall = time.perf_counter() - start
     if variant == "particle_filter":  # the filter answers with its own estimate
-        info.update(localization_metrics(policy.estimate(), np.c_[info["true_centers"], np.zeros(num_objects)]))
+        truth = np.c_[info["true_centers"], np.zeros(num_objects)]
+        info.update(localization_metrics(policy.estimate(), truth))
     env.close()
     return row, seed, bool(info["is_success"]), info["center_error"], info["displacement"], wall
 
 
 def write_table(results: dict, scenes: int, wall: float) -> None:
     lines = ["# Localization (paper Tables I and V), novel `test` objects", "",
-             "| method | success | centre error | displacement | scenes | wall s/scene | paper (success, error, displacement) |",
+             "| method | success | centre error | displacement | scenes | wall s/scene "
+             "| paper (success, error, displacement) |",
              "|---|---|---|---|---|---|---|"]
     for row in ROWS:
         got = results.get(row, [])
@@ -90,13 +91,13 @@ def main() -> None:
     parser.add_argument("--rows", nargs="*", default=list(ROWS))
     parser.add_argument("--jobs", type=int, default=2)
     args = parser.parse_args()
-    jobs = [(row, seed) for row in args.rows for seed in range(args.scenes)]
+    jobs = [(row, seed) for seed in range(args.scenes) for row in args.rows]  # rows interleaved
     results: dict = {}
     start = time.perf_counter()
     with Pool(args.jobs) as pool:
         for n, out in enumerate(pool.imap(run_scene, jobs), 1):
             results.setdefault(out[0], []).append(out)
-            if n % 10 == 0 or n == len(jobs):
+            if n % len(args.rows) == 0 or n == len(jobs):
                 write_table(results, args.scenes, time.perf_counter() - start)
                 print(f"{n}/{len(jobs)} scenes", flush=True)
 

@@ -108,7 +108,7 @@ class IdentifyEnv(TactoFindEnv):
         self.controller.hold(SETTLE_SECONDS)
         self.initial_object_positions = self.object_positions()
         noise = self.np_random.normal(0.0, self.localization_noise, (n, 2))
-        self.buffers = [TapBuffer(centre=p[:2] + e) for p, e in zip(self.initial_object_positions, noise)]
+        self.buffers = [TapBuffer(centre=p[:2] + e) for p, e in zip(self.initial_object_positions, noise, strict=True)]
         self.tapper = Tapper(self.controller)
         self._contact = np.zeros(C.NUM_FINGERS, bool)
         self._area = None
