@@ -6,7 +6,7 @@ Usage: ``python benchmarks/objects_build.py [--jobs 2] [--skip-build] [--out FIL
    build time) and compares every file with the committed ``meshes/`` (reproducibility).
 2. Counts objects per family and split, the size of ``meshes/`` (bytes on disk and zlib-packed,
    which is what git stores), and collision parts per object (median, max).
-3. Times a scene of a table plus the five objects with the most collision parts as free bodies
+3. Times a scene of a table plane plus the five objects with the most collision parts as free bodies
    (dt 0.0025, implicitfast, elliptic cones, impratio 10) for 5 s of simulated time, median of
    three runs, one thread.
 Writes a markdown table to ``benchmarks/results/objects.md`` with the command, versions and
@@ -56,24 +56,31 @@ def compare_trees(a: Path, b: Path) -> list[str]:
     return diff
 
 
-def five_object_speed(repeats: int = 3, seconds: float = 5.0) -> tuple[float, list[str], int]:
-    """Median physics steps per second of the five most complex objects on a table."""
+def five_object_speed(repeats: int = 5, seconds: float = 5.0
+                      ) -> tuple[float, float, list[str], int]:
+    """Physics steps per second of the five most complex objects on a table.
+
+    Returns the median over repeats of steps per wall second and per CPU second of this
+    process (the latter is less distorted when other jobs share the cores), the objects' names
+    and the number of contacts at the end.
+    """
     assets = [a for s in SPLITS for a in load_object_set(split=s)]
     verts = {e["name"]: sum(e["part_vertices"]) for e in read_catalog()["objects"]}
     heavy = sorted(assets, key=lambda a: (-a.num_parts, -verts[a.name], a.name))[:5]
-    model = table_scene([a.build_spec() for a in heavy], table_half=0.4).compile()
+    model = table_scene([a.build_spec() for a in heavy], table_half=0.4, plane=True).compile()
     spacing = 2 * max(a.stable_poses[0].radius_xy for a in heavy) + 0.01
     nstep = int(round(seconds / model.opt.timestep))
-    rates, ncon = [], 0
+    rates, cpu_rates, ncon = [], [], 0
     for _ in range(repeats):
         data = mujoco.MjData(model)
         place_in_grid(model, data, [(a.stable_poses[0].quat, a.stable_poses[0].z) for a in heavy],
                       spacing)
-        start = time.perf_counter()
+        start, cpu_start = time.perf_counter(), time.process_time()
         mujoco.mj_step(model, data, nstep=nstep)
+        cpu_rates.append(nstep / (time.process_time() - cpu_start))
         rates.append(nstep / (time.perf_counter() - start))
         ncon = int(data.ncon)
-    return statistics.median(rates), [a.name for a in heavy], ncon
+    return statistics.median(rates), statistics.median(cpu_rates), [a.name for a in heavy], ncon
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -102,6 +109,10 @@ def main(argv: list[str] | None = None) -> int:
                   f"{load:.1f} at the start, on a machine shared with other jobs); files "
                   f"differing from the committed meshes/: **{len(diff)}** {diff[:5] or ''}",
                   ""]
+    elif args.out.exists():  # keep the last measured build figures beside the new ones
+        kept = [ln for ln in args.out.read_text().splitlines() if ln.startswith("Full rebuild")]
+        lines += [f"{kept[0].split(' (kept from')[0]} (kept from the previous run)", ""] if kept \
+            else []
     counts = Counter((e["family"], e["split"]) for e in objects)
     families = sorted({e["family"] for e in objects})
     lines += ["| family | " + " | ".join(SPLITS) + " | total |", "|---" * (len(SPLITS) + 2) + "|"]
@@ -121,11 +132,12 @@ def main(argv: list[str] | None = None) -> int:
               f"Visual triangles per object: median {statistics.median(faces):g}, max {max(faces)}",
               ""]
     load = os.getloadavg()[0]
-    rate, names, ncon = five_object_speed()
-    lines += [f"Five-object scene ({', '.join(names)}; table, free bodies, dt 0.0025, "
-              f"implicitfast, elliptic, impratio 10; 5 s simulated, median of 3, one thread; "
-              f"load average {load:.1f}): **{rate:,.0f} steps/s** ({rate * 0.0025:.0f}x real "
-              f"time), {ncon} contacts at rest", ""]
+    rate, cpu_rate, names, ncon = five_object_speed()
+    lines += [f"Five-object scene ({', '.join(names)}: the most collision parts and vertices; "
+              "table plane, free bodies, dt 0.0025, implicitfast, elliptic, impratio 10; 5 s simulated, "
+              f"median of 5, one thread; load average {load:.1f}): **{rate:,.0f} steps/s** wall "
+              f"({rate * 0.0025:.0f}x real time), {cpu_rate:,.0f} steps per CPU second; "
+              f"{ncon} contacts at rest", ""]
     text = "\n".join(lines)
     args.out.parent.mkdir(parents=True, exist_ok=True)
     args.out.write_text(text)

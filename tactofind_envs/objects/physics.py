@@ -19,17 +19,26 @@ TABLE_HALF = 0.20  # the bin's inner size is 0.40 x 0.40 m
 TIMESTEP = 0.0025
 
 
-def table_scene(object_specs: list[mujoco.MjSpec], table_half: float = TABLE_HALF
-                ) -> mujoco.MjSpec:
-    """A table-top box (top face at z = 0) plus each object attached as a free body ``o{i}_``."""
+def table_scene(object_specs: list[mujoco.MjSpec], table_half: float = TABLE_HALF,
+                plane: bool = False) -> mujoco.MjSpec:
+    """A table top at z = 0 plus each object attached as a free body ``o{i}_``.
+
+    The table is a box (so an object that rolls past its edge falls off), or with ``plane`` an
+    infinite plane like the bin's floor.
+    """
     spec = mujoco.MjSpec()
     spec.option.timestep = TIMESTEP
     spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
     spec.option.cone = mujoco.mjtCone.mjCONE_ELLIPTIC
     spec.option.impratio = 10.0
-    spec.worldbody.add_geom(name="table", type=mujoco.mjtGeom.mjGEOM_BOX,
-                            size=[table_half, table_half, 0.02], pos=[0, 0, -0.02],
-                            friction=[0.5, 0.005, 0.0001], rgba=[0.6, 0.5, 0.4, 1])
+    if plane:
+        spec.worldbody.add_geom(name="table", type=mujoco.mjtGeom.mjGEOM_PLANE,
+                                size=[table_half, table_half, 0.01],
+                                friction=[0.5, 0.005, 0.0001], rgba=[0.6, 0.5, 0.4, 1])
+    else:
+        spec.worldbody.add_geom(name="table", type=mujoco.mjtGeom.mjGEOM_BOX,
+                                size=[table_half, table_half, 0.02], pos=[0, 0, -0.02],
+                                friction=[0.5, 0.005, 0.0001], rgba=[0.6, 0.5, 0.4, 1])
     spec.worldbody.add_light(pos=[0, 0, 1.5], dir=[0, 0, -1])
     for i, child in enumerate(object_specs):
         frame = spec.worldbody.add_frame()
