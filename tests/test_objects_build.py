@@ -28,6 +28,19 @@ def test_rebuilding_an_object_gives_identical_bytes(tmp_path, name):
         assert (tmp_path / rel).read_bytes() == (default_root() / rel).read_bytes()
 
 
+def test_full_build_removes_only_stale_object_folders(tmp_path, monkeypatch):
+    import tactofind_envs.objects.cli as cli
+
+    (tmp_path / "old_object").mkdir()
+    (tmp_path / "old_object" / "visual.obj").write_text("o visual\n")
+    (tmp_path / "notes").mkdir()
+    (tmp_path / "notes" / "keep.txt").write_text("mine\n")
+    one = [p for p in plan() if p.name == "box_val_00"]
+    monkeypatch.setattr(cli, "plan", lambda: one)
+    build(jobs=1, out=tmp_path, progress=False)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["box_val_00", "catalog.json", "notes"]
+
+
 def test_build_only_writes_a_catalog_and_no_temp_files(tmp_path):
     entries, seconds = build(jobs=1, out=tmp_path, only="cone_test_00", progress=False)
     assert [e["name"] for e in entries] == ["cone_test_00"] and seconds > 0

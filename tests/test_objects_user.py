@@ -40,8 +40,8 @@ def user_folder(tmp_path):
     folder = tmp_path / "my_objects"
     folder.mkdir()
     _generated("box", 1).export(folder / "Soap Bar.stl")
-    (folder / "mug").mkdir()
-    _generated("mug", 2).export(folder / "mug" / "model.obj")
+    (folder / "bracket").mkdir()  # one folder per object; non-convex, so coacd runs
+    _generated("composite", 2).export(folder / "bracket" / "model.obj")
     _generated("cone", 6).export(folder / "lamp.glb")
     _generated("superquadric", 7).export(folder / "pebble.ply")
     (folder / "README.md").write_text("my objects\n")
@@ -50,8 +50,9 @@ def user_folder(tmp_path):
 
 def test_user_folder_end_to_end(user_folder, cache):
     assets = load_object_set(object_set=str(user_folder))
-    assert sorted(a.name for a in assets) == ["user_lamp", "user_mug", "user_pebble",
+    assert sorted(a.name for a in assets) == ["user_bracket", "user_lamp", "user_pebble",
                                              "user_soap_bar"]
+    assert next(a for a in assets if a.name == "user_bracket").num_parts >= 2  # decomposed
     for asset in assets:
         assert asset.split == "user" and asset.family == "user"
         assert 0.05 <= asset.mass <= 0.6 and asset.stable_poses

@@ -2,12 +2,14 @@
 
 ``build [--jobs N] [--out DIR] [--only NAME]`` regenerates every object (or one) of the plan in
 parallel worker processes with a progress bar and rewrites ``catalog.json``; the same plan gives
-the same bytes. ``show --split S --out sheet.png`` renders the split's objects with MuJoCo.
+the same bytes; a full build removes object folders the plan no longer names.
+``show --split S --out sheet.png`` renders the split's objects with MuJoCo.
 """
 
 from __future__ import annotations
 
 import argparse
+import shutil
 import time
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
@@ -60,8 +62,17 @@ def build(jobs: int = 2, out: Path | None = None, only: str | None = None,
         entries_all = kept + entries
     else:
         entries_all = entries
+        _remove_stale(root, {e["name"] for e in entries})
     write_catalog(root, entries_all)
     return entries, time.perf_counter() - start
+
+
+def _remove_stale(root: Path, names: set[str]) -> None:
+    """Delete object folders of an earlier plan (only folders that hold just our two files)."""
+    for folder in root.iterdir():
+        if folder.is_dir() and folder.name not in names and \
+                {p.name for p in folder.iterdir()} <= {"visual.obj", "collision.obj"}:
+            shutil.rmtree(folder)
 
 
 def _cmd_build(args: argparse.Namespace) -> int:
