@@ -152,6 +152,17 @@ def _constant_entries(task_id, control, steps, seed=0):
     rng = np.random.default_rng(seed)
     low = {k: v.copy() for k, v in obs.items()}
     high = {k: v.copy() for k, v in obs.items()}
+    if control == "primitive" and task_id.endswith("Retrieve-v0"):
+        # Candidate memory fills only after the whole map is probed and clustered: drive the
+        # scripted pipeline into its tapping phase first, then go on at random.
+        from tactofind_policies import scripted_policy
+
+        policy = scripted_policy(env)
+        for _ in range(env.unwrapped.grid.num_cells + 8):
+            obs, _, _, _, _ = env.step(policy.predict(obs)[0])
+            for k, v in obs.items():
+                np.minimum(low[k], v, out=low[k])
+                np.maximum(high[k], v, out=high[k])
     for _ in range(steps):
         obs, _, terminated, truncated, _ = env.step(_policy(env, control, rng))
         for k, v in obs.items():
@@ -159,6 +170,12 @@ def _constant_entries(task_id, control, steps, seed=0):
             np.maximum(high[k], v, out=high[k])
         if terminated or truncated:
             obs, _ = env.reset()
+    # Per-episode memory (the target's touch sequence) changes only between episodes: include
+    # the first observation of a second, differently seeded episode.
+    obs, _ = env.reset(seed=seed + 1)
+    for k, v in obs.items():
+        np.minimum(low[k], v, out=low[k])
+        np.maximum(high[k], v, out=high[k])
     env.close()
     return {k: np.flatnonzero(low[k] == high[k]) for k in obs}
 

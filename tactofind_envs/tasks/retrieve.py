@@ -6,7 +6,6 @@ import numpy as np
 from gymnasium import spaces
 from gymnasium.utils import EzPickle
 
-from tactofind_envs import constants as C
 from tactofind_envs.grasping import HOLD_SECONDS, SUCCESS_LIFT, cage_and_lift
 from tactofind_envs.grid import OccupancyMap, ProbeGrid
 from tactofind_envs.metrics import kmeans_centres, localization_metrics
@@ -40,7 +39,8 @@ class RetrieveEnv(IdentifyEnv):
     empty relocalizations are no-ops costing 0.01 (``action_masks()``).
 
     ``control="joint"``: ``Box(-1, 1, (13,))`` setpoint deltas (clipped); contacts fill the
-    occupancy map; the episode ends when any object is held 10 cm up for 1 s, or after 1200
+    occupancy map, the candidate centres follow its K-means clusters and contacts are recorded
+    for the nearest candidate; the episode ends when any object is held 10 cm up for 1 s, or after 1200
     steps (60 s).
 
     ## Observation space (``Dict`` of flat ``Box``)
@@ -154,7 +154,14 @@ class RetrieveEnv(IdentifyEnv):
                 grasped = self._grasp(j, level)
         else:
             self._contact, self._area = self.apply_joint_action(action), None
-            self.map.mark_contacts(self._contact, self.hand.tip_positions(self.data))
+            if self.map.mark_contacts(self._contact, self.hand.tip_positions(self.data)):
+                # the candidates follow the map: centres from K-means, their points are kept
+                centres = kmeans_centres(self.grid.centres[self.map.occupied], self.num_objects)
+                for buffer, centre in zip(self.buffers, centres, strict=True):
+                    buffer.centre = centre.copy()
+                self.clustered = True
+            if self.clustered:
+                self._record_joint_contacts()
             grasped = self._joint_hold_check()
         info["reward_time"] = -TIME_COST * (self.data.time - t0)
         done = grasped is not None
