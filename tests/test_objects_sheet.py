@@ -6,17 +6,30 @@ import numpy as np
 import pytest
 from PIL import Image
 
+from tactofind_envs.cli import main
 from tactofind_envs.objects import load_object_set
 
 
-def test_contact_sheet_renders_objects(tmp_path):
-    try:
-        from tactofind_envs.objects.sheet import contact_sheet, render_tile
+def _render_or_skip(asset, size):
+    from tactofind_envs.objects.sheet import render_tile
 
-        tile = render_tile(load_object_set(split="val")[0], size=64)
-    except Exception as err:  # no GL context on this machine
-        pytest.skip(f"offscreen rendering unavailable: {err}")
+    try:
+        return render_tile(asset, size=size)
+    except Exception as err:  # only a missing GL context is a reason to skip
+        if "gl" in f"{type(err).__name__} {err}".lower():
+            pytest.skip(f"offscreen rendering unavailable: {err}")
+        raise
+
+
+def test_tile_shows_the_object():
+    tile = _render_or_skip(load_object_set(split="val")[0], 64)
     assert tile.shape == (64, 64, 3) and tile.std() > 5
-    out = contact_sheet(load_object_set(split="val")[:4], tmp_path / "sheet.png", size=64)
+
+
+def test_show_command_writes_a_sheet_of_the_split(tmp_path):
+    _render_or_skip(load_object_set(split="val")[0], 32)
+    out = tmp_path / "sheet.png"
+    assert main(["objects", "show", "--split", "val", "--out", str(out), "--size", "48"]) == 0
     image = np.asarray(Image.open(out))
-    assert image.shape[0] >= 64 and image.shape[1] >= 128
+    n = len(load_object_set(split="val"))
+    assert image.shape[0] * image.shape[1] >= n * 48 * 48

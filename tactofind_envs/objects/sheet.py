@@ -8,6 +8,7 @@ only helps if nothing imported mujoco earlier (the ``tactofind`` command sets it
 
 from __future__ import annotations
 
+import io
 import math
 import os
 from pathlib import Path
@@ -48,6 +49,16 @@ def render_tile(asset: ObjectAsset, size: int = 160) -> np.ndarray:
         return renderer.render().copy()
 
 
+def _label(asset: ObjectAsset, size: int) -> str:
+    """Name and mass, shortened to the tile (the default bitmap font is ~6 px a character)."""
+    fit = max(size // 6, 6)
+    label = f"{asset.name} {asset.mass * 1000:.0f}g"
+    if len(label) <= fit:
+        return label
+    name = asset.name
+    return name if len(name) <= fit else f"{name[:fit // 2]}~{name[-(fit - fit // 2 - 1):]}"
+
+
 def contact_sheet(assets: list[ObjectAsset], out: Path, size: int = 160,
                   columns: int | None = None) -> Path:
     """Render every asset into one labelled grid PNG at ``out`` (written atomically)."""
@@ -63,14 +74,8 @@ def contact_sheet(assets: list[ObjectAsset], out: Path, size: int = 160,
         r, c = divmod(i, cols)
         x, y = c * size, r * (size + LABEL_H)
         sheet.paste(Image.fromarray(render_tile(asset, size)), (x, y))
-        label = f"{asset.name} {asset.mass * 1000:.0f}g"
-        if len(label) * 6 > size:  # the default bitmap font is about 6 px per character
-            label = asset.name
-        draw.text((x + 3, y + size + 1), label, fill="black")
-    out = Path(out)
-    import io
-
+        draw.text((x + 3, y + size + 1), _label(asset, size), fill="black")
     buf = io.BytesIO()
     sheet.save(buf, format="PNG")
-    atomic_write_bytes(out, buf.getvalue())
-    return out
+    atomic_write_bytes(Path(out), buf.getvalue())
+    return Path(out)
