@@ -29,6 +29,10 @@
         <default class="dclaw_servo">
           <geom type="box" size="0.0175 0.015 0.024" mass="0.093"/>
         </default>
+        <!-- GelSight tips: silicone elastomer grips (friction ~1), unlike the plastic links. -->
+        <default class="dclaw_tip">
+          <geom friction="1.0 0.005 0.0001"/>
+        </default>
       </default>
       <default class="dclaw_abduction">
         <joint axis="0 1 0" range="-0.45 1.35"/>
@@ -97,7 +101,7 @@
                         mass="0.02"/>
                   <geom class="dclaw_visual" type="capsule" size="0.011" fromto="0 0 -0.042 0 0 -0.065"
                         material="dclaw_tip"/>
-                  <geom name="f0_tip" class="dclaw_collision" type="capsule" size="0.011"
+                  <geom name="f0_tip" class="dclaw_tip" type="capsule" size="0.011"
                         fromto="0 0 -0.042 0 0 -0.065" mass="0.018"/>
                   <site name="f0_touch" class="dclaw_touch" pos="0 0 -0.0535"/>
                   <site name="f0_tip_center" pos="0 0 -0.065" size="0.003" group="4"/>
@@ -124,7 +128,7 @@
                         mass="0.02"/>
                   <geom class="dclaw_visual" type="capsule" size="0.011" fromto="0 0 -0.042 0 0 -0.065"
                         material="dclaw_tip"/>
-                  <geom name="f1_tip" class="dclaw_collision" type="capsule" size="0.011"
+                  <geom name="f1_tip" class="dclaw_tip" type="capsule" size="0.011"
                         fromto="0 0 -0.042 0 0 -0.065" mass="0.018"/>
                   <site name="f1_touch" class="dclaw_touch" pos="0 0 -0.0535"/>
                   <site name="f1_tip_center" pos="0 0 -0.065" size="0.003" group="4"/>
@@ -151,7 +155,7 @@
                         mass="0.02"/>
                   <geom class="dclaw_visual" type="capsule" size="0.011" fromto="0 0 -0.042 0 0 -0.065"
                         material="dclaw_tip"/>
-                  <geom name="f2_tip" class="dclaw_collision" type="capsule" size="0.011"
+                  <geom name="f2_tip" class="dclaw_tip" type="capsule" size="0.011"
                         fromto="0 0 -0.042 0 0 -0.065" mass="0.018"/>
                   <site name="f2_touch" class="dclaw_touch" pos="0 0 -0.0535"/>
                   <site name="f2_tip_center" pos="0 0 -0.065" size="0.003" group="4"/>
