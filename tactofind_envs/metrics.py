@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.optimize import linear_sum_assignment
 from sklearn.cluster import KMeans
+from threadpoolctl import threadpool_limits
 
 SUCCESS_RADIUS = 0.075  # m, Table I: every true centre within 7.5 cm of a predicted one
 
@@ -17,7 +18,10 @@ def kmeans_centres(points: np.ndarray, k: int, seed: int = 0) -> np.ndarray:
     if len(np.unique(points, axis=0)) <= k:
         uniq = np.unique(points, axis=0)
         return np.resize(uniq, (k, 2)) if len(uniq) < k else uniq
-    return KMeans(n_clusters=k, n_init=4, random_state=seed).fit(points).cluster_centers_
+    # One OpenMP thread: the maps are tiny, and OpenMP's thread pool deadlocks in processes
+    # forked after it started (AsyncVectorEnv and SubprocVecEnv fork on Linux).
+    with threadpool_limits(limits=1, user_api="openmp"):
+        return KMeans(n_clusters=k, n_init=4, random_state=seed).fit(points).cluster_centers_
 
 
 def match_centres(predicted: np.ndarray, truth: np.ndarray) -> np.ndarray:
