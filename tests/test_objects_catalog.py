@@ -110,6 +110,13 @@ def test_spec_compiles_alone_with_the_contract(asset):
             assert (model.geom_contype[g], model.geom_conaffinity[g]) == (0, 0)
 
 
+@pytest.mark.slow
+@pytest.mark.parametrize("asset", EVERY, ids=lambda a: a.name)
+def test_every_spec_compiles_alone(asset):
+    model = asset.build_spec().compile()
+    assert model.nbody == 2 and model.ngeom == asset.num_parts + 1
+
+
 def test_specs_attach_twice_under_prefixes():
     parent = mujoco.MjSpec()
     for i, asset in enumerate(sample(ALL["train"])[:3] * 2):
