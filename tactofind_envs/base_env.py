@@ -22,6 +22,7 @@ from tactofind_envs.object_pool import resolve_object_pool
 
 CONTROL_MODES = ("primitive", "joint")
 SETTLE_SECONDS = 0.3  # objects settle this long after placement, before the episode starts
+NOISE_MARGIN_SIGMAS = 4.0  # a noisy detector's threshold sits this many sigmas higher
 PLACEMENT_REDRAWS = 20  # draws of a new object set when one does not fit in the bin
 # Joint control: largest change of each setpoint per env step (action 1.0).
 JOINT_DELTA = np.array([0.01, 0.01, 0.01, 0.05] + [0.1] * 9)
@@ -147,11 +148,18 @@ class TactoFindEnv(gym.Env, EzPickle):
             model.body_inertia[bodies] = self._base_inertia * scale[:, None]
 
     def read_contacts(self, data: mujoco.MjData) -> np.ndarray:
-        """Binary contact per fingertip: touch force (plus Gaussian noise of ``sensor_noise``
-        newtons, drawn from the env's generator) above CONTACT_THRESHOLD_N."""
+        """Binary contact per fingertip, read every physics substep.
+
+        Exact sensing: touch force above CONTACT_THRESHOLD_N (0.02 N). With ``sensor_noise``
+        = sigma > 0 (the paper's "noisy contact" ablation) the force carries Gaussian noise of
+        sigma newtons (from the env's generator) and the detector must clear the threshold by
+        4 sigma to keep false alarms rare (3e-5 per substep), so light touches are missed and
+        contact is detected late, at a higher force.
+        """
         force = data.sensordata[self.hand.touch_adr]
         if self.sensor_noise > 0:
-            force = force + self.np_random.normal(0.0, self.sensor_noise, C.NUM_FINGERS)
+            noisy = force + self.np_random.normal(0.0, self.sensor_noise, C.NUM_FINGERS)
+            return noisy > C.CONTACT_THRESHOLD_N + NOISE_MARGIN_SIGMAS * self.sensor_noise
         return force > C.CONTACT_THRESHOLD_N
 
     def reset_scene(self, *, seed: int | None = None, options: dict | None = None) -> None:
