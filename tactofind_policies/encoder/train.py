@@ -137,6 +137,8 @@ def train(data: str | Path, cfg: TrainConfig, logdir: str | Path = "runs/encoder
     bar = tqdm(total=round(budget) if cfg.max_steps is None else cfg.max_steps,
                initial=round(elapsed) if cfg.max_steps is None else step,
                desc=f"train {cfg.arch}+{cfg.loss}", unit="s" if cfg.max_steps is None else "step",
+               bar_format=None if cfg.max_steps else
+               "{l_bar}{bar}| {n:.0f}/{total:.0f} s [{elapsed}<{remaining}{postfix}]",
                disable=not progress)
     last_ckpt = last_val = elapsed
     losses: list[float] = []

@@ -35,6 +35,7 @@ def _atomic_write(path: Path, write) -> None:
     try:
         with os.fdopen(fd, "wb") as fh:
             write(fh)
+        os.chmod(tmp, 0o644)  # mkstemp makes 0600; weights are shipped files
         os.replace(tmp, path)
     except BaseException:
         if os.path.exists(tmp):
