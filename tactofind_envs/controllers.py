@@ -32,6 +32,7 @@ SETTLE_TIME = 0.25  # s, longest wait for the servos to settle after a setpoint 
 # the mount (joint-torque sensing, as a UR5e has) exceeds this. It catches an object met by an
 # unsensed part of the hand (a servo) before the hand pushes it away.
 FORCE_GUARD_N = 2.0
+PHYSICS_CHECK_EVERY = 40  # substeps between checks for MuJoCo warnings inside a move
 
 
 class PhysicsError(RuntimeError):
@@ -96,6 +97,8 @@ class Controller:
     def substep(self) -> None:
         mujoco.mj_step(self.model, self.data)
         self.substeps += 1
+        if self.substeps % PHYSICS_CHECK_EVERY == 0:  # a blow-up ends a long move early
+            self.check_physics()
         if self.on_substep is not None:
             self.on_substep()
 

@@ -104,8 +104,6 @@ def test_step_before_reset_raises(task_id):
 @pytest.mark.parametrize("control", ["primitive", "joint"])
 @pytest.mark.parametrize("blowup", ["huge_qvel", "nan_qpos", "absurd_ctrl"])
 def test_physics_blowup_truncates(task_id, control, blowup):
-    if blowup == "absurd_ctrl" and control == "primitive" and task_id != tactofind_envs.TASK_IDS[0]:
-        pytest.skip("slow (a macro action runs to its timeout); covered by the first task id")
     env = gym.make(task_id, control=control, **FAST).unwrapped
     env.reset(seed=0)
     if blowup == "huge_qvel":

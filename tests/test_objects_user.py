@@ -60,14 +60,11 @@ def test_user_folder_end_to_end(user_folder, cache):
         spec.compile()
         pose = asset.stable_poses[0]
         assert settle(asset.build_spec(), pose.quat, pose.z).rests()
-    try:  # the tasks are another part of the suite; use one when it is registered
-        import gymnasium as gym
+    import gymnasium as gym
 
-        import tactofind_envs  # noqa: F401
+    import tactofind_envs  # noqa: F401
 
-        env = gym.make("TactoFind/Localize-v0", object_set=str(user_folder), num_objects=2)
-    except (ImportError, gym.error.Error, TypeError) as err:
-        pytest.skip(f"no task to run the user set in yet ({err})")
+    env = gym.make("TactoFind/Localize-v0", object_set=str(user_folder), num_objects=2)
     env.reset(seed=0)
     env.step(env.action_space.sample())
     env.close()
