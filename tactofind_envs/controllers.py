@@ -10,6 +10,7 @@ finger that touches is held where it touched (setpoint = measured angle).
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -19,8 +20,9 @@ import numpy as np
 from tactofind_envs import constants as C
 from tactofind_envs.hand import Hand
 
-MOUNT_SPEED = 0.20  # m/s, free moves above the objects (speed limit of the stand-in arm)
-PROBE_SPEED = 0.10  # m/s, guarded descents (physics_notes: 0.5 mm overtravel at 10 cm/s)
+MOUNT_SPEED = 0.40  # m/s, free moves above the objects (speed limit of the stand-in arm)
+MOUNT_ACCEL = 4.0  # m/s^2, setpoints ramp their speed up and down (no velocity steps)
+PROBE_SPEED = 0.15  # m/s, guarded descents (physics_notes: 0.5 mm overtravel at 10 cm/s)
 YAW_SPEED = 1.5  # rad/s
 FINGER_SPEED = 6.0  # rad/s, unguarded finger moves (opening, pre-shaping)
 TAP_SPEED = 2.0  # rad/s, guarded finger closing (physics_notes: < 0.04 mm push per tap)
@@ -137,19 +139,21 @@ class Controller:
         if yaw is not None:
             target[3] = yaw
         target = np.clip(target, self.hand.ctrl_low[:4], self.hand.ctrl_high[:4])
-        step_len = np.array([speed, speed, speed, YAW_SPEED]) * self.dt
+        yaw_step = YAW_SPEED * self.dt
         tips_at = self.hand.tip_positions(self.data)
         touched = np.zeros(C.NUM_FINGERS, bool)
         settle_steps = 0
+        velocity = 0.0  # speed of the setpoint along the line, ramped by MOUNT_ACCEL
         for _ in range(int(timeout / self.dt)):
             delta = target - self.mount_setpoint
-            dist = np.linalg.norm(delta[:3])
-            if dist > step_len[0]:
-                move = delta.copy()
-                move[:3] *= step_len[0] / dist
-            else:
-                move = delta.copy()
-            move[3] = np.clip(delta[3], -step_len[3], step_len[3])
+            dist = math.sqrt(delta[0] ** 2 + delta[1] ** 2 + delta[2] ** 2)
+            velocity = min(speed, velocity + MOUNT_ACCEL * self.dt,
+                           math.sqrt(2 * MOUNT_ACCEL * dist))
+            step = velocity * self.dt
+            move = delta.copy()
+            if dist > step:
+                move[:3] *= step / dist
+            move[3] = min(max(delta[3], -yaw_step), yaw_step)
             self.mount_setpoint += move
             self._apply(move / self.dt)
             self.substep()

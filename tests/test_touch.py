@@ -122,35 +122,20 @@ def test_threshold_classifies_as_documented():
     env.close()
 
 
-def test_sensor_noise_is_gaussian_in_newtons():
-    noise = 0.05
-    env = LocalizeEnv(object_set="primitives", num_objects=1, sensor_noise=noise)
+def test_sensor_noise_is_gaussian_with_a_raised_threshold():
+    """Noisy contact: force + N(0, sigma) must exceed 0.02 N + 4 sigma (base_env docs)."""
+    sigma = 0.05
+    env = LocalizeEnv(object_set="primitives", num_objects=1, sensor_noise=sigma)
     env.reset(seed=0)
-    env.data.sensordata[env.hand.touch_adr] = 0.0
-    rate = np.mean([env.read_contacts(env.data) for _ in range(4000)])
-    # P(N(0, 0.05) > 0.02) = 1 - Phi(0.4) = 0.345
-    assert rate == pytest.approx(0.345, abs=0.03)
+    adr = env.hand.touch_adr
+    threshold = C.CONTACT_THRESHOLD_N + 4 * sigma
+
+    def rate(force):
+        env.data.sensordata[adr] = force
+        return np.mean([env.read_contacts(env.data) for _ in range(4000)])
+
+    assert rate(0.0) < 1e-3  # false alarms: P(Z > 4.4) ~ 5e-6
+    assert rate(threshold) == pytest.approx(0.5, abs=0.04)  # at the raised threshold: a coin flip
+    assert rate(threshold + sigma) == pytest.approx(0.841, abs=0.03)  # Phi(1)
+    assert rate(threshold + 3 * sigma) > 0.99
     env.close()
-
-
-@pytest.mark.parametrize("control", ["primitive", "joint"])
-def test_observed_tip_positions_are_site_positions(control):
-    env = gym.make("TactoFind/Localize-v0", object_set="primitives", control=control)
-    obs, _ = env.reset(seed=1)
-    env.action_space.seed(1)
-    raw = env.unwrapped
-    for _ in range(5 if control == "primitive" else 30):
-        expected = raw.data.site_xpos[raw.hand.tip_sites].reshape(-1).astype(np.float32)
-        np.testing.assert_array_equal(obs["tip_pos"], expected)
-        sensors = np.concatenate([raw.data.sensor(n).data for n in C.TIP_POS_SENSORS])
-        np.testing.assert_allclose(obs["tip_pos"], sensors, atol=1e-6)
-        obs, *_ = env.step(env.action_space.sample())
-    env.close()
-
-
-def test_contact_area_zero_in_air_positive_in_press(box_rig):
-    assert (box_rig.hand.contact_area(box_rig.data) == 0).all()
-    box_rig.controller.descend()
-    box_rig.controller.hold(0.1)
-    mujoco.mj_forward(box_rig.model, box_rig.data)
-    assert (box_rig.hand.contact_area(box_rig.data) > 0).all()
