@@ -1,0 +1,49 @@
+"""Learned vs scripted tables: the `tactofind bench rl` runs published in benchmarks/results/.
+
+Runs one after another (each uses two SubprocVecEnv workers), smallest first, with the budgets
+below (sized to about 30 minutes on a shared 2-core machine; see benchmarks/results/speed.md):
+
+    python benchmarks/rl_tables.py [--only grasp_primitive ...]
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+from tactofind_envs.cli import main as tactofind
+
+COMMON = ["--seeds", "3", "--n-envs", "2", "--object-set", "primitives", "--no-progress"]
+RUNS = {
+    "grasp_primitive": ["--task", "Grasp-v0", "--algo", "ppo", "--control", "primitive",
+                        "--steps", "1024", "--eval-episodes", "20", "--curve-points", "4",
+                        "--curve-episodes", "10"],
+    "grasp_primitive_masked": ["--task", "Grasp-v0", "--algo", "maskable_ppo", "--control",
+                               "primitive", "--steps", "1024", "--eval-episodes", "20",
+                               "--curve-points", "4", "--curve-episodes", "10"],
+    "grasp_joint_ppo": ["--task", "Grasp-v0", "--algo", "ppo", "--control", "joint",
+                        "--steps", "30000", "--eval-episodes", "10", "--curve-points", "5",
+                        "--curve-episodes", "4"],
+    "grasp_joint_sac": ["--task", "Grasp-v0", "--algo", "sac", "--control", "joint",
+                        "--steps", "10000", "--eval-episodes", "10", "--curve-points", "4",
+                        "--curve-episodes", "4"],
+    "localize_primitive": ["--task", "Localize-v0", "--algo", "maskable_ppo", "--control",
+                           "primitive", "--steps", "3072", "--eval-episodes", "10",
+                           "--curve-points", "3", "--curve-episodes", "4"],
+}
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    default = [r for r in RUNS if r != "grasp_primitive_masked"]  # masks are all-true in Grasp
+    parser.add_argument("--only", nargs="*", default=default, choices=list(RUNS))
+    args = parser.parse_args()
+    for name in args.only:
+        start = time.perf_counter()
+        print(f"== {name}: tactofind bench rl {' '.join(RUNS[name] + COMMON)}", flush=True)
+        code = tactofind(["bench", "rl", *RUNS[name], *COMMON])
+        print(f"== {name}: exit {code}, {time.perf_counter() - start:.0f} s", flush=True)
+
+
+if __name__ == "__main__":
+    main()

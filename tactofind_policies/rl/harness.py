@@ -1,0 +1,286 @@
+"""Train Stable-Baselines3 agents on a TactoFind task and score them against the scripted policy.
+
+``train_and_evaluate(RLConfig(...))`` trains one agent per training seed on vectorized envs
+(``SubprocVecEnv``, forkserver, one worker per core), logs to TensorBoard under ``runs/``,
+evaluates periodically for the learning curve, and finally scores the learned agents and the
+scripted reference policy on the same seeded evaluation episodes: episode ``i`` is the env reset
+with seed ``EVAL_SEED_BASE + i`` (``VecEnv.seed`` before each ``evaluate_policy`` call, one
+episode per worker), so both policies face the same scenes. Joint-control agents are compared
+with the scripted policy run in primitive control on those same seeds (same scenes: the reset
+does not depend on the control mode).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+from dataclasses import dataclass, field
+
+import gymnasium as gym
+import numpy as np
+
+ALGOS = ("ppo", "maskable_ppo", "sac")
+CONTROLS = ("primitive", "joint")
+TASKS = ("Localize-v0", "Identify-v0", "Grasp-v0", "Retrieve-v0")
+EVAL_SEED_BASE = 100_000  # evaluation scenes are seeded apart from the training seeds
+# The metrics each task reports in its final info (SI units), as table columns.
+METRICS = {
+    "Localize-v0": ("center_error", "displacement", "probes"),
+    "Identify-v0": ("successful_taps", "taps", "displacement"),
+    "Grasp-v0": ("lift", "displacement"),
+    "Retrieve-v0": ("center_error", "successful_taps", "probes", "displacement"),
+}
+
+
+@dataclass
+class RLConfig:
+    """One benchmark run: an algorithm on a task, trained with ``len(seeds)`` seeds."""
+
+    task: str = "Localize-v0"
+    algo: str = "ppo"
+    control: str = "primitive"
+    steps: int = 4096
+    seeds: tuple = (0, 1, 2)
+    eval_episodes: int = 20
+    n_envs: int = 2
+    curve_points: int = 5  # periodic evaluations during training (plus one at step 0)
+    curve_episodes: int = 6  # episodes per periodic evaluation
+    object_set: str | None = None
+    max_episode_steps: int | None = None
+    env_kwargs: dict = field(default_factory=dict)
+    hyperparams: dict = field(default_factory=dict)  # override the algorithm's defaults
+    log_dir: str | None = "runs"
+    verbose: int = 0
+    progress: bool = True
+
+    def __post_init__(self):
+        if self.task.startswith("TactoFind/"):
+            self.task = self.task.split("/", 1)[1]
+        if self.task not in TASKS:
+            raise ValueError(f"task={self.task!r} is not one of {TASKS}")
+        if self.algo not in ALGOS:
+            raise ValueError(f"algo={self.algo!r} is not one of {ALGOS}")
+        if self.control not in CONTROLS:
+            raise ValueError(f"control={self.control!r} is not one of {CONTROLS}")
+        if self.algo == "maskable_ppo" and self.control != "primitive":
+            raise ValueError("algo='maskable_ppo' needs control='primitive' (action masks)")
+        if self.algo == "sac" and self.control != "joint":
+            raise ValueError("algo='sac' needs control='joint' (continuous Box actions)")
+        if self.steps < 1 or self.n_envs < 1 or self.eval_episodes < 1:
+            raise ValueError("steps, n_envs and eval_episodes must be positive")
+        self.seeds = tuple(int(s) for s in self.seeds)
+        # Whole evaluation rounds: one episode per worker per evaluate_policy call.
+        self.eval_episodes = -(-self.eval_episodes // self.n_envs) * self.n_envs
+        self.curve_episodes = -(-self.curve_episodes // self.n_envs) * self.n_envs
+
+    @property
+    def env_id(self) -> str:
+        return f"TactoFind/{self.task}"
+
+    @property
+    def name(self) -> str:
+        return f"rl_{self.task.split('-')[0].lower()}_{self.control}_{self.algo}"
+
+
+# -- environments ---------------------------------------------------------------------------
+def make_env(env_id: str, control: str, object_set=None, max_episode_steps=None, **kwargs):
+    """A Monitor-wrapped task env (Monitor gives evaluate_policy and SB3 the episode stats)."""
+    from stable_baselines3.common.monitor import Monitor
+
+    import tactofind_envs  # noqa: F401  (registers the ids in worker processes)
+
+    if object_set is not None:
+        kwargs["object_set"] = object_set
+    env = gym.make(env_id, control=control, max_episode_steps=max_episode_steps, **kwargs)
+    return Monitor(env)
+
+
+class _EnvFactory:
+    """Picklable env constructor for SubprocVecEnv workers."""
+
+    def __init__(self, env_id, control, object_set, max_episode_steps, kwargs):
+        self.args = (env_id, control, object_set, max_episode_steps)
+        self.kwargs = dict(kwargs)
+
+    def __call__(self):
+        return make_env(*self.args, **self.kwargs)
+
+
+def make_vec(cfg: RLConfig, control: str | None = None, n_envs: int | None = None):
+    from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
+
+    n = cfg.n_envs if n_envs is None else n_envs
+    factory = _EnvFactory(cfg.env_id, control or cfg.control, cfg.object_set,
+                          cfg.max_episode_steps, cfg.env_kwargs)
+    if n == 1:
+        return DummyVecEnv([factory])
+    return SubprocVecEnv([factory] * n, start_method="forkserver")
+
+
+# -- agents ---------------------------------------------------------------------------------
+def default_hyperparams(cfg: RLConfig) -> dict:
+    """Small-budget settings: short rollouts so a few thousand steps give several updates."""
+    if cfg.algo == "sac":
+        return dict(learning_rate=3e-4, buffer_size=100_000, learning_starts=1000, batch_size=128,
+                    train_freq=1, gradient_steps=1, gamma=0.98,
+                    policy_kwargs=dict(net_arch=[128, 128]))
+    rollout = 512 if cfg.control == "joint" else 64  # per worker
+    return dict(n_steps=rollout, batch_size=64 if cfg.control == "primitive" else 128, n_epochs=5,
+                learning_rate=3e-4, gamma=0.99, ent_coef=0.01 if cfg.control == "primitive" else 0.0)
+
+
+def make_agent(cfg: RLConfig, env, seed: int):
+    if cfg.algo == "maskable_ppo":
+        from sb3_contrib import MaskablePPO as algo
+    elif cfg.algo == "sac":
+        from stable_baselines3 import SAC as algo
+    else:
+        from stable_baselines3 import PPO as algo
+    params = {**default_hyperparams(cfg), **cfg.hyperparams}
+    return algo("MultiInputPolicy", env, seed=seed, verbose=cfg.verbose, device="cpu",
+                tensorboard_log=cfg.log_dir, **params)
+
+
+# -- evaluation -----------------------------------------------------------------------------
+def evaluate_episodes(policy, vec_env, episodes: int, masked: bool = False,
+                      seed_base: int = EVAL_SEED_BASE) -> list[dict]:
+    """Score ``policy`` on episodes seeded ``seed_base + i``, i < episodes (a multiple of the
+    number of workers); returns one dict per episode: return, length, is_success, metrics."""
+    if masked:
+        from sb3_contrib.common.maskable.evaluation import evaluate_policy
+    else:
+        from stable_baselines3.common.evaluation import evaluate_policy
+    n = vec_env.num_envs
+    out: list[dict] = []
+    for start in range(0, episodes, n):
+        vec_env.seed(seed_base + start)  # worker w's next reset: seed_base + start + w
+        finals: dict[int, dict] = {}
+
+        def grab(local, _globals, finals=finals):
+            i = local["i"]
+            if local["done"] and i not in finals:
+                finals[i] = dict(local["info"])
+
+        if hasattr(policy, "reset"):
+            policy.reset()
+        returns, lengths = evaluate_policy(policy, vec_env, n_eval_episodes=n, deterministic=True,
+                                           return_episode_rewards=True, callback=grab, warn=False)
+        # evaluate_policy lists episodes in the order they end; match them to workers by info.
+        for w in range(n):
+            info = finals.get(w, {})
+            ep = info.get("episode", {})
+            out.append({"seed": seed_base + start + w, "return": float(ep.get("r", np.nan)),
+                        "length": int(ep.get("l", 0)), "is_success": bool(info.get("is_success", False)),
+                        **{k: _scalar(info.get(k)) for k in _all_metrics()}})
+        del returns, lengths
+    return out
+
+
+def _all_metrics():
+    return sorted({m for ms in METRICS.values() for m in ms})
+
+
+def _scalar(value) -> float:
+    try:
+        return float(value)
+    except (TypeError, ValueError):
+        return float("nan")
+
+
+def summarize(episodes: list[dict], keys) -> dict:
+    """Per-key means over episodes (NaN-aware)."""
+    out = {}
+    for key in ("is_success", "return", "length", *keys):
+        vals = np.array([e[key] for e in episodes], float)
+        out[key] = float(np.nanmean(vals)) if np.isfinite(vals).any() else float("nan")
+    return out
+
+
+class CurveCallback:
+    """SB3 callback factory: evaluates the agent every ``every`` env steps on the curve seeds."""
+
+    @staticmethod
+    def build(cfg: RLConfig, eval_env, every: int, record: list):
+        from stable_baselines3.common.callbacks import BaseCallback
+
+        masked = cfg.algo == "maskable_ppo"
+
+        class _Curve(BaseCallback):
+            def __init__(self):
+                super().__init__()
+                self.next_at = every
+
+            def _point(self):
+                eps = evaluate_episodes(self.model, eval_env, cfg.curve_episodes, masked)
+                summary = summarize(eps, ())
+                record.append((int(self.num_timesteps), summary["is_success"], summary["return"]))
+                self.logger.record("curve/success_rate", summary["is_success"])
+                self.logger.record("curve/return", summary["return"])
+
+            def _on_training_start(self):
+                self._point()
+
+            def _on_step(self):
+                if self.num_timesteps >= self.next_at:
+                    self.next_at += every
+                    self._point()
+                return True
+
+        return _Curve()
+
+
+# -- the whole run --------------------------------------------------------------------------
+def train_and_evaluate(cfg: RLConfig) -> dict:
+    """Train every seed, evaluate learned and scripted policies; returns the results dict
+    (config, per-seed learned episodes, scripted episodes, curves, wall time)."""
+    import torch
+
+    from tactofind_policies import scripted_policy
+
+    torch.set_num_threads(1)  # the workers use the other cores
+    start = time.perf_counter()
+    metrics = METRICS[cfg.task]
+    results = {"config": dataclasses.asdict(cfg), "learned": {}, "curves": {}, "train_wall": {}}
+    eval_env = make_vec(cfg)
+    try:
+        for seed in cfg.seeds:
+            t0 = time.perf_counter()
+            env = make_vec(cfg)
+            try:
+                model = make_agent(cfg, env, seed)
+                curve: list = []
+                every = max(1, cfg.steps // max(1, cfg.curve_points))
+                callback = CurveCallback.build(cfg, eval_env, every, curve) if cfg.curve_points else None
+                model.learn(cfg.steps, callback=callback, tb_log_name=f"{cfg.name}_s{seed}",
+                            progress_bar=cfg.progress)
+            finally:
+                env.close()
+            results["train_wall"][seed] = time.perf_counter() - t0
+            results["curves"][seed] = curve
+            results["learned"][seed] = evaluate_episodes(model, eval_env, cfg.eval_episodes,
+                                                         cfg.algo == "maskable_ppo")
+    finally:
+        eval_env.close()
+    scripted_env = make_vec(cfg, control="primitive")
+    try:
+        layout = gym.make(cfg.env_id, control="primitive", **_object_kwargs(cfg))
+        policy = scripted_policy(layout)
+        layout.close()
+        results["scripted"] = evaluate_episodes(policy, scripted_env, cfg.eval_episodes)
+    finally:
+        scripted_env.close()
+    results["metrics"] = metrics
+    results["wall"] = time.perf_counter() - start
+    return results
+
+
+def _object_kwargs(cfg: RLConfig) -> dict:
+    kwargs = dict(cfg.env_kwargs)
+    if cfg.object_set is not None:
+        kwargs["object_set"] = cfg.object_set
+    return kwargs
+
+
+def learned_rows(results: dict) -> dict:
+    """Per-seed summaries of the learned agents (means over each seed's eval episodes)."""
+    return {seed: summarize(eps, results["metrics"]) for seed, eps in results["learned"].items()}
