@@ -13,6 +13,7 @@ COMMAND_MODULES = [
     "tactofind_policies.retrieve_cli",
     "tactofind_envs.objects.cli",
     "tactofind_policies.encoder.cli",
+    "tactofind_policies.bench_cli",
 ]
 
 
