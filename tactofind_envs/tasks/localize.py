@@ -31,7 +31,7 @@ class LocalizeEnv(TactoFindEnv):
 
     | action | meaning |
     |---|---|
-    | 0..N-1 | probe cell i (guarded descent at 0.10 m/s, lift to 0.23 m) |
+    | 0..N-1 | probe cell i (guarded descent at 0.15 m/s that stops on the first fingertip touch or 2 N of vertical load on the mount, lift until the tips are 0.23 m up) |
     | N | done: cluster the map and end the episode |
 
     Probing a cell twice is a no-op costing ``0.01``; ``action_masks()`` marks valid actions.
