@@ -22,6 +22,7 @@ from tactofind_envs.object_pool import resolve_object_pool
 
 CONTROL_MODES = ("primitive", "joint")
 SETTLE_SECONDS = 0.3  # objects settle this long after placement, before the episode starts
+TIME_COST = 0.005  # reward per simulated second, in every task
 NOISE_MARGIN_SIGMAS = 4.0  # a noisy detector's threshold sits this many sigmas higher
 PLACEMENT_REDRAWS = 20  # draws of a new object set when one does not fit in the bin
 # Joint control: largest change of each setpoint per env step (action 1.0).
@@ -306,6 +307,19 @@ class TactoFindEnv(gym.Env, EzPickle):
         if self._renderer is not None:
             self._renderer.close()
             self._renderer = None
+
+    def finish_step(self, info: dict, t0: float, end_metrics: dict | None = None):
+        """Common end of a task step: the time cost since ``t0``, the episode's metrics and
+        success bonus when ``end_metrics`` is given, and the reward as the sum of the
+        ``reward_*`` terms of ``info``. Returns (obs, reward, terminated, info)."""
+        info["reward_time"] = -TIME_COST * (self.data.time - t0)
+        done = end_metrics is not None
+        if done:
+            info.update(end_metrics)
+            info["reward_success"] = 1.0 if info["is_success"] else 0.0
+            self._needs_reset = True
+        reward = sum(v for k, v in info.items() if k.startswith("reward_"))
+        return self._observation(), reward, done, info
 
     # -- task hooks ---------------------------------------------------------------------------
     def _task_step(self, action):  # -> obs, reward, terminated, info

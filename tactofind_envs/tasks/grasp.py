@@ -13,7 +13,6 @@ from tactofind_envs.tapping import Tapper
 
 GRASP_LEVELS = 10  # grasp heights: fingertips 1.5 .. 10.5 cm above the table
 SHIFT = 0.01  # m, one shift action moves the centre estimate this far
-TIME_COST = 0.005
 JOINT_HORIZON = 300  # 15 s at 50 ms
 
 
@@ -121,12 +120,8 @@ class GraspEnv(TactoFindEnv):
         potential = 10.0 * float(np.clip(self.lift(), 0.0, SUCCESS_LIFT))
         info["reward_progress"] = potential - self._lift_potential
         self._lift_potential = potential
-        info["reward_time"] = -TIME_COST * (self.data.time - t0)
+        metrics = None
         if done:
-            info["is_success"] = bool(success)
-            info["lift"] = self.lift()
-            info["displacement"] = float(self.object_displacements().mean())
-            info["reward_success"] = 1.0 if success else 0.0
-            self._needs_reset = True
-        reward = sum(v for k, v in info.items() if k.startswith("reward_"))
-        return self._observation(), reward, done, info
+            metrics = {"is_success": bool(success), "lift": self.lift(),
+                       "displacement": float(self.object_displacements().mean())}
+        return self.finish_step(info, t0, metrics)

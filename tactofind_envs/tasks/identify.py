@@ -12,7 +12,6 @@ from tactofind_envs.scene import Placement, apply_placements, quat_mul, yaw_quat
 from tactofind_envs.tapping import MAX_LEVELS, TAP_BASE, TAP_STEP, TapBuffer, Tapper, tap_object_up
 
 SLOTS = MAX_LEVELS * 3
-TIME_COST = 0.005
 INVALID_COST = 0.01
 JOINT_HORIZON = 600  # 30 s at 50 ms
 PARK_X = 0.6  # m, objects waiting outside the bin stand on the table here
@@ -178,14 +177,8 @@ class IdentifyEnv(TactoFindEnv):
             self._record_joint_contacts()
             if self._steps >= JOINT_HORIZON:
                 declared = int(np.argmax(self._votes))
-        info["reward_time"] = -TIME_COST * (self.data.time - t0)
-        done = declared is not None
-        if done:
-            info.update(self.episode_metrics(declared))
-            info["reward_success"] = 1.0 if info["is_success"] else 0.0
-            self._needs_reset = True
-        reward = sum(v for k, v in info.items() if k.startswith("reward_"))
-        return self._observation(), reward, done, info
+        metrics = None if declared is None else self.episode_metrics(declared)
+        return self.finish_step(info, t0, metrics)
 
     def _record_joint_contacts(self) -> None:
         tips = self.hand.tip_positions(self.data)

@@ -12,7 +12,6 @@ from tactofind_envs.grid import OccupancyMap, ProbeGrid
 from tactofind_envs.metrics import kmeans_centres, localization_metrics
 
 LOSS_CAP = 0.25  # m, centre error counted when nothing has been found yet
-TIME_COST = 0.005  # reward per simulated second
 INVALID_COST = 0.01
 JOINT_HORIZON = 400  # env steps of joint control (20 s at 50 ms) before the env answers
 
@@ -141,15 +140,9 @@ class LocalizeEnv(TactoFindEnv):
         loss = self._centre_loss() if changed else self._loss
         info["reward_progress"] = 10.0 * (self._loss - loss)
         self._loss = loss
-        info["reward_time"] = -TIME_COST * (self.data.time - t0)
         info["probes"] = int(self.map.probed.sum())
         info["sim_time"] = float(self.data.time)
-        if done:
-            info.update(self.episode_metrics())
-            info["reward_success"] = 1.0 if info["is_success"] else 0.0
-            self._needs_reset = True
-        reward = sum(v for k, v in info.items() if k.startswith("reward_"))
-        return self._observation(), reward, done, info
+        return self.finish_step(info, t0, self.episode_metrics() if done else None)
 
     def episode_metrics(self) -> dict:
         predicted = self.predicted_centres()

@@ -11,7 +11,7 @@ from tactofind_envs.grid import OccupancyMap, ProbeGrid
 from tactofind_envs.metrics import kmeans_centres, localization_metrics
 from tactofind_envs.tapping import MAX_LEVELS, TapBuffer
 from tactofind_envs.tasks.grasp import GRASP_LEVELS
-from tactofind_envs.tasks.identify import INVALID_COST, TIME_COST, IdentifyEnv
+from tactofind_envs.tasks.identify import INVALID_COST, IdentifyEnv
 
 JOINT_HORIZON = 1200  # 60 s at 50 ms
 
@@ -163,14 +163,8 @@ class RetrieveEnv(IdentifyEnv):
             if self.clustered:
                 self._record_joint_contacts()
             grasped = self._joint_hold_check()
-        info["reward_time"] = -TIME_COST * (self.data.time - t0)
-        done = grasped is not None
-        if done:
-            info.update(self.retrieve_metrics(grasped))
-            info["reward_success"] = 1.0 if info["is_success"] else 0.0
-            self._needs_reset = True
-        reward = sum(v for k, v in info.items() if k.startswith("reward_"))
-        return self._observation(), reward, done, info
+        metrics = None if grasped is None else self.retrieve_metrics(grasped)
+        return self.finish_step(info, t0, metrics)
 
     def _joint_hold_check(self):
         lifted = self.object_positions()[:, 2] - self.initial_object_positions[:, 2] >= SUCCESS_LIFT
