@@ -65,7 +65,8 @@ def run_rl(args) -> int:
         print(f"tactofind bench rl: {error}", file=sys.stderr)
         return 2
     results = train_and_evaluate(cfg)
-    scripted = summarize(results["scripted"], ())
+    # The curve is evaluated on the first curve_episodes evaluation seeds: so is the level line.
+    scripted = summarize(results["scripted"][: cfg.curve_episodes], ())
     png = f"{cfg.name}.png"
     from pathlib import Path
 

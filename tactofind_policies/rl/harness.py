@@ -255,6 +255,8 @@ def train_and_evaluate(cfg: RLConfig) -> dict:
                             progress_bar=cfg.progress)
             finally:
                 env.close()
+            if cfg.log_dir:
+                model.save(f"{cfg.log_dir}/{cfg.name}_s{seed}.zip")
             results["train_wall"][seed] = time.perf_counter() - t0
             results["curves"][seed] = curve
             results["learned"][seed] = evaluate_episodes(model, eval_env, cfg.eval_episodes,

@@ -119,7 +119,10 @@ def write_report(results: dict, out_dir, command: str, png_name: str | None = No
         "",
     ]
     if png_name:
-        lines += [f"![learning curve]({png_name})", ""]
+        lines += [f"![learning curve]({png_name})", "",
+                  f"Curve: deterministic evaluation every {cfg['steps'] // max(1, cfg['curve_points'])} "
+                  f"steps on the first {cfg['curve_episodes']} evaluation seeds; the dashed line is the "
+                  "scripted policy on those same episodes.", ""]
     lines += [_provenance(results, command)]
     path = out_dir / f"{name}.md"
     _atomic_write(path, "\n".join(lines))
