@@ -6,6 +6,8 @@ import platform
 import subprocess
 import sys
 from importlib.metadata import version
+from multiprocessing import Pool
+from pathlib import Path
 
 import numpy as np
 
@@ -16,6 +18,20 @@ def mean_se(values) -> tuple[float, float]:
         return float("nan"), float("nan")
     se = values.std(ddof=1) / np.sqrt(len(values)) if len(values) > 1 else float("nan")
     return float(values.mean()), float(se)
+
+
+def write_markdown(path: Path, lines: list[str]) -> None:
+    """Write a results file atomically (temp name, then rename)."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_suffix(".tmp")
+    tmp.write_text("\n".join(lines) + "\n")
+    tmp.replace(path)
+
+
+def parallel(fn, jobs: list, n_jobs: int = 2):
+    """Yield fn(job) for every job, computed by ``n_jobs`` worker processes, in order."""
+    with Pool(n_jobs) as pool:
+        yield from pool.imap(fn, jobs)
 
 
 def provenance(seeds: str, wall: float) -> str:

@@ -12,10 +12,9 @@ from __future__ import annotations
 
 import argparse
 import time
-from multiprocessing import Pool
 from pathlib import Path
 
-from common import mean_se, provenance
+from common import mean_se, parallel, provenance, write_markdown
 
 RESULTS = Path(__file__).resolve().parent / "results" / "interaction.md"
 NOISY_SIGMA = 1.0  # N, sensor_noise of the noisy-contact row
@@ -33,23 +32,19 @@ PAPER = {  # accuracy (5 objects, val), successful taps
 }
 
 
-def run_episode(job):
+def run_identify(job):
     row, seed, split = job
     import gymnasium as gym
 
     import tactofind_envs  # noqa: F401
     from tactofind_policies import scripted_policy
+    from tactofind_policies.base import run_episode
 
     variant, kwargs = ROWS[row]
     env = gym.make("TactoFind/Identify-v0", object_split=split, **kwargs)
     policy = scripted_policy(env, variant)
-    obs, _ = env.reset(seed=seed)
     start = time.perf_counter()
-    while True:
-        action, _ = policy.predict(obs)
-        obs, _, terminated, truncated, info = env.step(action)
-        if terminated or truncated:
-            break
+    info, _ = run_episode(env, policy, seed)
     env.close()
     matcher = type(policy.matcher).__name__
     return (row, bool(info["is_success"]), info["successful_taps"], info["displacement"],
@@ -74,10 +69,7 @@ def write_table(results: dict, episodes: int, split: str, wall: float) -> None:
               "recorded on the five candidates (the paper's count is over its own tap schedule, "
               f"so compare trends, not absolute values). Noisy sensors: sensor_noise={NOISY_SIGMA} N.",
               "", provenance(f"0..{episodes - 1} per row", wall)]
-    RESULTS.parent.mkdir(parents=True, exist_ok=True)
-    tmp = RESULTS.with_suffix(".tmp")
-    tmp.write_text("\n".join(lines))
-    tmp.replace(RESULTS)
+    write_markdown(RESULTS, lines)
 
 
 def main() -> None:
@@ -89,12 +81,11 @@ def main() -> None:
     jobs = [(row, seed, args.split) for seed in range(args.episodes) for row in ROWS]
     results: dict = {}
     start = time.perf_counter()
-    with Pool(args.jobs) as pool:
-        for n, out in enumerate(pool.imap(run_episode, jobs), 1):
-            results.setdefault(out[0], []).append(out)
-            if n % len(ROWS) == 0:
-                write_table(results, args.episodes, args.split, time.perf_counter() - start)
-                print(f"{n}/{len(jobs)} episodes", flush=True)
+    for n, out in enumerate(parallel(run_identify, jobs, args.jobs), 1):
+        results.setdefault(out[0], []).append(out)
+        if n % len(ROWS) == 0:
+            write_table(results, args.episodes, args.split, time.perf_counter() - start)
+            print(f"{n}/{len(jobs)} episodes", flush=True)
 
 
 if __name__ == "__main__":

@@ -11,11 +11,10 @@ from __future__ import annotations
 
 import argparse
 import time
-from multiprocessing import Pool
 from pathlib import Path
 
 import numpy as np
-from common import mean_se, provenance
+from common import mean_se, parallel, provenance, write_markdown
 
 RESULTS = Path(__file__).resolve().parent / "results" / "localization.md"
 PAPER = {  # Table I and V of the paper (simulation)
@@ -43,18 +42,14 @@ def run_scene(job):
     import tactofind_envs  # noqa: F401
     from tactofind_envs.metrics import localization_metrics
     from tactofind_policies import scripted_policy
+    from tactofind_policies.base import run_episode
 
     num_objects, friction, variant = ROWS[row]
     env = gym.make("TactoFind/Localize-v0", num_objects=num_objects, friction=friction,
                    object_split="test")
     policy = scripted_policy(env, variant)
-    obs, _ = env.reset(seed=seed)
     start = time.perf_counter()
-    while True:
-        action, _ = policy.predict(obs)
-        obs, _, terminated, truncated, info = env.step(action)
-        if terminated or truncated:
-            break
+    info, _ = run_episode(env, policy, seed)
     wall = time.perf_counter() - start
     if variant == "particle_filter":  # the filter answers with its own estimate
         truth = np.c_[info["true_centers"], np.zeros(num_objects)]
@@ -79,10 +74,7 @@ def write_table(results: dict, scenes: int, wall: float) -> None:
     lines += ["", "Mean ± standard error over scenes. Success: every true centre matched one-to-one "
               "within 7.5 cm. Displacement: mean horizontal motion of the objects.", "",
               provenance(f"0..{scenes - 1} per row", wall)]
-    RESULTS.parent.mkdir(parents=True, exist_ok=True)
-    tmp = RESULTS.with_suffix(".tmp")
-    tmp.write_text("\n".join(lines))
-    tmp.replace(RESULTS)
+    write_markdown(RESULTS, lines)
 
 
 def main() -> None:
@@ -94,12 +86,11 @@ def main() -> None:
     jobs = [(row, seed) for seed in range(args.scenes) for row in args.rows]  # rows interleaved
     results: dict = {}
     start = time.perf_counter()
-    with Pool(args.jobs) as pool:
-        for n, out in enumerate(pool.imap(run_scene, jobs), 1):
-            results.setdefault(out[0], []).append(out)
-            if n % len(args.rows) == 0 or n == len(jobs):
-                write_table(results, args.scenes, time.perf_counter() - start)
-                print(f"{n}/{len(jobs)} scenes", flush=True)
+    for n, out in enumerate(parallel(run_scene, jobs, args.jobs), 1):
+        results.setdefault(out[0], []).append(out)
+        if n % len(args.rows) == 0 or n == len(jobs):
+            write_table(results, args.scenes, time.perf_counter() - start)
+            print(f"{n}/{len(jobs)} scenes", flush=True)
 
 
 if __name__ == "__main__":

@@ -12,32 +12,26 @@ from __future__ import annotations
 
 import argparse
 import time
-from multiprocessing import Pool
 from pathlib import Path
 
 import numpy as np
-
-from common import mean_se, provenance
+from common import mean_se, parallel, provenance, write_markdown
 
 RESULTS = Path(__file__).resolve().parent / "results" / "retrieval.md"
 
 
-def run_episode(job):
+def run_retrieval(job):
     seed, split = job
     import gymnasium as gym
 
     import tactofind_envs  # noqa: F401
     from tactofind_policies import scripted_policy
+    from tactofind_policies.base import run_episode
 
     env = gym.make("TactoFind/Retrieve-v0", object_split=split)
     policy = scripted_policy(env)
-    obs, _ = env.reset(seed=seed)
     start = time.perf_counter()
-    while True:
-        action, _ = policy.predict(obs)
-        obs, _, terminated, truncated, info = env.step(action)
-        if terminated or truncated:
-            break
+    info, _ = run_episode(env, policy, seed)
     base = env.unwrapped
     chosen = policy.identify.last_choice
     truth = base.initial_object_positions[:, :2]
@@ -65,10 +59,7 @@ def write_table(results: list, episodes: int, split: str, wall: float) -> None:
              "Identification: the candidate the policy named lies nearest to the target's true "
              "centre. Mean ± standard error over episodes.", "",
              provenance(f"0..{episodes - 1}", wall)]
-    RESULTS.parent.mkdir(parents=True, exist_ok=True)
-    tmp = RESULTS.with_suffix(".tmp")
-    tmp.write_text("\n".join(lines))
-    tmp.replace(RESULTS)
+    write_markdown(RESULTS, lines)
 
 
 def main() -> None:
@@ -79,13 +70,12 @@ def main() -> None:
     args = parser.parse_args()
     results = []
     start = time.perf_counter()
-    with Pool(args.jobs) as pool:
-        jobs = [(seed, args.split) for seed in range(args.episodes)]
-        for n, out in enumerate(pool.imap(run_episode, jobs), 1):
-            results.append(out)
-            if n % 10 == 0 or n == len(jobs):
-                write_table(results, args.episodes, args.split, time.perf_counter() - start)
-                print(f"{n}/{len(jobs)} episodes", flush=True)
+    jobs = [(seed, args.split) for seed in range(args.episodes)]
+    for n, out in enumerate(parallel(run_retrieval, jobs, args.jobs), 1):
+        results.append(out)
+        if n % 10 == 0 or n == len(jobs):
+            write_table(results, args.episodes, args.split, time.perf_counter() - start)
+            print(f"{n}/{len(jobs)} episodes", flush=True)
 
 
 if __name__ == "__main__":

@@ -39,3 +39,17 @@ class ScriptedPolicy:
             obs = {k: np.asarray(v)[i] if batched else np.asarray(v) for k, v in observation.items()}
             actions.append(self.act(obs, self._states[i]))
         return (np.array(actions) if batched else actions[0]), state
+
+
+def run_episode(env, policy, seed: int | None = None, options: dict | None = None):
+    """One episode of ``policy`` on ``env``; returns (last info, number of steps)."""
+    obs, info = env.reset(seed=seed, options=options)
+    if hasattr(policy, "reset"):
+        policy.reset()
+    steps = 0
+    while True:
+        action, _ = policy.predict(obs)
+        obs, _, terminated, truncated, info = env.step(action)
+        steps += 1
+        if terminated or truncated:
+            return info, steps
