@@ -25,6 +25,7 @@ PAPER = {  # Table I and V of the paper (simulation)
     "ours, 3 objects, mu 0.25": "82.6 ± 1.8 % | - | -",
     "ours, 3 objects, mu 0.1": "17.3 ± 1.7 % | - | -",
 }
+MAIN_ROWS = ("ours, 1 object", "ours, 3 objects (mu 0.5)")
 ROWS = {  # name -> (num_objects, friction, variant)
     "ours, 1 object": (1, 0.5, "tactofind"),
     "ours, 3 objects (mu 0.5)": (3, 0.5, "tactofind"),
@@ -58,7 +59,7 @@ def run_scene(job):
     return row, seed, bool(info["is_success"]), info["center_error"], info["displacement"], wall
 
 
-def write_table(results: dict, scenes: int, wall: float) -> None:
+def write_table(results: dict, counts: dict, wall: float) -> None:
     lines = ["# Localization (paper Tables I and V), novel `test` objects", "",
              "| method | success | centre error | displacement | scenes | wall s/scene "
              "| paper (success, error, displacement) |",
@@ -73,23 +74,30 @@ def write_table(results: dict, scenes: int, wall: float) -> None:
                      f"{w[0]:.1f} | {PAPER[row]} |")
     lines += ["", "Mean ± standard error over scenes. Success: every true centre matched one-to-one "
               "within 7.5 cm. Displacement: mean horizontal motion of the objects.", "",
-              provenance(f"0..{scenes - 1} per row", wall)]
+              provenance(", ".join(f"{row}: 0..{n - 1}" for row, n in counts.items()), wall)]
     write_markdown(RESULTS, lines)
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--scenes", type=int, default=200)
+    parser.add_argument("--scenes", type=int, default=200,
+                        help="scenes per row of ours at mu 0.5 (Table I's targets)")
+    parser.add_argument("--other-scenes", type=int, default=None,
+                        help="scenes per row for the particle filter and friction rows "
+                             "(default: --scenes)")
     parser.add_argument("--rows", nargs="*", default=list(ROWS))
     parser.add_argument("--jobs", type=int, default=2)
     args = parser.parse_args()
-    jobs = [(row, seed) for seed in range(args.scenes) for row in args.rows]  # rows interleaved
+    other = args.scenes if args.other_scenes is None else args.other_scenes
+    counts = {row: args.scenes if row in MAIN_ROWS else other for row in args.rows}
+    jobs = [(row, seed) for seed in range(max(counts.values()))  # rows interleaved
+            for row in args.rows if seed < counts[row]]
     results: dict = {}
     start = time.perf_counter()
     for n, out in enumerate(parallel(run_scene, jobs, args.jobs), 1):
         results.setdefault(out[0], []).append(out)
         if n % len(args.rows) == 0 or n == len(jobs):
-            write_table(results, args.scenes, time.perf_counter() - start)
+            write_table(results, counts, time.perf_counter() - start)
             print(f"{n}/{len(jobs)} scenes", flush=True)
 
 
