@@ -41,7 +41,31 @@ def _check_range(name: str, value, low: float, high: float | None = None) -> flo
 
 
 class TactoFindEnv(gym.Env, EzPickle):
-    """Base of every TactoFind task; not registered itself (see the tasks' docstrings)."""
+    """Base of every TactoFind task; not registered itself (see the tasks' docstrings).
+
+    The world: the D'Claw on its x/y/z/yaw mount over a 0.50 x 0.50 m bin (xml/), K free
+    objects attached with MjSpec, dt 2.5 ms. Each reset draws K objects from the pool, puts
+    each in one of its stable resting poses with random yaw, clear of the walls and of each
+    other, parks the hand 0.45 m up and lets the objects settle for 0.3 s.
+
+    ## Keyword arguments (the same in every task)
+    | name | default | meaning |
+    |---|---|---|
+    | num_objects | task's | objects in the bin (1..8; a ValueError when they cannot fit) |
+    | object_split | "train" | "train", "val" or "test" of the committed set (val/test: novel) |
+    | object_set | None | a folder of your meshes, "primitives", or a sequence of assets |
+    | friction | 0.5 | sliding friction of objects, table and bin (0 < mu <= 5); fingertips are silicone gel at 1.0 and MuJoCo takes the larger of a pair |
+    | mass_range | None | (low, high) kg: each object's mass drawn uniformly per episode (inertia scaled with it); None keeps the set's masses |
+    | sensor_noise | 0.0 | sigma (N) of Gaussian noise on the touch force; detection then needs 0.02 N + 4 sigma |
+    | static_objects | False | objects fixed in place (the paper's static-object ablation) |
+    | control | "primitive" | "primitive" macro actions or "joint" setpoint deltas |
+    | render_mode | None | "rgb_array" or "human" |
+    | frame_skip | 20 | physics substeps per joint-control step (50 ms) |
+
+    Physics errors (a MuJoCo warning or a non-finite state) end the episode with
+    ``truncated=True`` and ``info["physics_error"]``. Friction and mass are edited in the
+    model per episode; the model is recompiled only when the set of objects changes (cached).
+    """
 
     metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 25}
     max_num_objects = 8
