@@ -1,7 +1,7 @@
 """Learned vs scripted tables: the `tactofind bench rl` runs published in benchmarks/results/.
 
 Runs one after another (each uses two SubprocVecEnv workers), smallest first, with the budgets
-below (sized to about 30 minutes on a shared 2-core machine; see benchmarks/results/speed.md):
+below (sized to about 35 minutes on a shared 2-core machine; see benchmarks/results/speed.md):
 
     python benchmarks/rl_tables.py [--only grasp_primitive ...]
 """
@@ -30,6 +30,12 @@ RUNS = {
     "localize_primitive": ["--task", "Localize-v0", "--algo", "maskable_ppo", "--control",
                            "primitive", "--steps", "3072", "--eval-episodes", "10",
                            "--curve-points", "3", "--curve-episodes", "4"],
+    "identify_primitive": ["--task", "Identify-v0", "--algo", "maskable_ppo", "--control",
+                           "primitive", "--steps", "2048", "--eval-episodes", "10",
+                           "--curve-points", "3", "--curve-episodes", "4"],
+    "retrieve_primitive": ["--task", "Retrieve-v0", "--algo", "maskable_ppo", "--control",
+                           "primitive", "--steps", "2048", "--eval-episodes", "6",
+                           "--curve-points", "2", "--curve-episodes", "4"],
 }
 
 

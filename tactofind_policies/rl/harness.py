@@ -13,6 +13,7 @@ does not depend on the control mode).
 from __future__ import annotations
 
 import dataclasses
+import multiprocessing
 import time
 from dataclasses import dataclass, field
 
@@ -22,6 +23,8 @@ import numpy as np
 ALGOS = ("ppo", "maskable_ppo", "sac")
 CONTROLS = ("primitive", "joint")
 TASKS = ("Localize-v0", "Identify-v0", "Grasp-v0", "Retrieve-v0")
+FORKSERVER_PRELOAD = ("stable_baselines3.common.vec_env", "tactofind_envs.tasks.retrieve",
+                      "tactofind_policies.rl.harness")
 EVAL_SEED_BASE = 100_000  # evaluation scenes are seeded apart from the training seeds
 # The metrics each task reports in its final info (SI units), as table columns.
 METRICS = {
@@ -84,15 +87,12 @@ class RLConfig:
 
 # -- environments ---------------------------------------------------------------------------
 def make_env(env_id: str, control: str, object_set=None, max_episode_steps=None, **kwargs):
-    """A Monitor-wrapped task env (Monitor gives evaluate_policy and SB3 the episode stats)."""
-    from stable_baselines3.common.monitor import Monitor
-
+    """A task env (vector envs get their episode stats from VecMonitor in the main process)."""
     import tactofind_envs  # noqa: F401  (registers the ids in worker processes)
 
     if object_set is not None:
         kwargs["object_set"] = object_set
-    env = gym.make(env_id, control=control, max_episode_steps=max_episode_steps, **kwargs)
-    return Monitor(env)
+    return gym.make(env_id, control=control, max_episode_steps=max_episode_steps, **kwargs)
 
 
 class _EnvFactory:
@@ -107,14 +107,16 @@ class _EnvFactory:
 
 
 def make_vec(cfg: RLConfig, control: str | None = None, n_envs: int | None = None):
-    from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
+    from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecMonitor
 
     n = cfg.n_envs if n_envs is None else n_envs
     factory = _EnvFactory(cfg.env_id, control or cfg.control, cfg.object_set,
                           cfg.max_episode_steps, cfg.env_kwargs)
     if n == 1:
-        return DummyVecEnv([factory])
-    return SubprocVecEnv([factory] * n, start_method="forkserver")
+        return VecMonitor(DummyVecEnv([factory]))
+    # The forkserver imports the heavy modules once; each worker forks from it ready to run.
+    multiprocessing.set_forkserver_preload(list(FORKSERVER_PRELOAD))
+    return VecMonitor(SubprocVecEnv([factory] * n, start_method="forkserver"))
 
 
 # -- agents ---------------------------------------------------------------------------------
@@ -241,36 +243,35 @@ def train_and_evaluate(cfg: RLConfig) -> dict:
     start = time.perf_counter()
     metrics = METRICS[cfg.task]
     results = {"config": dataclasses.asdict(cfg), "learned": {}, "curves": {}, "train_wall": {}}
-    eval_env = make_vec(cfg)
+    # One training vec env for every seed (the agent seeds it: SB3's set_random_seed calls
+    # env.seed), so workers start once per run.
+    env, eval_env = make_vec(cfg), make_vec(cfg)
     try:
         for seed in cfg.seeds:
             t0 = time.perf_counter()
-            env = make_vec(cfg)
-            try:
-                model = make_agent(cfg, env, seed)
-                curve: list = []
-                every = max(1, cfg.steps // max(1, cfg.curve_points))
-                callback = CurveCallback.build(cfg, eval_env, every, curve) if cfg.curve_points else None
-                model.learn(cfg.steps, callback=callback, tb_log_name=f"{cfg.name}_s{seed}",
-                            progress_bar=cfg.progress)
-            finally:
-                env.close()
+            model = make_agent(cfg, env, seed)
+            curve: list = []
+            every = max(1, cfg.steps // max(1, cfg.curve_points))
+            callback = CurveCallback.build(cfg, eval_env, every, curve) if cfg.curve_points else None
+            model.learn(cfg.steps, callback=callback, tb_log_name=f"{cfg.name}_s{seed}",
+                        progress_bar=cfg.progress)
             if cfg.log_dir:
                 model.save(f"{cfg.log_dir}/{cfg.name}_s{seed}.zip")
             results["train_wall"][seed] = time.perf_counter() - t0
             results["curves"][seed] = curve
             results["learned"][seed] = evaluate_episodes(model, eval_env, cfg.eval_episodes,
                                                          cfg.algo == "maskable_ppo")
-    finally:
-        eval_env.close()
-    scripted_env = make_vec(cfg, control="primitive")
-    try:
+        env.close()
+        if cfg.control != "primitive":  # the scripted policy drives primitive control
+            eval_env.close()
+            eval_env = make_vec(cfg, control="primitive")
         layout = gym.make(cfg.env_id, control="primitive", **_object_kwargs(cfg))
         policy = scripted_policy(layout)
         layout.close()
-        results["scripted"] = evaluate_episodes(policy, scripted_env, cfg.eval_episodes)
+        results["scripted"] = evaluate_episodes(policy, eval_env, cfg.eval_episodes)
     finally:
-        scripted_env.close()
+        env.close()
+        eval_env.close()
     results["metrics"] = metrics
     results["wall"] = time.perf_counter() - start
     return results

@@ -1,0 +1,62 @@
+"""RL smoke tests: every task trains with PPO for a few thousand steps and evaluates; the bench
+harness runs end to end (MaskablePPO under SubprocVecEnv, same seeds for learned and scripted)."""
+
+from __future__ import annotations
+
+import gymnasium as gym
+import numpy as np
+import pytest
+import torch
+from stable_baselines3 import PPO
+from stable_baselines3.common.evaluation import evaluate_policy
+from stable_baselines3.common.monitor import Monitor
+
+import tactofind_envs  # noqa: F401
+from tactofind_policies.rl import RLConfig, plot_learning_curve, train_and_evaluate, write_report
+from tactofind_policies.rl.harness import summarize
+
+# Episode caps: short where resets are cheap, long where the reset taps the target (~0.3 s).
+HORIZON = {"Localize-v0": 40, "Identify-v0": 400, "Grasp-v0": 40, "Retrieve-v0": 400}
+
+
+@pytest.mark.parametrize("task", list(HORIZON))
+def test_ppo_trains_and_evaluates(task):
+    """Joint control (cheap 50 ms steps), short episodes, a few thousand PPO steps."""
+    torch.set_num_threads(1)
+    env = Monitor(gym.make(f"TactoFind/{task}", control="joint", object_set="primitives",
+                           max_episode_steps=HORIZON[task]))
+    model = PPO("MultiInputPolicy", env, n_steps=512, batch_size=128, n_epochs=1, seed=0,
+                device="cpu", policy_kwargs=dict(net_arch=[32, 32]))
+    model.learn(2048)
+    assert model.num_timesteps >= 2048
+    env.reset(seed=123)
+    rewards, lengths = evaluate_policy(model, env, n_eval_episodes=1, return_episode_rewards=True)
+    assert len(rewards) == 1 and np.isfinite(rewards).all()
+    assert all(1 <= n <= HORIZON[task] for n in lengths)
+    env.close()
+
+
+def test_bench_harness_masked_ppo_same_seeds(tmp_path):
+    cfg = RLConfig(task="Localize-v0", algo="maskable_ppo", control="primitive", steps=32,
+                   seeds=(0,), eval_episodes=2, n_envs=2, curve_points=1, curve_episodes=2,
+                   object_set="primitives", max_episode_steps=4, log_dir=None, progress=False,
+                   env_kwargs={"num_objects": 1},
+                   hyperparams={"n_steps": 16, "batch_size": 16, "n_epochs": 1})
+    results = train_and_evaluate(cfg)
+    learned = results["learned"][0]
+    assert [e["seed"] for e in learned] == [e["seed"] for e in results["scripted"]]
+    assert all(1 <= e["length"] <= 4 for e in learned + results["scripted"])
+    assert len(results["curves"][0]) >= 2  # step 0 and at least one later point
+    png = plot_learning_curve(results["curves"], summarize(results["scripted"], ()),
+                              tmp_path / "curve.png", "smoke")
+    md = write_report(results, tmp_path, "smoke", png.name)
+    text = md.read_text()
+    assert "| learned: maskable_ppo" in text and "| scripted: tactofind" in text
+    assert png.stat().st_size > 1000
+
+
+def test_bad_config_names_the_parameter():
+    with pytest.raises(ValueError, match="algo='sac' needs control='joint'"):
+        RLConfig(algo="sac", control="primitive")
+    with pytest.raises(ValueError, match="task="):
+        RLConfig(task="Nope-v0")
