@@ -29,6 +29,8 @@ CLOSED_J1 = 0.04  # rad, fingertips meet 15 mm from the centre line (open pose J
 GAMMA = 0.5  # smoothing of the relocalization update
 APPROACH_SPEED = 0.15  # m/s, guarded descent to the first tap level
 SAFE_TIP_HEIGHT = 0.23  # m
+BLOCKED_SHIFT = 0.025  # m the centre moves when an open fingertip lands on the object
+BLOCKED_RETRIES = 2
 
 
 OPEN_TIP_RADIUS = 0.11  # m, fingertip distance from the hand's axis in the open pose
@@ -115,18 +117,34 @@ class Tapper:
         ctl.move_mount((mount[0], mount[1], mount[2] + SAFE_TIP_HEIGHT - tips))
         self.level = None
 
-    def go_to(self, centre: np.ndarray, level: int) -> None:
+    def go_to(self, centre: np.ndarray, level: int) -> np.ndarray:
         """Hand over ``centre`` with the fingers open at tap ``level``: a lift and a guarded
-        descent when coming from elsewhere, a short move when already beside the object."""
+        descent when coming from elsewhere, a short move when already beside the object.
+
+        A descent blocked by a touch (an open fingertip landed on the object's top: the
+        object reaches further that way) lifts 1 cm, moves the centre BLOCKED_SHIFT towards
+        the touching fingers and tries again. Returns the centre the hand ended on.
+        """
         ctl = self.ctl
         z = level_mount_z(level)
+        centre = np.asarray(centre, float).copy()
         mount = ctl.hand.mount_position(ctl.data)
         if self.level is None or np.linalg.norm(mount[:2] - centre) > 0.03:
             self.lift_clear()
             ctl.move_mount((centre[0], centre[1], ctl.mount_setpoint[2]), yaw=wall_safe_yaw(centre))
-        descending = z < ctl.hand.mount_position(ctl.data)[2] - 0.002
-        ctl.move_mount((centre[0], centre[1], z), speed=APPROACH_SPEED, guard=descending)
+        for _ in range(BLOCKED_RETRIES + 1):
+            descending = z < ctl.hand.mount_position(ctl.data)[2] - 0.002
+            result = ctl.move_mount((centre[0], centre[1], z), speed=APPROACH_SPEED,
+                                    guard=descending)
+            if not (descending and result.contact.any()):
+                break  # arrived (or the arm's force guard stopped it: stay there)
+            away = result.tips[result.contact, :2].mean(axis=0) - centre
+            centre = centre + BLOCKED_SHIFT * away / max(np.linalg.norm(away), 1e-6)
+            here = ctl.hand.mount_position(ctl.data)
+            ctl.move_mount((here[0], here[1], here[2] + 0.01))
+            ctl.move_mount((centre[0], centre[1], here[2] + 0.01))
         self.level = level
+        return centre
 
     def tap(self):
         """Close until each finger touches, open again; returns the closing's ContactResult
@@ -142,7 +160,7 @@ def tap_object_up(tapper: Tapper, buffer: TapBuffer, relocalize: bool = True,
     nothing above the last contact (the top), relocalizing after every tap."""
     seen = False
     for level in range(MAX_LEVELS):
-        tapper.go_to(buffer.centre, level)
+        buffer.centre = tapper.go_to(buffer.centre, level)
         result = tapper.tap()
         contact = result.contact
         buffer.record(level, contact, result.tips)

@@ -158,7 +158,7 @@ class IdentifyEnv(TactoFindEnv):
         if self.control == "primitive":
             if action < n * MAX_LEVELS:
                 j, level = divmod(action, MAX_LEVELS)
-                self.tapper.go_to(self.buffers[j].centre, level)
+                self.buffers[j].centre = self.tapper.go_to(self.buffers[j].centre, level)
                 result = self.tapper.tap()
                 self._contact, self._area = result.contact, result.area
                 self.buffers[j].record(level, self._contact, result.tips)

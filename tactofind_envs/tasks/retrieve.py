@@ -143,7 +143,7 @@ class RetrieveEnv(IdentifyEnv):
                 self._cluster()
             elif action < reloc:
                 j, level = divmod(action - tap, MAX_LEVELS)
-                self.tapper.go_to(self.buffers[j].centre, level)
+                self.buffers[j].centre = self.tapper.go_to(self.buffers[j].centre, level)
                 result = self.tapper.tap()
                 self._contact, self._area = result.contact, result.area
                 self.buffers[j].record(level, self._contact, result.tips)
