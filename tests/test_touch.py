@@ -4,8 +4,6 @@ sites' forward kinematics."""
 
 from __future__ import annotations
 
-import gymnasium as gym
-import mujoco
 import numpy as np
 import pytest
 from conftest import PRESS_BOX, Rig
