@@ -1,0 +1,73 @@
+"""Env steps per second of every task in both control modes, on one core.
+
+Random actions (primitive: uniform over the valid macro actions of ``action_masks()``; joint:
+uniform in the Box) on the mesh set's ``train`` split, seeded; resets are included in the
+wall time. Reports env steps/s, simulated seconds per wall second and physics substeps/s.
+
+    python benchmarks/task_speed.py --steps 300
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+from pathlib import Path
+
+import gymnasium as gym
+import numpy as np
+from common import provenance, write_markdown
+
+import tactofind_envs
+
+RESULTS = Path(__file__).resolve().parent / "results" / "task_speed.md"
+
+
+def measure(task_id: str, control: str, steps: int, seed: int = 0) -> tuple[float, float, float]:
+    env = gym.make(task_id, control=control)
+    base = env.unwrapped
+    rng = np.random.default_rng(seed)
+    env.reset(seed=seed)
+    sim, substeps, start = 0.0, 0, time.perf_counter()
+    t0, n0 = base.data.time, base.controller.substeps
+    for _ in range(steps):
+        if control == "primitive":
+            action = int(rng.choice(np.flatnonzero(base.action_masks())))
+        else:
+            action = rng.uniform(-1, 1, env.action_space.shape).astype(np.float32)
+        _, _, terminated, truncated, _ = env.step(action)
+        if terminated or truncated:
+            sim += base.data.time - t0
+            substeps += base.controller.substeps - n0
+            env.reset()
+            t0, n0 = base.data.time, base.controller.substeps
+    sim += base.data.time - t0
+    substeps += base.controller.substeps - n0
+    wall = time.perf_counter() - start
+    env.close()
+    return steps / wall, sim / wall, substeps / wall
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--steps", type=int, default=300)
+    args = parser.parse_args()
+    start = time.perf_counter()
+    lines = ["# Env steps per second, one core, random actions, mesh `train` set", "",
+             "| task | control | env steps/s | simulated s per wall s | physics substeps/s |",
+             "|---|---|---|---|---|"]
+    for task_id in tactofind_envs.TASK_IDS:
+        for control in ("primitive", "joint"):
+            rate, sim, sub = measure(task_id, control, args.steps)
+            lines.append(f"| {task_id} | {control} | {rate:.1f} | {sim:.1f} | {sub:.0f} |")
+            print(lines[-1], flush=True)
+    lines += ["", "A primitive step is a whole macro action (a probe, a tap, a grasp and its 1 s "
+              "hold), so its rate is low and its simulated time per step high. Resets "
+              "(object compile on a new set, settling, the Identify/Retrieve target "
+              "presentation) count in the wall time.", "",
+              provenance(f"0 (actions from numpy default_rng(0)), {args.steps} steps per row",
+                         time.perf_counter() - start)]
+    write_markdown(RESULTS, lines)
+
+
+if __name__ == "__main__":
+    main()
