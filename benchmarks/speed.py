@@ -63,9 +63,14 @@ def raw_vs_env(object_set, blocks: int, steps: int) -> dict:
             if terminated or truncated:
                 env.reset(seed=0)
         wrapped.append((time.perf_counter() - t) / steps)
+    env.reset(seed=0)
+    n, t = 20000, time.perf_counter()
+    for _ in range(n):
+        base.read_contacts(base.data)
+    contacts = (time.perf_counter() - t) / n
     env.close()
     return {"frame_skip": fs, "raw": float(np.median(raw)), "loop": float(np.median(loop)),
-            "env": float(np.median(wrapped)), "ncon": int(data.ncon)}
+            "env": float(np.median(wrapped)), "ncon": int(data.ncon), "read_contacts": contacts}
 
 
 def reset_times(object_set, n: int) -> dict:
@@ -181,7 +186,16 @@ def main() -> None:
                      f"{1e3 * r['loop']:.3f} | {1e3 * r['env']:.3f} | **{r['env'] / r['raw']:.2f}** | "
                      f"{r['env'] / r['loop']:.2f} | {1 / r['env']:.0f} |")
     lines += ["", "Medians of interleaved blocks, from the same resting state (zero action: the hand "
-              "holds still above the objects).", ""]
+              "holds still above the objects). `env.step` must advance physics one substep per "
+              "`mj_step` call, since contacts are latched every substep; the 1-step loop is that "
+              "physics alone.", ""]
+    for oset, r in overhead.items():
+        extra = r["env"] - r["loop"]
+        lines.append(f"- {oset or 'mesh set'}: physics {1e6 * r['loop'] / r['frame_skip']:.1f} µs per "
+                     f"substep; `env.step` adds {1e6 * extra:.0f} µs per step beyond the 1-step loop "
+                     f"({1e6 * extra / r['frame_skip']:.1f} µs per substep; one `read_contacts` call "
+                     f"{1e6 * r['read_contacts']:.1f} µs).")
+    lines.append("")
 
     print("resets ...", flush=True)
     lines += ["## 2. Reset", "", "| objects | same objects ms | new objects ms (median / max) |",

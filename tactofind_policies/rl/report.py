@@ -115,7 +115,8 @@ def write_report(results: dict, out_dir, command: str, png_name: str | None = No
         f"`tactofind_policies.rl.harness.default_hyperparams` {cfg['hyperparams'] or ''}.",
         "Training wall time per seed: "
         + ", ".join(f"{w:.0f} s" for w in results["train_wall"].values())
-        + f" ({cfg['n_envs']} SubprocVecEnv workers). TensorBoard logs: `{cfg['log_dir']}/{name}_s*`.",
+        + f" ({cfg['n_envs']} SubprocVecEnv workers). TensorBoard logs and final models: "
+        f"`{cfg['log_dir']}/{name}_s*` (not committed).",
         "",
     ]
     if png_name:
