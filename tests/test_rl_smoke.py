@@ -60,3 +60,11 @@ def test_bad_config_names_the_parameter():
         RLConfig(algo="sac", control="primitive")
     with pytest.raises(ValueError, match="task="):
         RLConfig(task="Nope-v0")
+
+
+def test_cli_parses_bench_rl():
+    from tactofind_envs.cli import build_parser
+
+    args = build_parser().parse_args(["bench", "rl", "--task", "Grasp-v0", "--algo", "sac",
+                                      "--control", "joint", "--steps", "100", "--seeds", "2"])
+    assert callable(args.func) and args.algo == "sac" and args.seeds == 2 and args.n_envs == 2
