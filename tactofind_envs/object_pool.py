@@ -4,9 +4,8 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 
+from tactofind_envs.objects import SPLITS, load_object_set
 from tactofind_envs.primitives import default_primitives
-
-SPLIT_NAMES = ("train", "val", "test")
 
 
 def resolve_object_pool(object_split: str = "train", object_set=None) -> tuple:
@@ -17,16 +16,12 @@ def resolve_object_pool(object_split: str = "train", object_set=None) -> tuple:
     sequence of asset objects (anything with the ObjectAsset interface).
     """
     if object_set is None:
-        if object_split not in SPLIT_NAMES:
-            raise ValueError(f"object_split={object_split!r} is not one of {SPLIT_NAMES}")
-        from tactofind_envs.objects import load_object_set
-
+        if object_split not in SPLITS:
+            raise ValueError(f"object_split={object_split!r} is not one of {SPLITS}")
         pool = tuple(load_object_set(split=object_split))
     elif isinstance(object_set, str) and object_set == "primitives":
         pool = default_primitives()
     elif isinstance(object_set, (str, bytes)) or hasattr(object_set, "__fspath__"):
-        from tactofind_envs.objects import load_object_set
-
         pool = tuple(load_object_set(object_set=object_set))
     elif isinstance(object_set, Sequence):
         pool = tuple(object_set)
