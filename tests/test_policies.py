@@ -10,6 +10,7 @@ from stable_baselines3.common.evaluation import evaluate_policy
 import tactofind_envs  # noqa: F401
 from tactofind_envs.primitives import PrimitiveAsset, default_primitives
 from tactofind_policies import scripted_policy
+from tactofind_policies.base import run_episode
 from tactofind_policies.encoder import RadialHistogramMatcher
 from tactofind_policies.identification import TappingIdentifyPolicy
 
@@ -30,18 +31,6 @@ class ObservationsOnly(gym.Wrapper):
     @property
     def unwrapped(self):
         raise AttributeError("the simulator is hidden from the policy")
-
-
-def run_episode(env, policy, seed):
-    obs, _ = env.reset(seed=seed)
-    policy.reset()
-    steps = 0
-    while True:
-        action, _ = policy.predict(obs)
-        obs, reward, terminated, truncated, info = env.step(action)
-        steps += 1
-        if terminated or truncated:
-            return info, steps
 
 
 def test_grid_probe_localizes_one_object():
