@@ -33,9 +33,12 @@ RUNS = {
     "identify_primitive": ["--task", "Identify-v0", "--algo", "maskable_ppo", "--control",
                            "primitive", "--steps", "2048", "--eval-episodes", "10",
                            "--curve-points", "3", "--curve-episodes", "4"],
+    # Capped episodes: an untrained deterministic policy can loop on taps up to the registered
+    # 1250 steps (Identify-v0's seeds 1 and 2 ran into its 650); scripted needs ~150 here.
     "retrieve_primitive": ["--task", "Retrieve-v0", "--algo", "maskable_ppo", "--control",
-                           "primitive", "--steps", "2048", "--eval-episodes", "6",
-                           "--curve-points", "2", "--curve-episodes", "4"],
+                           "primitive", "--steps", "1536", "--eval-episodes", "4",
+                           "--curve-points", "1", "--curve-episodes", "2",
+                           "--max-episode-steps", "250"],
 }
 
 
