@@ -89,8 +89,12 @@ def verdict(results: dict) -> str:
         word = "does not reach"
     else:
         word = "ties"
-    return (f"**Learned {word} scripted** on success ({100 * learned:.1f} % vs {100 * scripted:.1f} %); "
+    text = (f"**Learned {word} scripted** on success ({100 * learned:.1f} % vs {100 * scripted:.1f} %); "
             f"return {ret_l:.2f} vs {ret_s:.2f}.")
+    if ret_l > ret_s and learned < scripted:
+        text += (" The higher return comes without the success: the time cost of the scripted "
+                 "episodes exceeds the bonus it earns, so doing little scores better on return.")
+    return text
 
 
 def write_report(results: dict, out_dir, command: str, png_name: str | None = None) -> Path:
