@@ -111,8 +111,8 @@ class TactoFindEnv(gym.Env, EzPickle):
             mass_range = (low, high)
         self.mass_range = mass_range
         self.sensor_noise = _check_range("sensor_noise", sensor_noise, 0.0, 10.0)
-        if not isinstance(frame_skip, (int, np.integer)) or frame_skip < 1:
-            raise ValueError(f"frame_skip={frame_skip!r}; valid: a positive integer")
+        if not isinstance(frame_skip, (int, np.integer)) or not 1 <= frame_skip <= C.TOUCH_HISTORY:
+            raise ValueError(f"frame_skip={frame_skip!r}; valid: an integer 1..{C.TOUCH_HISTORY}")
         self.num_objects = int(num_objects)
         self.object_split = object_split
         self.object_pool = resolve_object_pool(object_split, object_set)
@@ -181,9 +181,12 @@ class TactoFindEnv(gym.Env, EzPickle):
         4 sigma to keep false alarms rare (3e-5 per substep), so light touches are missed and
         contact is detected late, at a higher force.
         """
-        force = data.sensordata[self.hand.touch_adr]
+        return self.classify_forces(data.sensordata[self.hand.touch_adr])
+
+    def classify_forces(self, force: np.ndarray) -> np.ndarray:
+        """Binary contact from touch forces (any shape), with the noise model above."""
         if self.sensor_noise > 0:
-            noisy = force + self.np_random.normal(0.0, self.sensor_noise, C.NUM_FINGERS)
+            noisy = force + self.np_random.normal(0.0, self.sensor_noise, force.shape)
             return noisy > C.CONTACT_THRESHOLD_N + NOISE_MARGIN_SIGMAS * self.sensor_noise
         return force > C.CONTACT_THRESHOLD_N
 
@@ -266,25 +269,24 @@ class TactoFindEnv(gym.Env, EzPickle):
         return spaces.Box(-1.0, 1.0, (len(C.ROBOT_ACTUATORS),), np.float32)
 
     def apply_joint_action(self, action: np.ndarray) -> np.ndarray:
-        """Move every setpoint by action * JOINT_DELTA (action clipped to [-1, 1]), run
-        frame_skip substeps; returns contacts latched over those substeps."""
+        """Move every setpoint by action * JOINT_DELTA (action clipped to [-1, 1]) and run
+        frame_skip substeps in one ``mj_step``; returns the contacts latched over every one of
+        those substeps, read back from the touch sensors' history buffers."""
         action = np.clip(np.asarray(action, np.float64), -1.0, 1.0)
         ctl = self.controller
         low, high = self.hand.ctrl_low, self.hand.ctrl_high
-        new_mount = np.clip(ctl.mount_setpoint + action[:4] * JOINT_DELTA[:4], low[:4], high[:4])
-        velocity = (new_mount - ctl.mount_setpoint) / self.dt
-        ctl.mount_setpoint = new_mount
+        ctl.mount_setpoint = np.clip(
+            ctl.mount_setpoint + action[:4] * JOINT_DELTA[:4], low[:4], high[:4]
+        )
         ctl.finger_setpoint = np.clip(
             ctl.finger_setpoint + action[4:] * JOINT_DELTA[4:], low[4:], high[4:]
         )
-        latched = np.zeros(C.NUM_FINGERS, bool)
-        ctl._apply(velocity / self.frame_skip)
-        for _ in range(self.frame_skip):
-            ctl.substep()
-            latched |= self.read_contacts(self.data)
         ctl._apply()
+        mujoco.mj_step(self.model, self.data, nstep=self.frame_skip)
+        ctl.substeps += self.frame_skip
         ctl.check_physics()
-        return latched
+        forces = self.hand.touch_history(self.data, self.frame_skip)
+        return self.classify_forces(forces).any(axis=1)
 
     # -- gymnasium API ----------------------------------------------------------------------
     def validate_action(self, action):

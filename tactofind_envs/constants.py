@@ -50,6 +50,9 @@ GRID_WALL_MARGIN = 0.025
 # numerical noise stays below 5e-4 N and free air reads exactly 0.
 CONTACT_THRESHOLD_N = 0.02
 TIP_RADIUS = 0.011
+# Touch sensors keep their last TOUCH_HISTORY substeps (MuJoCo sensor history), so a
+# multi-substep mj_step can still latch a contact that lasted one substep.
+TOUCH_HISTORY = 64
 
 # Object geoms: collision bits shared with xml/ (world contype 1 / conaffinity 3).
 OBJECT_PREFIX = "obj"

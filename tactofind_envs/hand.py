@@ -29,7 +29,10 @@ class Hand:
         self.finger_act = self.actuators[4:].reshape(3, 3)
         self.ctrl_low = model.actuator_ctrlrange[self.actuators, 0].copy()
         self.ctrl_high = model.actuator_ctrlrange[self.actuators, 1].copy()
-        self.touch_adr = np.array([model.sensor_adr[model.sensor(n).id] for n in C.TOUCH_SENSORS])
+        touch_ids = [model.sensor(n).id for n in C.TOUCH_SENSORS]
+        self.touch_adr = np.array([model.sensor_adr[i] for i in touch_ids])
+        self.history_adr = np.array([model.sensor_historyadr[i] for i in touch_ids])
+        self.history_len = int(model.sensor_history[touch_ids[0], 0]) if len(touch_ids) else 0
         self.tip_sites = np.array([model.site(n).id for n in C.TIP_SITES])
         self.tip_geoms = np.array([model.geom(n).id for n in C.TIP_GEOMS])
         mount_x = self.actuators[0]
@@ -43,6 +46,15 @@ class Hand:
     def touch_forces(self, data: mujoco.MjData) -> np.ndarray:
         """(3,) normal force inside each fingertip's sensing volume, N."""
         return data.sensordata[self.touch_adr].copy()
+
+    def touch_history(self, data: mujoco.MjData, substeps: int) -> np.ndarray:
+        """(3, substeps) touch forces of the last ``substeps`` physics substeps, N, from the
+        sensors' history buffers (block: 2 header values with the cursor second, then
+        nsample times, then nsample values; the newest sample sits at the cursor)."""
+        n = self.history_len
+        cursor = data.history[self.history_adr + 1].astype(int)
+        idx = (cursor[:, None] - np.arange(substeps)[None, :]) % n
+        return data.history[(self.history_adr + 2 + n)[:, None] + idx]
 
     def contact_area(self, data: mujoco.MjData) -> np.ndarray:
         """(3,) contact-area proxy per fingertip, cm^2.

@@ -4,6 +4,7 @@ sites' forward kinematics."""
 
 from __future__ import annotations
 
+import mujoco
 import numpy as np
 import pytest
 from conftest import PRESS_BOX, Rig
@@ -136,4 +137,35 @@ def test_sensor_noise_is_gaussian_with_a_raised_threshold():
     assert rate(threshold) == pytest.approx(0.5, abs=0.04)  # at the raised threshold: a coin flip
     assert rate(threshold + sigma) == pytest.approx(0.841, abs=0.03)  # Phi(1)
     assert rate(threshold + 3 * sigma) > 0.99
+    env.close()
+
+
+def test_joint_control_latches_every_substep_from_the_sensor_history():
+    """Joint control runs frame_skip substeps in one mj_step and reads the touch history:
+    the forces must equal those of stepping one substep at a time, contact included."""
+    import copy
+
+    env = LocalizeEnv(object_set="primitives", num_objects=1, control="joint")
+    env.reset(seed=0)
+    target = env.initial_object_positions[0]
+    env.controller.move_mount((target[0], target[1], 0.45))
+    model, data = env.model, env.data
+    touched = 0
+    down = np.zeros(13, np.float32)
+    down[2] = -1.0
+    for _ in range(40):
+        twin = copy.copy(data)
+        twin.ctrl[:] = data.ctrl
+        latched = env.apply_joint_action(down)
+        # replay the same step substep by substep on the twin
+        twin.ctrl[env.hand.mount_act] = env.controller.mount_setpoint
+        per_substep = []
+        for _ in range(env.frame_skip):
+            mujoco.mj_step(model, twin)
+            per_substep.append(twin.sensordata[env.hand.touch_adr].copy())
+        per_substep = np.array(per_substep).T[:, ::-1]  # newest first, like touch_history
+        np.testing.assert_allclose(env.hand.touch_history(data, env.frame_skip), per_substep)
+        np.testing.assert_array_equal(latched, (per_substep > C.CONTACT_THRESHOLD_N).any(axis=1))
+        touched += int(latched.any())
+    assert touched > 0  # the descent reached the object
     env.close()
