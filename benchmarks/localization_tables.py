@@ -10,6 +10,7 @@ Rows: grid probing + K-means (ours) and the particle-filter baseline with 1 and 
 from __future__ import annotations
 
 import argparse
+import json
 import time
 from pathlib import Path
 
@@ -17,6 +18,7 @@ import numpy as np
 from common import mean_se, parallel, provenance, write_markdown
 
 RESULTS = Path(__file__).resolve().parent / "results" / "localization.md"
+RECORD = ("seed", "success", "center_error", "displacement", "wall")  # raw per-scene fields
 PAPER = {  # Table I and V of the paper (simulation)
     "ours, 1 object": "99.2 ± 0.2 % | 3.2 ± 0.1 cm | 1.8 ± 0.1 cm",
     "particle filter, 1 object": "94.6 ± 0.6 % | 4.5 ± 0.3 cm | 1.5 ± 0.1 cm",
@@ -59,7 +61,7 @@ def run_scene(job):
     return row, seed, bool(info["is_success"]), info["center_error"], info["displacement"], wall
 
 
-def write_table(results: dict, counts: dict, wall: float) -> None:
+def write_table(results: dict, counts: dict, wall: float, out: Path = RESULTS) -> None:
     lines = ["# Localization (paper Tables I and V), novel `test` objects", "",
              "| method | success | centre error | displacement | scenes | wall s/scene "
              "| paper (success, error, displacement) |",
@@ -75,7 +77,11 @@ def write_table(results: dict, counts: dict, wall: float) -> None:
     lines += ["", "Mean ± standard error over scenes. Success: every true centre matched one-to-one "
               "within 7.5 cm. Displacement: mean horizontal motion of the objects.", "",
               provenance(", ".join(f"{row}: 0..{n - 1}" for row, n in counts.items()), wall)]
-    write_markdown(RESULTS, lines)
+    write_markdown(out, lines)
+    raw = {row: [dict(zip(RECORD, r[1:], strict=True)) for r in got] for row, got in results.items()}
+    tmp = out.with_suffix(".json.tmp")
+    tmp.write_text(json.dumps(raw, indent=1))
+    tmp.replace(out.with_suffix(".json"))
 
 
 def main() -> None:
@@ -87,6 +93,8 @@ def main() -> None:
                              "(default: --scenes)")
     parser.add_argument("--rows", nargs="*", default=list(ROWS))
     parser.add_argument("--jobs", type=int, default=2)
+    parser.add_argument("--out", type=Path, default=RESULTS,
+                        help="markdown table; the raw per-scene records go beside it as .json")
     args = parser.parse_args()
     other = args.scenes if args.other_scenes is None else args.other_scenes
     counts = {row: args.scenes if row in MAIN_ROWS else other for row in args.rows}
@@ -97,7 +105,7 @@ def main() -> None:
     for n, out in enumerate(parallel(run_scene, jobs, args.jobs), 1):
         results.setdefault(out[0], []).append(out)
         if n % len(args.rows) == 0 or n == len(jobs):
-            write_table(results, counts, time.perf_counter() - start)
+            write_table(results, counts, time.perf_counter() - start, args.out)
             print(f"{n}/{len(jobs)} scenes", flush=True)
 
 
