@@ -128,6 +128,8 @@ class TactoFindEnv(gym.Env, EzPickle):
         self.width, self.height, self.camera = width, height, camera
 
         self._scene_assets: tuple | None = None
+        # Called after every physics substep of a macro action when set (video frame capture).
+        self.substep_callback = None
         self._renderer = None
         self._needs_reset = True
         self._load_scene(self.object_pool[: self.num_objects])
@@ -181,7 +183,7 @@ class TactoFindEnv(gym.Env, EzPickle):
         4 sigma to keep false alarms rare (3e-5 per substep), so light touches are missed and
         contact is detected late, at a higher force.
         """
-        return self.classify_forces(data.sensordata[self.hand.touch_adr])
+        return self.classify_forces(data.sensordata[self.hand.touch_slice])
 
     def classify_forces(self, force: np.ndarray) -> np.ndarray:
         """Binary contact from touch forces (any shape), with the noise model above."""
@@ -224,14 +226,11 @@ class TactoFindEnv(gym.Env, EzPickle):
         self.hand.set_home(self.data)
         mujoco.mj_forward(self.model, self.data)
         self.controller = Controller(
-            self.model, self.data, self.hand, self.read_contacts, self._on_substep
+            self.model, self.data, self.hand, self.read_contacts, self.substep_callback
         )
         self.controller.hold(SETTLE_SECONDS)
         self.initial_object_positions = scene.object_positions(self._scene, self.data)
         self._needs_reset = False
-
-    def _on_substep(self) -> None:
-        """Hook after every physics substep (frame capture for videos)."""
 
     # -- ground truth, for info and metrics only (never in observations) ----------------------
     def object_positions(self) -> np.ndarray:

@@ -31,6 +31,10 @@ class Hand:
         self.ctrl_high = model.actuator_ctrlrange[self.actuators, 1].copy()
         touch_ids = [model.sensor(n).id for n in C.TOUCH_SENSORS]
         self.touch_adr = np.array([model.sensor_adr[i] for i in touch_ids])
+        # a slice reads faster than fancy indexing, every substep of a guarded move
+        contiguous = np.array_equal(self.touch_adr, self.touch_adr[0] + np.arange(len(touch_ids)))
+        self.touch_slice = (slice(self.touch_adr[0], self.touch_adr[-1] + 1) if contiguous
+                            else self.touch_adr)
         self.history_adr = np.array([model.sensor_historyadr[i] for i in touch_ids])
         self.history_len = int(model.sensor_history[touch_ids[0], 0]) if len(touch_ids) else 0
         self.tip_sites = np.array([model.site(n).id for n in C.TIP_SITES])

@@ -74,7 +74,7 @@ def run(args) -> int:
             if counter["n"] % every == 0:
                 writer.append_data(base.render())
 
-        base._on_substep = capture
+        base.substep_callback = capture
     policy = scripted_policy(env)
     start = time.perf_counter()
     obs, info = env.reset(seed=args.seed, options=_reset_options(env, args.target, args.seed))
