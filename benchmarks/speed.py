@@ -186,9 +186,10 @@ def main() -> None:
                      f"{1e3 * r['loop']:.3f} | {1e3 * r['env']:.3f} | **{r['env'] / r['raw']:.2f}** | "
                      f"{r['env'] / r['loop']:.2f} | {1 / r['env']:.0f} |")
     lines += ["", "Medians of interleaved blocks, from the same resting state (zero action: the hand "
-              "holds still above the objects). `env.step` must advance physics one substep per "
-              "`mj_step` call, since contacts are latched every substep; the 1-step loop is that "
-              "physics alone.", ""]
+              "holds still above the objects). In joint control `env.step` runs one "
+              "`mj_step(nstep=frame_skip)` and latches contacts of every substep from the touch "
+              "sensors' history buffers; the 1-step loop (one `mj_step` call per substep) is what "
+              "guarded macro moves need, since they must stop on the substep of first contact.", ""]
     for oset, r in overhead.items():
         extra = r["env"] - r["loop"]
         lines.append(f"- {oset or 'mesh set'}: physics {1e6 * r['loop'] / r['frame_skip']:.1f} µs per "
@@ -198,13 +199,9 @@ def main() -> None:
     worst = max(r["env"] / r["raw"] for r in overhead.values())
     if worst > 1.2:
         lines.append(
-            f"- Target missed (≤ 1.2; measured up to {worst:.2f}): physics is only ~20 µs per "
-            "substep here, so the per-substep Python of the contact latch (a `mj_step` call per "
-            "substep instead of one `nstep` call, `read_contacts`, the latch `|=`, the substep "
-            "counter and hook) is ~40 % of it; the per-step rest (clip, setpoints, observation "
-            "dict, contact area, the task's map update, Gymnasium's wrappers) adds a few µs per "
-            "substep more. py-spy (a separate 5000-step zero-action loop, mesh set): 71 % of "
-            "`env.step` in `mj_step`, 10 % in `read_contacts`.")
+            f"- Target missed (≤ 1.2; measured up to {worst:.2f}): the per-step Python (clip, "
+            "setpoints, the history read, observation dict, contact area, the task's memory "
+            "update, Gymnasium's wrappers) is large against ~20 µs of physics per substep.")
     lines.append("")
 
     print("resets ...", flush=True)
