@@ -37,6 +37,7 @@ class Hand:
                             else self.touch_adr)
         self.history_adr = np.array([model.sensor_historyadr[i] for i in touch_ids])
         self.history_len = int(model.sensor_history[touch_ids[0], 0]) if len(touch_ids) else 0
+        self._history_values = (self.history_adr + 2 + self.history_len)[:, None]
         self.tip_sites = np.array([model.site(n).id for n in C.TIP_SITES])
         self.tip_geoms = np.array([model.geom(n).id for n in C.TIP_GEOMS])
         mount_x = self.actuators[0]
@@ -57,8 +58,8 @@ class Hand:
         nsample times, then nsample values; the newest sample sits at the cursor)."""
         n = self.history_len
         cursor = data.history[self.history_adr + 1].astype(int)
-        idx = (cursor[:, None] - np.arange(substeps)[None, :]) % n
-        return data.history[(self.history_adr + 2 + n)[:, None] + idx]
+        idx = (cursor[:, None] - np.arange(substeps)) % n
+        return data.history[self._history_values + idx]
 
     def contact_area(self, data: mujoco.MjData) -> np.ndarray:
         """(3,) contact-area proxy per fingertip, cm^2.
@@ -67,16 +68,14 @@ class Hand:
         geom contributes the area of the spherical cap 2 pi r d that a tip of radius r pressed
         to depth d would flatten (MuJoCo's soft-contact penetration stands in for the gel's).
         """
-        area = np.zeros(C.NUM_FINGERS)
         ncon = data.ncon
-        if ncon == 0:
-            return area
+        # no force in any sensing volume: no tip contact either (the sites wrap the tips)
+        if ncon == 0 or not data.sensordata[self.touch_slice].any():
+            return np.zeros(C.NUM_FINGERS)
         geoms = data.contact.geom[:ncon]
         depth = np.maximum(-data.contact.dist[:ncon], 0.0)
-        for finger, geom in enumerate(self.tip_geoms):
-            mask = (geoms[:, 0] == geom) | (geoms[:, 1] == geom)
-            area[finger] = 2 * math.pi * C.TIP_RADIUS * depth[mask].sum() * 1e4
-        return area
+        on_tip = (geoms[:, :, None] == self.tip_geoms).any(axis=1)  # (ncon, 3)
+        return (2e4 * math.pi * C.TIP_RADIUS) * (depth @ on_tip)
 
     def joint_positions(self, data: mujoco.MjData) -> np.ndarray:
         """(13,) mount x, y, z (m), yaw (rad), then the nine finger joints (rad)."""
