@@ -29,7 +29,8 @@ PLACEMENT_REDRAWS = 20  # draws of a new object set when one does not fit in the
 JOINT_DELTA = np.array([0.01, 0.01, 0.01, 0.05] + [0.1] * 9)
 
 
-def _check_range(name: str, value, low: float, high: float | None = None) -> float:
+def check_range(name: str, value, low: float, high: float | None = None) -> float:
+    """``value`` as a float, or a ValueError naming the parameter and its valid range."""
     try:
         value = float(value)
     except (TypeError, ValueError):
@@ -98,19 +99,19 @@ class TactoFindEnv(gym.Env, EzPickle):
             raise ValueError(f"render_mode={render_mode!r} is not one of {self.metadata['render_modes']}")
         if not isinstance(num_objects, (int, np.integer)) or not 1 <= num_objects <= self.max_num_objects:
             raise ValueError(f"num_objects={num_objects!r}; valid: an integer 1..{self.max_num_objects}")
-        self.friction = _check_range("friction", friction, 0.0, 5.0)
+        self.friction = check_range("friction", friction, 0.0, 5.0)
         if self.friction <= 0:
             raise ValueError(f"friction={friction} must be positive (valid: 0 < friction <= 5)")
         if mass_range is not None:
             if len(mass_range) != 2:
                 raise ValueError(f"mass_range={mass_range!r}; valid: (low, high) in kg")
-            low = _check_range("mass_range[0]", mass_range[0], 0.0)
-            high = _check_range("mass_range[1]", mass_range[1], low)
+            low = check_range("mass_range[0]", mass_range[0], 0.0)
+            high = check_range("mass_range[1]", mass_range[1], low)
             if low <= 0:
                 raise ValueError(f"mass_range={mass_range!r}: masses must be positive kg (0 < low <= high)")
             mass_range = (low, high)
         self.mass_range = mass_range
-        self.sensor_noise = _check_range("sensor_noise", sensor_noise, 0.0, 10.0)
+        self.sensor_noise = check_range("sensor_noise", sensor_noise, 0.0, 10.0)
         if not isinstance(frame_skip, (int, np.integer)) or not 1 <= frame_skip <= C.TOUCH_HISTORY:
             raise ValueError(f"frame_skip={frame_skip!r}; valid: an integer 1..{C.TOUCH_HISTORY}")
         self.num_objects = int(num_objects)

@@ -66,6 +66,17 @@ def cage_and_lift(tapper: Tapper, centre: np.ndarray, level: int) -> GraspAttemp
     return GraspAttempt(caged, area)
 
 
+def hold_lifted(controller: Controller, heights, rest: np.ndarray,
+                seconds: float = HOLD_SECONDS) -> np.ndarray:
+    """Hold for ``seconds``; which objects stayed at least SUCCESS_LIFT above ``rest`` the
+    whole time (``heights()`` gives their current heights, checked every 50 ms)."""
+    lifted = np.ones(len(rest), bool)
+    for _ in range(int(round(seconds / 0.05))):
+        controller.hold(0.05)
+        lifted &= heights() - rest >= SUCCESS_LIFT
+    return lifted
+
+
 def release(tapper: Tapper) -> None:
     """Open the fingers where the hand is (drops whatever it holds) and lift clear."""
     tapper.ctl.move_fingers(C.OPEN_FINGER_POSE)

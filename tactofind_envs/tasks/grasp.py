@@ -7,8 +7,8 @@ from gymnasium import spaces
 from gymnasium.utils import EzPickle
 
 from tactofind_envs import constants as C
-from tactofind_envs.base_env import TactoFindEnv
-from tactofind_envs.grasping import HOLD_SECONDS, SUCCESS_LIFT, cage_and_lift
+from tactofind_envs.base_env import TactoFindEnv, check_range
+from tactofind_envs.grasping import HOLD_SECONDS, SUCCESS_LIFT, cage_and_lift, hold_lifted
 from tactofind_envs.tapping import Tapper
 
 GRASP_LEVELS = 10  # grasp heights: fingertips 1.5 .. 10.5 cm above the table
@@ -54,9 +54,7 @@ class GraspEnv(TactoFindEnv):
         super().__init__(num_objects=num_objects, **kwargs)
         EzPickle.__init__(self, num_objects=num_objects, localization_noise=localization_noise,
                           **kwargs)
-        if not 0 <= localization_noise <= 0.05:
-            raise ValueError(f"localization_noise={localization_noise}; valid: 0..0.05 m")
-        self.localization_noise = float(localization_noise)
+        self.localization_noise = check_range("localization_noise", localization_noise, 0.0, 0.05)
         obs = self.robot_observation_space()
         obs["centre"] = spaces.Box(-1.0, 1.0, (2,), np.float32)
         self.observation_space = spaces.Dict(obs)
@@ -98,11 +96,9 @@ class GraspEnv(TactoFindEnv):
             if action < GRASP_LEVELS:
                 attempt = cage_and_lift(self.tapper, self.centre, int(action))
                 self._contact = self.read_contacts(self.data)
-                lifts = []
-                for _ in range(int(HOLD_SECONDS / 0.05)):
-                    self.controller.hold(0.05)
-                    lifts.append(self.lift())
-                success = min(lifts) >= SUCCESS_LIFT
+                rest = np.array([self.rest_height])
+                success = bool(hold_lifted(self.controller, lambda: self.object_positions()[:1, 2],
+                                           rest)[0])
                 info["caged"] = attempt.caged
                 done = True
             else:

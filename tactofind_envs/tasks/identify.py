@@ -7,7 +7,7 @@ from gymnasium import spaces
 from gymnasium.utils import EzPickle
 
 from tactofind_envs import constants as C
-from tactofind_envs.base_env import SETTLE_SECONDS, TactoFindEnv
+from tactofind_envs.base_env import SETTLE_SECONDS, TactoFindEnv, check_range
 from tactofind_envs.scene import Placement, apply_placements, quat_mul, yaw_quat
 from tactofind_envs.tapping import MAX_LEVELS, TAP_BASE, TAP_STEP, TapBuffer, Tapper, tap_object_up
 
@@ -80,9 +80,7 @@ class IdentifyEnv(TactoFindEnv):
         super().__init__(num_objects=num_objects, **kwargs)
         EzPickle.__init__(self, num_objects=num_objects, localization_noise=localization_noise,
                           **kwargs)
-        if not 0 <= localization_noise <= 0.05:
-            raise ValueError(f"localization_noise={localization_noise}; valid: 0..0.05 m")
-        self.localization_noise = float(localization_noise)
+        self.localization_noise = check_range("localization_noise", localization_noise, 0.0, 0.05)
         n = self.num_objects
         obs = self.robot_observation_space()
         obs["target_points"] = spaces.Box(-1.0, 1.0, (SLOTS * 3,), np.float32)

@@ -6,7 +6,7 @@ import numpy as np
 from gymnasium import spaces
 from gymnasium.utils import EzPickle
 
-from tactofind_envs.grasping import HOLD_SECONDS, SUCCESS_LIFT, cage_and_lift
+from tactofind_envs.grasping import HOLD_SECONDS, SUCCESS_LIFT, cage_and_lift, hold_lifted
 from tactofind_envs.grid import OccupancyMap, ProbeGrid
 from tactofind_envs.metrics import kmeans_centres, localization_metrics
 from tactofind_envs.tapping import MAX_LEVELS, TapBuffer
@@ -119,10 +119,7 @@ class RetrieveEnv(IdentifyEnv):
         """Grasp candidate j; returns the index of the object held 10 cm up for 1 s, or -1."""
         rest = self.object_positions()[:, 2].copy()
         cage_and_lift(self.tapper, self.buffers[j].centre, level)
-        lifted = np.ones(self.num_objects, bool)
-        for _ in range(int(HOLD_SECONDS / 0.05)):
-            self.controller.hold(0.05)
-            lifted &= self.object_positions()[:, 2] - rest >= SUCCESS_LIFT
+        lifted = hold_lifted(self.controller, lambda: self.object_positions()[:, 2], rest)
         return int(np.flatnonzero(lifted)[0]) if lifted.any() else -1
 
     def _task_step(self, action):
