@@ -257,11 +257,12 @@ class TactoFindEnv(gym.Env, EzPickle):
     def robot_observation(self, contact: np.ndarray, area: np.ndarray | None = None):
         """Robot keys; ``contact`` (and ``area``, default: now) as the last action sensed them."""
         area = self.hand.contact_area(self.data) if area is None else area
+        data, hand = self.data, self.hand
         return {
-            "tip_pos": self.hand.tip_positions(self.data).reshape(-1).astype(np.float32),
+            "tip_pos": data.site_xpos[hand.tip_sites].astype(np.float32).reshape(-1),
             "contact": contact.astype(np.float32),
             "contact_area": np.minimum(area, 50.0).astype(np.float32),
-            "joints": self.hand.joint_positions(self.data).astype(np.float32),
+            "joints": data.qpos[hand.qpos_slice].astype(np.float32),
         }
 
     # -- joint control ----------------------------------------------------------------------

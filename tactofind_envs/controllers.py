@@ -52,13 +52,13 @@ class ContactResult:
     area: np.ndarray | None = None  # (3,) contact-area proxy when the move ended, cm^2
 
 
-_WARNINGS = (
+_WARNINGS = np.array([
     mujoco.mjtWarning.mjWARN_BADQACC,
     mujoco.mjtWarning.mjWARN_BADQVEL,
     mujoco.mjtWarning.mjWARN_BADQPOS,
     mujoco.mjtWarning.mjWARN_CONTACTFULL,
     mujoco.mjtWarning.mjWARN_CNSTRFULL,
-)
+], dtype=int)
 
 
 class Controller:
@@ -105,11 +105,12 @@ class Controller:
             self.on_substep()
 
     def check_physics(self) -> None:
-        warnings = self.data.warning
-        for w in _WARNINGS:
-            if warnings[w].number > 0:
-                raise PhysicsError(f"MuJoCo warning {mujoco.mjtWarning(w).name} at t={self.data.time:.3f}s")
-        if not np.isfinite(self.data.qpos).all() or not np.isfinite(self.data.qvel).all():
+        counts = self.data.warning.number
+        if counts[_WARNINGS].any():
+            first = _WARNINGS[np.flatnonzero(counts[_WARNINGS])[0]]
+            raise PhysicsError(f"MuJoCo warning {mujoco.mjtWarning(first).name} at t={self.data.time:.3f}s")
+        # a NaN or inf anywhere makes the sums non-finite (cheaper than two isfinite scans)
+        if not np.isfinite(self.data.qpos.sum() + self.data.qvel.sum()):
             raise PhysicsError(f"non-finite state at t={self.data.time:.3f}s")
 
     def hold(self, seconds: float) -> None:

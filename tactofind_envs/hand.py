@@ -22,6 +22,10 @@ class Hand:
         joint_ids = [model.joint(n).id for n in C.ROBOT_JOINTS]
         self.qpos_adr = np.array([model.jnt_qposadr[j] for j in joint_ids])
         self.dof_adr = np.array([model.jnt_dofadr[j] for j in joint_ids])
+        n = len(self.qpos_adr)  # the robot's joints come first in the scene: read them as a slice
+        self.qpos_slice = (slice(int(self.qpos_adr[0]), int(self.qpos_adr[0]) + n)
+                           if np.array_equal(self.qpos_adr, self.qpos_adr[0] + np.arange(n))
+                           else self.qpos_adr)
         self.mount_qpos = self.qpos_adr[:4]
         self.finger_qpos = self.qpos_adr[4:].reshape(3, 3)
         self.actuators = np.array([model.actuator(n).id for n in C.ROBOT_ACTUATORS])
@@ -79,7 +83,7 @@ class Hand:
 
     def joint_positions(self, data: mujoco.MjData) -> np.ndarray:
         """(13,) mount x, y, z (m), yaw (rad), then the nine finger joints (rad)."""
-        return data.qpos[self.qpos_adr].copy()
+        return data.qpos[self.qpos_slice].copy()
 
     def finger_joints(self, data: mujoco.MjData) -> np.ndarray:
         return data.qpos[self.finger_qpos].copy()
