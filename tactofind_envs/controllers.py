@@ -81,11 +81,7 @@ class Controller:
         self.on_substep = on_substep
         self.dt = model.opt.timestep
         self.substeps = 0
-        self.sync_setpoints()
-
-    # -- low level --------------------------------------------------------------------------
-    def sync_setpoints(self) -> None:
-        """Take the current actuator targets as setpoints (after reset or joint control)."""
+        # setpoints start at the actuator targets the env put in data.ctrl
         self.mount_setpoint = self.data.ctrl[self.hand.mount_act].copy()
         self.finger_setpoint = self.data.ctrl[self.hand.finger_act].reshape(-1).copy()
 

@@ -77,7 +77,16 @@ def hold_lifted(controller: Controller, heights, rest: np.ndarray,
     return lifted
 
 
-def release(tapper: Tapper) -> None:
-    """Open the fingers where the hand is (drops whatever it holds) and lift clear."""
-    tapper.ctl.move_fingers(C.OPEN_FINGER_POSE)
-    tapper.lift_clear()
+class HoldTimer:
+    """Joint control: has a lift lasted HOLD_SECONDS? Restarts whenever the lift drops."""
+
+    def __init__(self):
+        self.since: float | None = None
+
+    def update(self, lifted: bool, now: float) -> bool:
+        if not lifted:
+            self.since = None
+            return False
+        if self.since is None:
+            self.since = now
+        return now - self.since >= HOLD_SECONDS - 1e-9

@@ -8,7 +8,7 @@ from gymnasium.utils import EzPickle
 
 from tactofind_envs import constants as C
 from tactofind_envs.base_env import TactoFindEnv, check_range
-from tactofind_envs.grasping import HOLD_SECONDS, SUCCESS_LIFT, cage_and_lift, hold_lifted
+from tactofind_envs.grasping import SUCCESS_LIFT, HoldTimer, cage_and_lift, hold_lifted
 from tactofind_envs.tapping import Tapper
 
 GRASP_LEVELS = 10  # grasp heights: fingertips 1.5 .. 10.5 cm above the table
@@ -72,7 +72,7 @@ class GraspEnv(TactoFindEnv):
         self.controller.move_mount((self.centre[0], self.centre[1], C.HOME_MOUNT[2]))
         self._contact = np.zeros(C.NUM_FINGERS, bool)
         self._lift_potential = 0.0
-        self._held_since = None
+        self._hold = HoldTimer()
         self._steps = 0
         return self._observation(), {}
 
@@ -106,12 +106,7 @@ class GraspEnv(TactoFindEnv):
                 self.centre = np.clip(self.centre + shift, -C.BIN_HALF_SIZE, C.BIN_HALF_SIZE)
         else:
             self._contact = self.apply_joint_action(action)
-            lifted = self.lift() >= SUCCESS_LIFT
-            if not lifted:
-                self._held_since = None
-            elif self._held_since is None:
-                self._held_since = self.data.time
-            success = lifted and self.data.time - self._held_since >= HOLD_SECONDS - 1e-9
+            success = self._hold.update(self.lift() >= SUCCESS_LIFT, self.data.time)
             done = success or self._steps >= JOINT_HORIZON
         potential = 10.0 * float(np.clip(self.lift(), 0.0, SUCCESS_LIFT))
         info["reward_progress"] = potential - self._lift_potential

@@ -6,7 +6,7 @@ import numpy as np
 from gymnasium import spaces
 from gymnasium.utils import EzPickle
 
-from tactofind_envs.grasping import HOLD_SECONDS, SUCCESS_LIFT, cage_and_lift, hold_lifted
+from tactofind_envs.grasping import SUCCESS_LIFT, HoldTimer, cage_and_lift, hold_lifted
 from tactofind_envs.grid import OccupancyMap, ProbeGrid
 from tactofind_envs.metrics import kmeans_centres, localization_metrics
 from tactofind_envs.tapping import MAX_LEVELS, TapBuffer
@@ -84,6 +84,7 @@ class RetrieveEnv(IdentifyEnv):
         self.map = OccupancyMap(self.grid)
         self.buffers = [TapBuffer(centre=np.zeros(2)) for _ in range(self.num_objects)]
         self.clustered = False
+        self._hold = HoldTimer()
         self.cluster_metrics = {"center_error": float("nan"), "localized": False}
         return self._observation(), info
 
@@ -165,11 +166,7 @@ class RetrieveEnv(IdentifyEnv):
 
     def _joint_hold_check(self):
         lifted = self.object_positions()[:, 2] - self.initial_object_positions[:, 2] >= SUCCESS_LIFT
-        if not lifted.any():
-            self._held_since = None
-        elif getattr(self, "_held_since", None) is None:
-            self._held_since = self.data.time
-        if lifted.any() and self.data.time - self._held_since >= HOLD_SECONDS - 1e-9:
+        if self._hold.update(bool(lifted.any()), self.data.time):
             return int(np.flatnonzero(lifted)[0])
         return -1 if self._steps >= JOINT_HORIZON else None
 
