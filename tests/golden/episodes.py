@@ -1,0 +1,95 @@
+"""Golden episodes: the scripted policy and seeded joint actions on fixed seeds, per task.
+
+Recorded once before the World refactor (``python -m tests.golden.episodes --record``) and
+replayed by tests/test_golden.py: a refactor that claims "behaviour unchanged" must reproduce
+the same actions, rewards and end-of-episode info.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+import gymnasium as gym
+import numpy as np
+
+import tactofind_envs  # noqa: F401  (registers the ids)
+
+GOLDEN_FILE = Path(__file__).with_name("episodes.json")
+SEEDS = (0, 1, 2)
+TASKS = ("Localize-v0", "Identify-v0", "Grasp-v0", "Retrieve-v0")
+JOINT_STEPS = 30
+ROBOT_KEYS = ("tip_pos", "contact", "contact_area", "joints")
+
+
+def plain(value):
+    """JSON-ready copy of an info value (arrays to lists, numpy scalars to Python)."""
+    if isinstance(value, dict):
+        return {k: plain(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [plain(v) for v in value]
+    if isinstance(value, np.ndarray):
+        return value.tolist()
+    if isinstance(value, np.generic):
+        return value.item()
+    return value
+
+
+def scripted_episode(task: str, seed: int) -> dict:
+    from tactofind_policies import scripted_policy
+
+    env = gym.make(f"TactoFind/{task}")
+    policy = scripted_policy(env)
+    obs, _ = env.reset(seed=seed)
+    actions, rewards = [], []
+    while True:
+        action, _ = policy.predict(obs)
+        obs, reward, terminated, truncated, info = env.step(action)
+        actions.append(int(action))
+        rewards.append(float(reward))
+        if terminated or truncated:
+            break
+    env.close()
+    return {"actions": actions, "rewards": rewards, "terminated": bool(terminated),
+            "info": plain(info)}
+
+
+def joint_episode(task: str, seed: int) -> dict:
+    env = gym.make(f"TactoFind/{task}", control="joint")
+    obs, _ = env.reset(seed=seed)
+    rng = np.random.default_rng(seed)
+    rewards = []
+    for _ in range(JOINT_STEPS):
+        action = rng.uniform(-1, 1, env.action_space.shape).astype(np.float32)
+        obs, reward, terminated, truncated, info = env.step(action)
+        rewards.append(float(reward))
+        if terminated or truncated:
+            break
+    env.close()
+    return {"rewards": rewards, "robot": {k: plain(obs[k]) for k in ROBOT_KEYS}}
+
+
+def record_all() -> dict:
+    golden = {}
+    for task in TASKS:
+        for seed in SEEDS:
+            golden[f"{task}/scripted/{seed}"] = scripted_episode(task, seed)
+            golden[f"{task}/joint/{seed}"] = joint_episode(task, seed)
+    return golden
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--record", action="store_true", help="overwrite episodes.json")
+    args = parser.parse_args()
+    golden = record_all()
+    if args.record:
+        tmp = GOLDEN_FILE.with_suffix(".tmp")
+        tmp.write_text(json.dumps(golden, indent=1, sort_keys=True) + "\n")
+        tmp.replace(GOLDEN_FILE)
+    print(json.dumps({k: v.get("info", {}).get("is_success") for k, v in golden.items()}))
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,54 @@
+"""Golden episodes: behaviour recorded before the World refactor is reproduced after it.
+
+tests/golden/episodes.json was recorded at commit 5defc1a (before the architecture change of
+issue 11). Actions must match exactly; rewards and info values to 1e-9 (sums may reorder).
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+sys.path.insert(0, str(Path(__file__).parent / "golden"))
+import episodes  # noqa: E402
+
+GOLDEN = json.loads(episodes.GOLDEN_FILE.read_text())
+
+
+def assert_close(got, want, where: str) -> None:
+    if isinstance(want, dict):
+        assert set(got) == set(want), f"{where}: keys {sorted(set(got) ^ set(want))} differ"
+        for key in want:
+            assert_close(got[key], want[key], f"{where}.{key}")
+    elif isinstance(want, list):
+        assert len(got) == len(want), f"{where}: length {len(got)} != {len(want)}"
+        if want and all(isinstance(w, (int, float, bool)) for w in want):
+            np.testing.assert_allclose(np.asarray(got, float), np.asarray(want, float),
+                                       rtol=1e-9, atol=1e-9, err_msg=where)
+        else:
+            for i, (g, w) in enumerate(zip(got, want, strict=True)):
+                assert_close(g, w, f"{where}[{i}]")
+    elif isinstance(want, float):
+        assert got == pytest.approx(want, rel=1e-9, abs=1e-9, nan_ok=True), where
+    else:
+        assert got == want, where
+
+
+@pytest.mark.parametrize("task", episodes.TASKS)
+@pytest.mark.parametrize("seed", episodes.SEEDS)
+def test_scripted_episode_unchanged(task, seed):
+    want = GOLDEN[f"{task}/scripted/{seed}"]
+    got = episodes.scripted_episode(task, seed)
+    assert got["actions"] == want["actions"]
+    assert_close(got, want, f"{task}/scripted/{seed}")
+
+
+@pytest.mark.parametrize("task", episodes.TASKS)
+@pytest.mark.parametrize("seed", episodes.SEEDS)
+def test_joint_episode_unchanged(task, seed):
+    want = GOLDEN[f"{task}/joint/{seed}"]
+    assert_close(episodes.joint_episode(task, seed), want, f"{task}/joint/{seed}")
