@@ -11,7 +11,7 @@ from __future__ import annotations
 import argparse
 import time
 
-from tactofind_envs.cli import main as tactofind
+from tactofind.cli import main as tactofind
 
 COMMON = ["--seeds", "3", "--n-envs", "2", "--object-set", "primitives", "--no-progress"]
 RUNS = {

@@ -7,7 +7,7 @@ import json
 
 import pytest
 
-from tactofind_envs.cli import build_parser
+from tactofind.cli import build_parser
 from tactofind_envs.objects.catalog import build_entry, default_root, plan, read_catalog
 from tactofind_envs.objects.cli import build
 from tactofind_envs.objects.generators import FAMILIES, generate

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from tactofind_envs.cli import main
+from tactofind.cli import main
 from tactofind_envs.objects import load_object_set
 
 

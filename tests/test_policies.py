@@ -106,7 +106,7 @@ def test_particle_filter_estimates_inside_the_bin():
 
 
 def test_retrieve_cli_writes_its_files(tmp_path):
-    from tactofind_envs.cli import main
+    from tactofind.cli import main
 
     assert main(["retrieve", "--seed", "0", "--out", str(tmp_path)]) == 0
     for name in ("occupancy.png", "taps.png"):

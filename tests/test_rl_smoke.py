@@ -63,7 +63,7 @@ def test_bad_config_names_the_parameter():
 
 
 def test_cli_parses_bench_rl():
-    from tactofind_envs.cli import build_parser
+    from tactofind.cli import build_parser
 
     args = build_parser().parse_args(["bench", "rl", "--task", "Grasp-v0", "--algo", "sac",
                                       "--control", "joint", "--steps", "100", "--seeds", "2"])

@@ -1,27 +1,25 @@
 """The `tactofind` command line: one entry point, one subcommand module per job.
 
-Each module listed in COMMAND_MODULES exposes ``add_subcommand(subparsers)``, which adds its
+Each module in COMMAND_MODULES exposes ``add_subcommand(subparsers)``, which adds its
 parser and sets ``func`` (called with the parsed namespace, returns an exit code).
 """
 
 from __future__ import annotations
 
 import argparse
-import importlib
 
-COMMAND_MODULES = [
-    "tactofind_policies.retrieve_cli",
-    "tactofind_envs.objects.cli",
-    "tactofind_policies.encoder.cli",
-    "tactofind_policies.bench_cli",
-]
+from tactofind_envs.objects import cli as objects_cli
+from tactofind_policies import bench_cli, retrieve_cli
+from tactofind_policies.encoder import cli as encoder_cli
+
+COMMAND_MODULES = (retrieve_cli, objects_cli, encoder_cli, bench_cli)
 
 
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="tactofind", description=__doc__.splitlines()[0])
     subparsers = parser.add_subparsers(dest="command", required=True)
-    for module_name in COMMAND_MODULES:
-        importlib.import_module(module_name).add_subcommand(subparsers)
+    for module in COMMAND_MODULES:
+        module.add_subcommand(subparsers)
     return parser
 
 

@@ -1,0 +1,1 @@
+"""Benchmark tables and their shared helpers (provenance, mean +- SE, episode loops)."""

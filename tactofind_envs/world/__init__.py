@@ -1,0 +1,1 @@
+"""The World: model, data, hand, controllers and sensing behind one small interface."""
