@@ -1,10 +1,12 @@
 """Scene assembly: placements never overlap and stay in the bin, objects come to rest, physics
-randomisation edits the model in place, and reset/step speed is measured (printed, not asserted)."""
+randomisation edits the model in place, compiled scenes are cached per object set (each env
+still gets its own model), and a joint step advances exactly ``dt`` of physics. Speed is
+measured by benchmarks/speed.py and benchmarks/task_speed.py, not here."""
 
 from __future__ import annotations
 
 import itertools
-import time
+from collections import Counter
 
 import mujoco
 import numpy as np
@@ -52,8 +54,7 @@ def _object_pairs_in_contact(model, data, sc) -> list:
 
 def _check_rest(env, label):
     sc = env._scene
-    # Placed poses (before settling) touch nothing but the floor.
-    speeds, pens = [], []
+    speeds = []
     for o in sc.objects:
         v = env.data.qvel[o.dof : o.dof + 6]
         speeds.append((np.linalg.norm(v[:3]), np.linalg.norm(v[3:])))
@@ -65,7 +66,6 @@ def _check_rest(env, label):
     lin = max(s[0] for s in speeds)
     ang = max(s[1] for s in speeds)
     assert lin < 0.01 and ang < 0.2, f"{label}: still moving ({lin:.4f} m/s, {ang:.3f} rad/s)"
-    pens.append(pen)
     return pen, lin, ang
 
 
@@ -138,48 +138,67 @@ def test_same_seed_same_masses_and_poses():
     np.testing.assert_array_equal(a.data.qpos, b.data.qpos)
 
 
-def _median_reset(env, n, options_fn):
-    times = []
-    for i in range(n):
-        t0 = time.perf_counter()
-        env.reset(seed=100 + i, options=options_fn(i))
-        times.append(time.perf_counter() - t0)
-    return float(np.median(times))
+def test_compiled_scenes_are_cached_per_object_set(monkeypatch):
+    """A set of objects is compiled once: going back to an earlier set reuses its compiled scene,
+    and staying on the same set keeps the env's model object (edited, not recompiled)."""
+    builds = []
+    build_spec = scene._build_spec
 
+    def counting(assets, static):
+        builds.append(tuple(a.name for a in assets))
+        return build_spec(assets, static)
 
-def test_reset_time_measured():
     env = LocalizeEnv(object_set="primitives", num_objects=3)
-    names = [a.name for a in PRIMS[:3]]
-    same = _median_reset(env, 10, lambda i: {"objects": names})
-    combos = [list(c) for c in itertools.combinations([a.name for a in PRIMS], 3)]
     scene._compile_cached.cache_clear()
-    cold = _median_reset(env, len(combos), lambda i: {"objects": combos[i]})
-    warm = _median_reset(env, len(combos), lambda i: {"objects": combos[i]})
-    print(f"reset time (primitives, K=3): same objects {same * 1e3:.1f} ms, new objects "
-          f"{cold * 1e3:.1f} ms (compile), changed objects cached {warm * 1e3:.1f} ms")
+    monkeypatch.setattr(scene, "_build_spec", counting)
+    combos = [[a.name for a in c] for c in itertools.combinations(PRIMS, 3)][:4]
+    seed = 100
+    for _ in range(3):  # three rounds over the same four object sets
+        for names in combos:
+            env.reset(seed=seed, options={"objects": names})
+            model = env.model
+            env.reset(seed=seed + 1, options={"objects": names})
+            assert env.model is model, names
+            seed += 2
+    # Each of the four sets compiled exactly once over the three rounds.
+    assert Counter(map(frozenset, builds)) == Counter(map(frozenset, combos)), builds
     env.close()
-    mesh = LocalizeEnv(object_split="train", num_objects=1)
-    pool = [a.name for a in mesh.object_pool]
-    same = _median_reset(mesh, 5, lambda i: {"objects": pool[:1]})
-    cold = _median_reset(mesh, 5, lambda i: {"objects": pool[1 + i : 2 + i]})
-    print(f"reset time (mesh set, K=1): same objects {same * 1e3:.1f} ms, new objects "
-          f"{cold * 1e3:.1f} ms (compile)")
-    mesh.close()
 
 
-def test_physics_steps_per_second_measured():
-    for label, kwargs in (("primitives K=3", {"object_set": "primitives", "num_objects": 3}),
-                          ("mesh set K=1", {"object_split": "train", "num_objects": 1})):
-        env = LocalizeEnv(control="joint", **kwargs)
-        env.reset(seed=0)
-        rng = np.random.default_rng(0)
-        substeps, t0 = 0, time.perf_counter()
-        for _ in range(100):
-            action = rng.uniform(-1, 1, 13).astype(np.float32)
-            action[2] = rng.uniform(-1.0, 0.2)  # sink into the bin, touching things
-            env.step(action)
-            substeps += env.frame_skip
-        elapsed = time.perf_counter() - t0
-        print(f"full scene ({label}), joint control with contacts: {substeps / elapsed:.0f} "
-              f"physics steps/s, {100 / elapsed:.0f} env steps/s on one core")
-        env.close()
+def test_cached_scene_gives_each_env_its_own_model():
+    """Two envs on the same object set share the compiled scene but not the model: physics
+    randomisation in one leaves the other's model untouched."""
+    names = [a.name for a in PRIMS[:3]]
+    a = LocalizeEnv(object_set="primitives", num_objects=3, friction=0.2)
+    b = LocalizeEnv(object_set="primitives", num_objects=3, friction=0.9)
+    a.reset(seed=0, options={"objects": names})
+    b.reset(seed=0, options={"objects": names})
+    assert a.model is not b.model
+    geoms = np.concatenate([o.geoms for o in a._scene.objects])
+    np.testing.assert_array_equal(a.model.geom_friction[geoms, 0], 0.2)
+    np.testing.assert_array_equal(b.model.geom_friction[geoms, 0], 0.9)
+    a.close()
+    b.close()
+
+
+@pytest.mark.parametrize("kwargs", [{"object_set": "primitives", "num_objects": 3},
+                                    {"object_split": "train", "num_objects": 1}],
+                         ids=["primitives-K3", "mesh-K1"])
+def test_joint_step_advances_dt_of_physics_with_contacts(kwargs):
+    """Each joint-control step runs frame_skip physics substeps (``dt`` of simulated time), also
+    while the hand sinks into the bin and touches things."""
+    env = LocalizeEnv(control="joint", **kwargs)
+    env.reset(seed=0)
+    assert env.dt == pytest.approx(env.frame_skip * env.model.opt.timestep)
+    rng = np.random.default_rng(0)
+    touched = 0
+    for _ in range(100):
+        action = rng.uniform(-1, 1, 13).astype(np.float32)
+        action[2] = rng.uniform(-1.0, 0.2)  # sink into the bin, touching things
+        before = env.data.time
+        obs, _, terminated, truncated, _ = env.step(action)
+        assert not (terminated or truncated)
+        assert env.data.time - before == pytest.approx(env.dt, rel=1e-9)
+        touched += int(obs["contact"].any())
+    assert touched > 0, "the hand never touched anything"
+    env.close()
