@@ -2,12 +2,11 @@
 
 from __future__ import annotations
 
-import argparse
 import json
 
 import pytest
 
-from tactofind.cli import build_parser
+from tactofind.cli import main
 from tactofind_envs.objects.catalog import build_entry, default_root, plan, read_catalog
 from tactofind_envs.objects.cli import build
 from tactofind_envs.objects.generators import FAMILIES, generate
@@ -59,10 +58,25 @@ def test_generators_are_deterministic_and_watertight():
         generate("teapot", 0, "train")
 
 
-def test_cli_has_objects_build_and_show():
-    parser = build_parser()
-    args = parser.parse_args(["objects", "build", "--jobs", "2", "--only", "cup_val_00"])
-    assert args.jobs == 2 and args.only == "cup_val_00" and callable(args.func)
-    args = parser.parse_args(["objects", "show", "--split", "val", "--out", "sheet.png"])
-    assert args.split == "val" and args.out == "sheet.png" and callable(args.func)
-    assert isinstance(args, argparse.Namespace)
+def test_objects_build_command_rebuilds_the_named_object(tmp_path):
+    """`tactofind objects build --only NAME --out DIR` writes that object, as committed."""
+    assert main(["objects", "build", "--jobs", "1", "--only", "cone_test_00",
+                 "--out", str(tmp_path)]) == 0
+    (entry,) = read_catalog(tmp_path)["objects"]
+    assert json.dumps(entry, sort_keys=True) == json.dumps(_committed("cone_test_00"), sort_keys=True)
+    for kind in ("visual", "collision"):
+        assert (tmp_path / entry["files"][kind]["path"]).is_file()
+
+
+def test_help_lists_every_subcommand(capsys):
+    with pytest.raises(SystemExit) as exit_info:
+        main(["--help"])
+    assert exit_info.value.code == 0
+    out = capsys.readouterr().out
+    assert out.startswith("usage: tactofind")
+    for command in ("retrieve", "objects", "encoder", "bench"):
+        assert command in out, out
+    with pytest.raises(SystemExit) as exit_info:
+        main(["objects", "--help"])
+    out = capsys.readouterr().out
+    assert exit_info.value.code == 0 and "build" in out and "show" in out
