@@ -42,6 +42,8 @@ CAMERAS = ("bin_view", "top_down")
 # Bin: inner half size (m) and wall height, as in xml/scene.xml.
 BIN_HALF_SIZE = 0.25
 BIN_WALL_HEIGHT = 0.05
+# Fingertips this high above the table clear every object (the set is at most 0.20 m tall).
+SAFE_TIP_HEIGHT = 0.23
 # The probing grid keeps the hand this far inside the walls (fingertips clear the wall tops).
 GRID_WALL_MARGIN = 0.025
 
@@ -50,6 +52,7 @@ GRID_WALL_MARGIN = 0.025
 # numerical noise stays below 5e-4 N and free air reads exactly 0.
 CONTACT_THRESHOLD_N = 0.02
 TIP_RADIUS = 0.011
+MAX_CONTACT_AREA = 50.0  # cm^2, upper bound of the contact-area observation
 # Touch sensors keep their last TOUCH_HISTORY substeps (MuJoCo sensor history), so a
 # multi-substep mj_step can still latch a contact that lasted one substep.
 TOUCH_HISTORY = 64

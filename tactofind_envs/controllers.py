@@ -109,6 +109,18 @@ class Controller:
         if not np.isfinite(self.data.qpos.sum() + self.data.qvel.sum()):
             raise PhysicsError(f"non-finite state at t={self.data.time:.3f}s")
 
+    def step_setpoints(self, delta: np.ndarray, nstep: int) -> None:
+        """Joint control: move the 13 setpoints (mount x, y, z, yaw, nine finger joints) by
+        ``delta``, clipped to the actuator ranges, and run ``nstep`` substeps in one mj_step.
+        Contacts over those substeps are read back from the touch sensors' history."""
+        low, high = self.hand.ctrl_low, self.hand.ctrl_high
+        self.mount_setpoint = np.clip(self.mount_setpoint + delta[:4], low[:4], high[:4])
+        self.finger_setpoint = np.clip(self.finger_setpoint + delta[4:], low[4:], high[4:])
+        self._apply()
+        mujoco.mj_step(self.model, self.data, nstep=nstep)
+        self.substeps += nstep
+        self.check_physics()
+
     def hold(self, seconds: float) -> None:
         """Keep all setpoints and let physics run."""
         self._apply()

@@ -10,7 +10,7 @@ from threadpoolctl import threadpool_limits
 SUCCESS_RADIUS = 0.075  # m, Table I: every true centre within 7.5 cm of a predicted one
 
 
-def kmeans_centres(points: np.ndarray, k: int, seed: int = 0) -> np.ndarray:
+def kmeans_centers(points: np.ndarray, k: int, seed: int = 0) -> np.ndarray:
     """(k, 2) cluster centres of occupied cell centres (fewer points than k: repeat them)."""
     points = np.asarray(points, float).reshape(-1, 2)
     if len(points) == 0:
@@ -24,7 +24,7 @@ def kmeans_centres(points: np.ndarray, k: int, seed: int = 0) -> np.ndarray:
         return KMeans(n_clusters=k, n_init=4, random_state=seed).fit(points).cluster_centers_
 
 
-def match_centres(predicted: np.ndarray, truth: np.ndarray) -> np.ndarray:
+def match_centers(predicted: np.ndarray, truth: np.ndarray) -> np.ndarray:
     """Distances between true and predicted centres under the best one-to-one assignment."""
     cost = np.linalg.norm(truth[:, None, :2] - predicted[None, :, :2], axis=2)
     rows, cols = linear_sum_assignment(cost)
@@ -32,7 +32,7 @@ def match_centres(predicted: np.ndarray, truth: np.ndarray) -> np.ndarray:
 
 
 def localization_metrics(predicted: np.ndarray, truth: np.ndarray) -> dict:
-    errors = match_centres(predicted, truth)
+    errors = match_centers(predicted, truth)
     return {
         "center_error": float(errors.mean()),
         "is_success": bool(np.all(errors <= SUCCESS_RADIUS)),

@@ -1,20 +1,14 @@
 """Radial tapping (the paper's interaction for identification), as guarded finger moves.
 
-One tap: with the hand centred on the object's estimated centre and the fingers open, close all
+One tap: with the hand centred on the object's estimated center and the fingers open, close all
 fingers; each finger stops on its own first contact and its fingertip position is recorded;
-then the fingers open again. Taps go up the object in steps of TAP_STEP, and after each tap the
-centre estimate follows the contacts by exponential smoothing (relocalization):
-c_new = gamma * c_old + (1 - gamma) * mean(contact points).
-
-Points live in a fixed slot per (level, finger), so a buffer of MAX_LEVELS * 3 points says by its
-layout which tap and which finger produced each point.
+then the fingers open again. Taps go up the object in steps of TAP_STEP. The memory of taps and
+the level-by-level rule live in tactofind_envs.components.tap_memory.
 """
 
 from __future__ import annotations
 
 import functools
-from dataclasses import dataclass, field
-
 import mujoco
 import numpy as np
 
@@ -28,7 +22,6 @@ MAX_LEVELS = 20  # levels 0..19 cover 1.5-20.5 cm, the tallest objects of the se
 CLOSED_J1 = 0.04  # rad, fingertips meet 15 mm from the centre line (open pose J2 kept)
 GAMMA = 0.5  # smoothing of the relocalization update
 APPROACH_SPEED = 0.15  # m/s, guarded descent to the first tap level
-SAFE_TIP_HEIGHT = 0.23  # m
 BLOCKED_SHIFT = 0.025  # m the centre moves when an open fingertip lands on the object
 BLOCKED_RETRIES = 2
 
@@ -73,35 +66,6 @@ def closed_pose() -> np.ndarray:
     return np.array([C.OPEN_FINGER_POSE[0], CLOSED_J1, C.OPEN_FINGER_POSE[2]])
 
 
-@dataclass
-class TapBuffer:
-    """Contact points of one object, a slot per (level, finger); plus the centre estimate."""
-
-    centre: np.ndarray  # (2,) current centre estimate (x, y), m
-    points: np.ndarray = field(default_factory=lambda: np.zeros((MAX_LEVELS * 3, 3)))
-    mask: np.ndarray = field(default_factory=lambda: np.zeros(MAX_LEVELS * 3, bool))
-    taps: int = 0
-    successful_taps: int = 0  # contacts recorded (one per finger that touched)
-    last_points: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
-
-    def record(self, level: int, contact: np.ndarray, tips: np.ndarray) -> None:
-        self.taps += 1
-        slots = level * 3 + np.flatnonzero(contact)
-        self.points[slots] = tips[contact]
-        self.mask[slots] = True
-        self.successful_taps += int(contact.sum())
-        self.last_points = tips[contact].copy()
-
-    def relocalize(self, gamma: float = GAMMA) -> None:
-        if len(self.last_points):
-            self.centre = gamma * self.centre + (1 - gamma) * self.last_points[:, :2].mean(0)
-
-    def sequence(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """(points (T, 3), finger (T,), tap level (T,)) in tap order, for the encoder."""
-        slots = np.flatnonzero(self.mask)
-        return self.points[slots].astype(np.float32), slots % 3, slots // 3
-
-
 class Tapper:
     """Moves the hand for taps: to a level on a centre, one guarded closing, open again."""
 
@@ -114,7 +78,7 @@ class Tapper:
         mount = ctl.hand.mount_position(ctl.data)
         tips = ctl.hand.tip_positions(ctl.data)[:, 2].min() - C.TIP_RADIUS
         ctl.move_fingers(C.OPEN_FINGER_POSE)
-        ctl.move_mount((mount[0], mount[1], mount[2] + SAFE_TIP_HEIGHT - tips))
+        ctl.move_mount((mount[0], mount[1], mount[2] + C.SAFE_TIP_HEIGHT - tips))
         self.level = None
 
     def go_to(self, centre: np.ndarray, level: int) -> np.ndarray:
@@ -152,23 +116,3 @@ class Tapper:
         result = self.ctl.close_fingers(closed_pose(), speed=TAP_SPEED)
         self.ctl.move_fingers(C.OPEN_FINGER_POSE)
         return result
-
-
-def tap_object_up(tapper: Tapper, buffer: TapBuffer, relocalize: bool = True,
-                  gamma: float = GAMMA) -> TapBuffer:
-    """The paper's tapping of one object: level by level from the bottom until a tap finds
-    nothing above the last contact (the top), relocalizing after every tap."""
-    seen = False
-    for level in range(MAX_LEVELS):
-        buffer.centre = tapper.go_to(buffer.centre, level)
-        result = tapper.tap()
-        contact = result.contact
-        buffer.record(level, contact, result.tips)
-        if relocalize:
-            buffer.relocalize(gamma)
-        if contact.any():
-            seen = True
-        elif seen or level >= 2:
-            break
-    tapper.lift_clear()
-    return buffer

@@ -7,7 +7,7 @@ and read observations only; the env is consulted once, for the layout of its act
 
 from __future__ import annotations
 
-VARIANTS = ("tactofind", "particle_filter", "no_relocalization", "noisy_contact", "geometric")
+VARIANTS = ("tactofind", "particle_filter", "no_relocalization", "geometric")
 
 
 def scripted_policy(env, variant: str = "tactofind"):
@@ -15,7 +15,9 @@ def scripted_policy(env, variant: str = "tactofind"):
 
     - ``particle_filter``: Localize-v0 only, Murali et al. (2018)-style probing.
     - ``no_relocalization``: tapping without moving the hand to follow the object.
-    - ``noisy_contact``: the paper's policy; make the env with ``sensor_noise`` > 0 for the row.
+
+    The paper's noisy-contact ablation is the env's ``sensor_noise`` keyword under the
+    ``tactofind`` policy, not a policy variant.
     - ``geometric``: identification by the non-learned radial-histogram matcher.
     """
     from tactofind_envs.tasks.grasp import GraspEnv
@@ -35,16 +37,17 @@ def scripted_policy(env, variant: str = "tactofind"):
         raise ValueError("scripted policies drive control='primitive' envs")
     matcher = RadialHistogramMatcher() if variant == "geometric" else None
     relocalize = variant != "no_relocalization"
+    layout = base.action_layout
     if isinstance(base, RetrieveEnv):
-        return RetrievePolicy(base.grid.num_cells, base.num_objects, matcher, relocalize)
+        return RetrievePolicy(layout, base.num_objects, matcher, relocalize)
     if isinstance(base, LocalizeEnv):
         if variant == "particle_filter":
-            return ParticleFilterPolicy(base.grid.centres, base.num_objects)
-        return GridProbePolicy(base.grid.num_cells)
+            return ParticleFilterPolicy(layout, base.grid.centers, base.num_objects)
+        return GridProbePolicy(layout)
     if isinstance(base, IdentifyEnv):
-        return TappingIdentifyPolicy(base.num_objects, matcher, relocalize)
+        return TappingIdentifyPolicy(layout, base.num_objects, matcher, relocalize)
     if isinstance(base, GraspEnv):
-        return CagingGraspPolicy()
+        return CagingGraspPolicy(layout)
     raise ValueError(f"no scripted policy for {type(base).__name__}")
 
 

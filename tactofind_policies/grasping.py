@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from tactofind_envs.actions import ActionLayout
 from tactofind_policies.base import ScriptedPolicy
 
 DEFAULT_GRASP_LEVEL = 3  # fingertips 4.5 cm above the table: below the middle of most objects
@@ -10,12 +11,13 @@ DEFAULT_GRASP_LEVEL = 3  # fingertips 4.5 cm above the table: below the middle o
 class CagingGraspPolicy(ScriptedPolicy):
     """Grasp-v0: one caging grasp at ``level`` (the env closes, squeezes, lifts and holds)."""
 
-    def __init__(self, level: int = DEFAULT_GRASP_LEVEL):
+    def __init__(self, layout: ActionLayout, level: int = DEFAULT_GRASP_LEVEL):
         super().__init__()
+        self.layout = layout
         self.level = level
 
     def act(self, obs, state) -> int:
-        return self.level
+        return self.layout.encode("grasp", self.level)
 
 
 def grasp_level_from_taps(levels_touched) -> int:

@@ -4,7 +4,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from tactofind_envs.tapping import MAX_LEVELS
+from tactofind_envs.actions import ActionLayout
+from tactofind_envs.components import TapProgress
+from tactofind_envs.components.tap_memory import SLOTS
 from tactofind_policies.base import ScriptedPolicy
 
 
@@ -23,6 +25,12 @@ def sequence_from_slots(points: np.ndarray, mask: np.ndarray):
     return np.asarray(points).reshape(-1, 3)[slots].astype(np.float32), slots % 3, slots // 3
 
 
+def candidate_slots(obs, j: int):
+    """Candidate j's (points, mask) slot buffers from an Identify/Retrieve observation."""
+    return (obs["candidate_points"][j * SLOTS * 3:(j + 1) * SLOTS * 3],
+            obs["candidate_mask"][j * SLOTS:(j + 1) * SLOTS])
+
+
 def most_similar(matcher, target, candidates) -> tuple[int, np.ndarray]:
     z_target = matcher.embed(*target)
     scores = np.array([float(np.dot(z_target, matcher.embed(*c))) for c in candidates])
@@ -30,56 +38,49 @@ def most_similar(matcher, target, candidates) -> tuple[int, np.ndarray]:
 
 
 class TappingIdentifyPolicy(ScriptedPolicy):
-    """Tap each candidate level by level until a tap finds nothing above the last contact,
+    """Tap each candidate level by level under the paper's rule (TapProgress, the env's own),
     relocalizing after every tap that touched (unless ``relocalize=False``), then declare the
-    candidate whose touch sequence embeds closest (cosine) to the target's."""
+    candidate whose touch sequence embeds closest (cosine) to the target's.
 
-    def __init__(self, num_candidates: int, matcher=None, relocalize: bool = True,
-                 offset: int = 0):
+    ``layout`` is the env's ActionLayout (segments ``tap``, ``relocalize`` and, for
+    Identify-v0, ``declare``). ``choose(obs)`` names the best candidate without acting on it
+    (Retrieve-v0 grasps it instead of declaring it).
+    """
+
+    def __init__(self, layout: ActionLayout, num_candidates: int, matcher=None,
+                 relocalize: bool = True):
         super().__init__()
+        self.layout = layout
         self.k = num_candidates
-        self.offset = offset  # index of the first tap action (Retrieve-v0 puts probes first)
         self.matcher = matcher if matcher is not None else default_matcher()
         self.relocalize = relocalize
-        self.last_scores = None
+        self.last_scores: np.ndarray | None = None
+        self.last_choice: int | None = None
 
     def new_state(self):
-        return {"j": 0, "level": 0, "seen": False, "pending": False}
-
-    # action layout of Identify-v0
-    def tap_action(self, j, level):
-        return self.offset + j * MAX_LEVELS + level
-
-    def relocalize_action(self, j):
-        return self.offset + self.k * MAX_LEVELS + j
-
-    def declare_action(self, j):
-        return self.offset + self.k * (MAX_LEVELS + 1) + j
-
-    def candidate_slots(self, obs, j):
-        n = MAX_LEVELS * 3
-        return obs["candidate_points"][j * n * 3:(j + 1) * n * 3], obs["candidate_mask"][j * n:(j + 1) * n]
+        return {"j": 0, "progress": TapProgress(), "pending": False}
 
     def act(self, obs, state) -> int:
+        action = self.next_tap(obs, state)
+        return self.layout.encode("declare", self.choose(obs)) if action is None else action
+
+    def next_tap(self, obs, state) -> int | None:
+        """The next tap or relocalize action, or None when every candidate is tapped."""
         if state["pending"]:  # this observation shows the outcome of our last tap
             state["pending"] = False
             tapped = state["j"]
             touched = bool(obs["contact"].any())
-            state["seen"] |= touched
-            state["level"] += 1
-            top_found = not touched and (state["seen"] or state["level"] >= 3)
-            if top_found or state["level"] >= MAX_LEVELS:
-                state.update(j=state["j"] + 1, level=0, seen=False)
+            if state["progress"].after_tap(touched):
+                state.update(j=state["j"] + 1, progress=TapProgress())
             if touched and self.relocalize:
-                return self.relocalize_action(tapped)
+                return self.layout.encode("relocalize", tapped)
         if state["j"] >= self.k:
-            return self.declare(obs)
+            return None
         state["pending"] = True
-        return self.tap_action(state["j"], state["level"])
+        return self.layout.encode("tap", state["j"], state["progress"].level)
 
-    def declare(self, obs) -> int:
+    def choose(self, obs) -> int:
         target = sequence_from_slots(obs["target_points"], obs["target_mask"])
-        candidates = [sequence_from_slots(*self.candidate_slots(obs, j)) for j in range(self.k)]
-        best, self.last_scores = most_similar(self.matcher, target, candidates)
-        self.last_choice = best
-        return self.declare_action(best)
+        candidates = [sequence_from_slots(*candidate_slots(obs, j)) for j in range(self.k)]
+        self.last_choice, self.last_scores = most_similar(self.matcher, target, candidates)
+        return self.last_choice

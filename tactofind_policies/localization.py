@@ -4,19 +4,23 @@ from __future__ import annotations
 
 import numpy as np
 
+from tactofind_envs.actions import ActionLayout
+from tactofind_envs.metrics import kmeans_centers
 from tactofind_policies.base import ScriptedPolicy
 
 
 class GridProbePolicy(ScriptedPolicy):
     """Probe every cell of the grid once, in order, then end (the env clusters with K-means)."""
 
-    def __init__(self, num_cells: int):
+    def __init__(self, layout: ActionLayout):
         super().__init__()
-        self.num_cells = num_cells
+        self.layout = layout
 
     def act(self, obs, state) -> int:
         unprobed = np.flatnonzero(obs["probed"] < 0.5)
-        return int(unprobed[0]) if len(unprobed) else self.num_cells
+        if len(unprobed):
+            return self.layout.encode("probe", int(unprobed[0]))
+        return self.layout.encode("done")
 
 
 class ParticleFilterPolicy(ScriptedPolicy):
@@ -30,21 +34,23 @@ class ParticleFilterPolicy(ScriptedPolicy):
     filter's: its probes are where the map gets its cells.
     """
 
-    def __init__(self, centres: np.ndarray, num_objects: int, budget: int | None = None,
-                 particles: int = 2000, radius: float = 0.05, seed: int = 0):
+    def __init__(self, layout: ActionLayout, centers: np.ndarray, num_objects: int,
+                 budget: int | None = None, particles: int = 2000, radius: float = 0.05,
+                 seed: int = 0):
         super().__init__()
-        self.centres = np.asarray(centres)
+        self.layout = layout
+        self.centers = np.asarray(centers)
         self.k = num_objects
-        self.budget = budget or len(self.centres) // 2
+        self.budget = budget or len(self.centers) // 2
         self.n = particles
         self.radius = radius
-        self.half = float(np.abs(self.centres).max()) + 0.02
+        self.half = float(np.abs(self.centers).max()) + 0.02
         self.seed = seed
 
     def new_state(self):
         rng = np.random.default_rng(self.seed)
         return {"rng": rng, "p": rng.uniform(-self.half, self.half, (self.n, self.k, 2)),
-                "seen": np.zeros(len(self.centres), bool)}
+                "seen": np.zeros(len(self.centers), bool)}
 
     def _occupancy(self, particles: np.ndarray, cells: np.ndarray) -> np.ndarray:
         d = np.linalg.norm(particles[:, None, :, :] - cells[None, :, None, :], axis=-1)
@@ -55,7 +61,7 @@ class ParticleFilterPolicy(ScriptedPolicy):
         rng, particles = state["rng"], state["p"]
         new = probed & ~state["seen"]
         if new.any():
-            occ = self._occupancy(particles, self.centres[new])
+            occ = self._occupancy(particles, self.centers[new])
             hit = obs["occupied"][new] > 0.5
             like = np.where(occ == hit[None, :], 0.9, 0.1).prod(axis=1)
             weights = like / like.sum()
@@ -64,14 +70,13 @@ class ParticleFilterPolicy(ScriptedPolicy):
             state["p"] = np.clip(particles, -self.half, self.half)
             state["seen"] = probed.copy()
         if probed.sum() >= self.budget or probed.all():
-            return len(self.centres)
-        occ = self._occupancy(state["p"][:500], self.centres).mean(axis=0)
+            return self.layout.encode("done")
+        occ = self._occupancy(state["p"][:500], self.centers).mean(axis=0)
         occ[probed] = np.inf
-        return int(np.argmin(np.abs(occ - 0.5)))
+        return self.layout.encode("probe", int(np.argmin(np.abs(occ - 0.5))))
 
     def estimate(self, row: int = 0) -> np.ndarray:
         """(K, 2) centres: K-means over the particles' object hypotheses."""
-        from tactofind_envs.metrics import kmeans_centres
 
         particles = self._states[row]["p"].reshape(-1, 2)
-        return kmeans_centres(particles[:: max(1, len(particles) // 3000)], self.k)
+        return kmeans_centers(particles[:: max(1, len(particles) // 3000)], self.k)

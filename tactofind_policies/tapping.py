@@ -5,11 +5,15 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from gymnasium.utils import seeding
 
-from tactofind_envs.base_env import TactoFindEnv
-from tactofind_envs.tapping import GAMMA, TapBuffer, Tapper, tap_object_up
+from tactofind_envs.components import TapBuffer
+from tactofind_envs.components.tap_memory import tap_object_up
+from tactofind_envs.tapping import GAMMA
+from tactofind_envs.world.physics import PhysicsWorld
+from tactofind_envs.world.settings import WorldSettings
 
-LOCALIZATION_NOISE = 0.01  # m per axis: the start estimate is a localized, not a true, centre
+LOCALIZATION_NOISE = 0.01  # m per axis: the start estimate is a localized, not a true, center
 
 
 @dataclass
@@ -25,11 +29,13 @@ class TapRecord:
 def tap_object(asset, seed: int, friction: float = 0.5, static_objects: bool = False,
                sensor_noise: float = 0.0, relocalize: bool = True, gamma: float = GAMMA) -> TapRecord:
     """Place ``asset`` alone in the bin at a random resting pose (seeded) and tap it up."""
-    env = TactoFindEnv(num_objects=1, object_set=[asset], friction=friction,
-                       static_objects=static_objects, sensor_noise=sensor_noise)
-    env.reset_scene(seed=int(seed))
-    start = env.initial_object_positions[0, :2] + env.np_random.normal(0, LOCALIZATION_NOISE, 2)
-    buffer = tap_object_up(Tapper(env.controller), TapBuffer(centre=start), relocalize, gamma)
+    settings = WorldSettings(num_objects=1, friction=friction, static_objects=static_objects,
+                             sensor_noise=sensor_noise)
+    world = PhysicsWorld(settings, (asset,))
+    rng, _ = seeding.np_random(int(seed))
+    world.reset(rng)
+    start = world.initial_object_positions[0, :2] + rng.normal(0, LOCALIZATION_NOISE, 2)
+    buffer = tap_object_up(world, TapBuffer(center=start), relocalize, gamma)
     points, finger, tap = buffer.sequence()
     return TapRecord(points, finger.astype(np.int64), tap.astype(np.int64), asset.name,
-                     float(env.object_displacements()[0]), buffer.successful_taps)
+                     float(world.object_displacements()[0]), buffer.successful_taps)

@@ -17,11 +17,14 @@ sys.path.insert(0, str(Path(__file__).parent / "golden"))
 import episodes  # noqa: E402
 
 GOLDEN = json.loads(episodes.GOLDEN_FILE.read_text())
+# Info keys added after the recording, on purpose (documented in the task's Version History).
+ADDED_INFO_KEYS = {"identified", "localized_and_identified"}
 
 
 def assert_close(got, want, where: str) -> None:
     if isinstance(want, dict):
-        assert set(got) == set(want), f"{where}: keys {sorted(set(got) ^ set(want))} differ"
+        extra = set(got) - set(want) - ADDED_INFO_KEYS
+        assert set(want) <= set(got) and not extra, f"{where}: keys {sorted(set(got) ^ set(want))} differ"
         for key in want:
             assert_close(got[key], want[key], f"{where}.{key}")
     elif isinstance(want, list):

@@ -17,7 +17,7 @@ from functools import lru_cache
 from pathlib import Path
 
 from tactofind_envs.objects.asset import ObjectAsset
-from tactofind_envs.objects.meshio import atomic_write_bytes
+from tactofind_envs.atomic import atomic_write
 
 SPLITS = ("train", "val", "test")
 SET_SEED = 20240501
@@ -96,7 +96,7 @@ def write_catalog(root: Path, entries: list[dict]) -> Path:
     doc = {"version": CATALOG_VERSION, "set_seed": SET_SEED, "splits": list(SPLITS),
            "held_out_family": HELD_OUT_FAMILY, "objects": entries}
     path = Path(root) / "catalog.json"
-    atomic_write_bytes(path, (json.dumps(doc, indent=1, sort_keys=True) + "\n").encode())
+    atomic_write(path, (json.dumps(doc, indent=1, sort_keys=True) + "\n").encode())
     return path
 
 

@@ -4,18 +4,19 @@ The committed set must rebuild byte for byte from its seeds, so meshes are writt
 small Wavefront OBJ writer (fixed number formatting, no timestamps, no library version strings)
 instead of trimesh's exporters, whose output can change between releases. Collision parts share
 one OBJ file, one ``o part_NN`` group per convex part. Every file is written to a temporary name
-in its target folder and renamed into place, so an interrupted build never leaves half a file.
+in its target folder and renamed into place (:mod:`tactofind_envs.atomic`), so an interrupted
+build never leaves half a file.
 """
 
 from __future__ import annotations
 
 import hashlib
-import os
-import tempfile
 from functools import lru_cache
 from pathlib import Path
 
 import numpy as np
+
+from tactofind_envs.atomic import atomic_write
 
 # 10 micrometres: far below any feature of a 4-20 cm object, and keeps the committed set small.
 DECIMALS = 5
@@ -36,27 +37,10 @@ def _format_obj(groups: list[tuple[str, np.ndarray, np.ndarray]]) -> str:
     return "\n".join(lines) + "\n"
 
 
-def atomic_write_bytes(path: Path, data: bytes) -> None:
-    """Write ``data`` to ``path`` through a temporary file in the same folder, then rename."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            fh.write(data)
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.chmod(tmp, 0o644)  # mkstemp makes 0600; assets are meant to be read by anyone
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-
-
 def write_obj(path: Path, groups: list[tuple[str, np.ndarray, np.ndarray]]) -> str:
     """Write groups of (vertices, faces) as one OBJ file atomically; return its sha256."""
     data = _format_obj(groups).encode("ascii")
-    atomic_write_bytes(path, data)
+    atomic_write(path, data)
     return hashlib.sha256(data).hexdigest()
 
 

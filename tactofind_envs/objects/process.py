@@ -98,20 +98,38 @@ def convex_part(points: np.ndarray) -> trimesh.Trimesh | None:
     return trimesh.Trimesh(quantize(hull.vertices), hull.faces, process=False)
 
 
+def nearly_convex(mesh: trimesh.Trimesh) -> bool:
+    """True when one convex hull is the collision shape (volume / hull volume > CONVEX_RATIO)."""
+    return bool(mesh.volume / mesh.convex_hull.volume > CONVEX_RATIO)
+
+
+def coacd_raw(vertices: np.ndarray, faces: np.ndarray, seed: int,
+              preprocess: bool = False) -> list[np.ndarray]:
+    """coacd's parts (vertex arrays) with the set's settings; ``preprocess`` turns on coacd's
+    own manifold preprocessing (slower, more forgiving of self-intersections)."""
+    coacd.set_log_level("error")
+    options = dict(COACD, preprocess_mode="on" if preprocess else "off")
+    raw = coacd.run_coacd(coacd.Mesh(np.asarray(vertices, np.float64),
+                                     np.asarray(faces, np.int64)),
+                          seed=int(seed) % (2**31), **options)
+    return [np.asarray(v) for v, _ in raw]
+
+
+def capped_parts(raw: list[np.ndarray]) -> list[trimesh.Trimesh]:
+    """Convex parts (each capped at MAX_PART_VERTS) of raw part vertices, in a tidy order."""
+    parts = [p for p in (convex_part(np.asarray(v)) for v in raw) if p is not None]
+    # coacd returns parts in a stable order for a fixed seed; sort anyway for tidy files.
+    parts.sort(key=lambda p: tuple(np.round(p.centroid, 4)))
+    return parts
+
+
 def decompose(mesh: trimesh.Trimesh, seed: int) -> list[trimesh.Trimesh]:
     """Convex collision parts of a watertight mesh (see module docstring, step 3)."""
     hull = mesh.convex_hull
     if mesh.volume / hull.volume > CONVEX_RATIO:
         return [convex_part(hull.vertices)]
-    coacd.set_log_level("error")
-    raw = coacd.run_coacd(coacd.Mesh(np.asarray(mesh.vertices), np.asarray(mesh.faces)),
-                          seed=int(seed) % (2**31), **COACD)
-    parts = [p for p in (convex_part(np.asarray(v)) for v, _ in raw) if p is not None]
-    if not parts:
-        return [convex_part(hull.vertices)]
-    # coacd returns parts in a stable order for a fixed seed; sort anyway for tidy files.
-    parts.sort(key=lambda p: tuple(np.round(p.centroid, 4)))
-    return parts
+    parts = capped_parts(coacd_raw(mesh.vertices, mesh.faces, seed))
+    return parts or [convex_part(hull.vertices)]
 
 
 def _density(volume: float, rng: np.random.Generator) -> float:
@@ -168,15 +186,13 @@ def stable_poses(collision_verts: np.ndarray, visual_verts: np.ndarray, spec_fn)
     return poses
 
 
-def process_solid(solid: mf.Manifold, out_dir: Path, rel_dir: str, seed: int,
-                  rescale: str | float | None = "fit") -> dict:
-    """Write ``visual.obj`` and ``collision.obj`` into ``out_dir``; return the catalog entry.
+def prepare_visual(solid: mf.Manifold, rescale: str | float | None = "fit",
+                   max_faces: int | None = None) -> trimesh.Trimesh:
+    """Steps 1-2: the scaled visual mesh, origin at its centre of mass, simplified.
 
-    ``rescale``: ``"fit"`` (generated objects: into the size range), a float (scale so the
-    largest dimension equals it, in m) or None (keep the size). Raises MeshError when the solid
-    cannot make an object (for example, no pose in which it rests).
+    ``max_faces`` (user meshes) doubles the simplification tolerance until the visual mesh has
+    at most that many faces; the generated set never reaches it.
     """
-    rng = np.random.default_rng([int(seed), 7])
     lo, hi = solid.bounding_box()[:3], solid.bounding_box()[3:]
     extents = np.asarray(hi) - np.asarray(lo)
     if rescale == "fit":
@@ -184,21 +200,40 @@ def process_solid(solid: mf.Manifold, out_dir: Path, rel_dir: str, seed: int,
     elif rescale is not None:
         solid = solid.scale((float(rescale) / float(max(extents)),) * 3)
     com = manifold_to_trimesh(solid).center_mass
-    solid = solid.translate(tuple(-com)).simplify(VISUAL_TOLERANCE)
-    visual = manifold_to_trimesh(solid)
+    solid = solid.translate(tuple(-com))
+    simplified, tolerance = solid.simplify(VISUAL_TOLERANCE), VISUAL_TOLERANCE
+    while max_faces is not None and simplified.num_tri() > max_faces and tolerance < 0.01:
+        tolerance *= 2.0
+        simplified = solid.simplify(tolerance)
+    visual = manifold_to_trimesh(simplified)
     visual.apply_translation(-visual.center_mass)  # simplification moved the centre of mass
     visual = trimesh.Trimesh(quantize(visual.vertices), visual.faces, process=False)
     if not visual.is_watertight or visual.volume <= 0:
         raise MeshError("mesh is not watertight with positive volume after processing")
-    parts = decompose(visual, seed)
-    volume = float(visual.volume)
+    return visual
+
+
+def finish_object(visual: trimesh.Trimesh, parts: list[trimesh.Trimesh], seed: int,
+                  out_dir: Path, rel_dir: str, body: trimesh.Trimesh | None = None) -> dict:
+    """Steps 4-5 and the files: mass, inertia, checked stable poses; return the entry.
+
+    ``body`` (default: the visual mesh) is the solid whose volume gives mass and inertia.
+    Raises MeshError when the object fails a physical check (no pose in which it rests).
+    """
+    rng = np.random.default_rng([int(seed), 7])
+    body = visual if body is None else body.copy()
+    volume = float(body.volume)
+    if not np.isfinite(volume) or volume <= 0:
+        raise MeshError("the solid encloses no volume")
     density = _density(volume, rng)
-    visual.density = density
-    mass = float(visual.mass)
-    inertia = visual.moment_inertia
+    body.density = density
+    mass = float(body.mass)
+    if not MASS_RANGE[0] * 0.999 <= mass <= MASS_RANGE[1] * 1.001:
+        raise MeshError(f"mass {mass:.4g} kg is outside {MASS_RANGE} kg")
+    inertia = body.moment_inertia
     full = [inertia[0, 0], inertia[1, 1], inertia[2, 2], inertia[0, 1], inertia[0, 2],
             inertia[1, 2]]
-    com_q = [round(float(x), 7) for x in visual.center_mass]
+    com_q = [round(float(x), 7) for x in body.center_mass]
     full = [float(f"{x:.6e}") for x in full]
     rgba = _rgba(rng)
     part_verts = [np.asarray(p.vertices) for p in parts]
@@ -222,3 +257,16 @@ def process_solid(solid: mf.Manifold, out_dir: Path, rel_dir: str, seed: int,
         "files": {"visual": {"path": f"{rel_dir}/visual.obj", "sha256": vis_sha},
                   "collision": {"path": f"{rel_dir}/collision.obj", "sha256": col_sha}},
     }
+
+
+def process_solid(solid: mf.Manifold, out_dir: Path, rel_dir: str, seed: int,
+                  rescale: str | float | None = "fit") -> dict:
+    """Write ``visual.obj`` and ``collision.obj`` into ``out_dir``; return the catalog entry.
+
+    ``rescale``: ``"fit"`` (generated objects: into the size range), a float (scale so the
+    largest dimension equals it, in m) or None (keep the size). Raises MeshError when the solid
+    cannot make an object (for example, no pose in which it rests). User meshes take the same
+    steps one by one in isolated workers (:mod:`tactofind_envs.objects.stages`).
+    """
+    visual = prepare_visual(solid, rescale)
+    return finish_object(visual, decompose(visual, seed), seed, out_dir, rel_dir)

@@ -20,7 +20,7 @@ import numpy as np  # noqa: E402
 from PIL import Image, ImageDraw  # noqa: E402
 
 from tactofind_envs.objects.asset import ObjectAsset  # noqa: E402
-from tactofind_envs.objects.meshio import atomic_write_bytes  # noqa: E402
+from tactofind_envs.atomic import atomic_write  # noqa: E402
 from tactofind_envs.objects.physics import table_scene  # noqa: E402
 
 LABEL_H = 14
@@ -77,5 +77,5 @@ def contact_sheet(assets: list[ObjectAsset], out: Path, size: int = 160,
         draw.text((x + 3, y + size + 1), _label(asset, size), fill="black")
     buf = io.BytesIO()
     sheet.save(buf, format="PNG")
-    atomic_write_bytes(Path(out), buf.getvalue())
+    atomic_write(Path(out), buf.getvalue())
     return Path(out)

@@ -1,4 +1,4 @@
-"""TactoFind/Localize-v0: find the centres of K movable objects by probing a grid."""
+"""TactoFind/Localize-v0: find the centers of K movable objects by probing a grid."""
 
 from __future__ import annotations
 
@@ -7,43 +7,48 @@ from gymnasium import spaces
 from gymnasium.utils import EzPickle
 
 from tactofind_envs import constants as C
-from tactofind_envs.base_env import TactoFindEnv
-from tactofind_envs.grid import OccupancyMap, ProbeGrid
-from tactofind_envs.metrics import kmeans_centres, localization_metrics
+from tactofind_envs.actions import ActionLayout
+from tactofind_envs.base_env import TactoFindEnv, robot_observation_space
+from tactofind_envs.components import OccupancyMap, ProbeGrid
+from tactofind_envs.metrics import localization_metrics
 
-LOSS_CAP = 0.25  # m, centre error counted when nothing has been found yet
-INVALID_COST = 0.01
-JOINT_HORIZON = 400  # env steps of joint control (20 s at 50 ms) before the env answers
+LOSS_CAP = 0.25  # m, center error counted when nothing has been found yet
 
 
 class LocalizeEnv(TactoFindEnv):
     """Localize K movable objects in the bin from binary fingertip contacts.
 
-    The paper's localization phase: the bin floor is a grid of ``grid_size`` cells (default
-    5 cm); a probe moves the hand above a cell, descends until any fingertip touches or the tips
-    reach the table, and lifts. The env keeps the occupancy map; when the episode ends it
-    clusters the occupied cells with K-means (K = ``num_objects`` is known, as in the paper) and
-    scores the centres against the true centres of mass.
+    ## Description
+    The paper's localization phase. The bin floor is a grid of ``grid_size`` cells (default
+    5 cm: 9 x 9 = 81 cells, 2.5 cm inside the walls). A probe moves the hand above a cell,
+    descends until any fingertip touches or the tips reach the table, and lifts. The env keeps
+    the occupancy map; when the episode ends it clusters the occupied cells with K-means
+    (K = ``num_objects`` is known, as in the paper) and scores the centers against the true
+    centers of mass.
 
-    ## Action space
-    ``control="primitive"``: ``Discrete(N + 1)`` with N = cells (81 at 5 cm: a 9 x 9 grid over the bin, 2.5 cm inside the walls).
+    ## Action Space
+    ``control="primitive"``: ``Discrete(N + 1)``, N cells; ``env.unwrapped.action_layout``
+    names them (segments ``probe(cell)``, ``done()``).
 
     | action | meaning |
     |---|---|
-    | 0..N-1 | probe cell i (guarded descent at 0.15 m/s that stops on the first fingertip touch or 2 N of vertical load on the mount, lift until the tips are 0.23 m up) |
+    | 0..N-1 | probe cell i: guarded descent at 0.15 m/s that stops on the first fingertip touch or 2 N of vertical load on the mount, then lift until the tips are 0.23 m up |
     | N | done: cluster the map and end the episode |
 
-    Probing a cell twice is a no-op costing ``0.01``; ``action_masks()`` marks valid actions.
+    Probing a cell twice is a no-op costing ``invalid_action_cost``; ``action_masks()`` marks
+    the valid actions.
 
     ``control="joint"``: ``Box(-1, 1, (13,))``, setpoint deltas per 50 ms step (frame_skip 20):
     mount x/y/z at most 0.01 m, yaw 0.05 rad, each finger joint 0.1 rad; out-of-range actions
     are clipped. A fingertip contact more than 6 mm above the table marks the cell below the
-    tip occupied. The episode ends after 400 steps (20 s) with the env's K-means answer.
+    tip occupied.
 
-    ## Observation space (``Dict`` of flat ``Box``)
+    ## Observation Space
+    ``Dict`` of flat ``Box``:
+
     | key | shape | unit | meaning |
     |---|---|---|---|
-    | tip_pos | 9 | m | fingertip centres, world frame (forward kinematics) |
+    | tip_pos | 9 | m | fingertip centers, world frame (forward kinematics) |
     | contact | 3 | 0/1 | binary contact per fingertip (force > 0.02 N), latched over the action |
     | contact_area | 3 | cm^2 | contact-area proxy per fingertip |
     | joints | 13 | m, rad | mount x, y, z, yaw, then nine finger joints |
@@ -51,104 +56,108 @@ class LocalizeEnv(TactoFindEnv):
     | occupied | N | 0/1 | cells where a probe touched an object |
     | contact_height | N | m | height above the table of the first touch in each cell |
 
-    ## Reward
-    ``reward_progress``: 10 x decrease of the centre error of the current K-means answer (a
-    potential difference, so it telescopes to the final error); ``reward_time``: -0.005 per
-    simulated second; ``reward_invalid``: -0.01 for a repeated probe; ``reward_success``: +1 at
-    the end when localization succeeds. Each term is in ``info``.
+    ## Rewards
+    ``reward_progress``: ``progress_weight`` (10) x decrease of the center error of the current
+    K-means answer (capped at 0.25 m; a potential difference, so it telescopes to the final
+    error); ``reward_time``: -``time_cost`` (0.005) per simulated second; ``reward_invalid``:
+    -``invalid_action_cost`` (0.01) for a repeated probe; ``reward_success``:
+    ``success_reward`` (1) at the end when localization succeeds. Each term is in ``info``.
 
-    ## Episode end
-    ``terminated`` on the done action (primitive) or after 400 steps (joint); time limit by
-    registration (``max_episode_steps``: N + 20 primitive, 450 joint).
+    ## Starting State
+    K objects from the pool at random stable poses in the bin (see the base env), hand parked
+    0.45 m up with the fingertips together; nothing probed.
+
+    ## Episode End
+    ``terminated`` on the done action (primitive). ``truncated`` at the time limit:
+    N + 20 steps (primitive), 400 steps = 20 s (joint); the end metrics are then those of the
+    K-means answer at that moment.
 
     ## Info
     Every step: reward terms, ``probes``, ``sim_time``. At the end: ``is_success`` (every true
-    centre matched one-to-one within 7.5 cm), ``center_error`` (m, mean matched distance),
+    center matched one-to-one within 7.5 cm), ``center_error`` (m, mean matched distance),
     ``displacement`` (m, mean horizontal object motion), ``predicted_centers``,
     ``true_centers``.
 
-    ## Keyword arguments
-    Those of the base env (``num_objects``=3, ``object_split``, ``object_set``, ``friction``,
-    ``mass_range``, ``sensor_noise``, ``static_objects``, ``control``, ``render_mode``) and
-    ``grid_size`` (m, default 0.05).
+    ## Arguments
+    Those of the base env (``num_objects`` default 3) and ``grid_size`` (m, default 0.05),
+    ``progress_weight`` (10.0), ``invalid_action_cost`` (0.01).
 
     ## Version History
-    - v0: initial release.
+    - v0: initial release. Joint control's 400-step limit now truncates (it terminated
+      before the World refactor; same step count and metrics).
     """
 
-    def __init__(self, grid_size: float = 0.05, **kwargs):
+    def __init__(self, grid_size: float = 0.05, progress_weight: float = 10.0,
+                 invalid_action_cost: float = 0.01, **kwargs):
         super().__init__(**kwargs)
-        EzPickle.__init__(self, grid_size=grid_size, **kwargs)
-        self.grid = ProbeGrid(grid_size)
-        n = self.grid.num_cells
-        obs = self.robot_observation_space()
-        obs["probed"] = spaces.Box(0.0, 1.0, (n,), np.float32)
-        obs["occupied"] = spaces.Box(0.0, 1.0, (n,), np.float32)
-        obs["contact_height"] = spaces.Box(0.0, 0.5, (n,), np.float32)
-        self.observation_space = spaces.Dict(obs)
+        EzPickle.__init__(self, grid_size=grid_size, progress_weight=progress_weight,
+                          invalid_action_cost=invalid_action_cost, **kwargs)
+        self.progress_weight = float(progress_weight)
+        self.invalid_action_cost = float(invalid_action_cost)
+        self.map = OccupancyMap(ProbeGrid(grid_size))
+        n = self.map.grid.num_cells
+        self.time_limits = {"primitive": n + 20, "joint": 400}
+        self.observation_space = spaces.Dict({**robot_observation_space(), **self.map.space()})
         if self.control == "primitive":
-            self.action_space = spaces.Discrete(n + 1)
+            self.action_layout = ActionLayout([("probe", {"cell": n}), ("done", {})])
+            self.action_space = self.action_layout.space()
         else:
             self.action_space = self.joint_action_space()
 
-    # -- episode ------------------------------------------------------------------------------
-    def reset(self, *, seed=None, options=None):
-        self.reset_scene(seed=seed, options=options)
-        self.map = OccupancyMap(self.grid)
+    @property
+    def grid(self) -> ProbeGrid:
+        return self.map.grid
+
+    def _task_reset(self, options: dict) -> dict:
+        self.map.reset()
         self._contact = np.zeros(C.NUM_FINGERS, bool)
         self._area = None
-        self._steps = 0
         self._loss = LOSS_CAP
-        return self._observation(), {"probes": 0, "sim_time": 0.0}
+        return {"probes": 0, "sim_time": 0.0}
 
-    def action_masks(self) -> np.ndarray:
-        if self.control != "primitive":
-            return np.ones(1, bool)
-        return np.append(~self.map.probed, True)
+    def _task_masks(self):
+        return self.action_layout.mask({"probe": ~self.map.probed})
 
-    def _observation(self):
+    def _task_observation(self):
         return {**self.robot_observation(self._contact, self._area), **self.map.observation()}
 
-    def predicted_centres(self) -> np.ndarray:
-        return kmeans_centres(self.grid.centres[self.map.occupied], self.num_objects)
+    def predicted_centers(self):
+        return self.map.cluster(self.num_objects)
 
-    def _centre_loss(self) -> float:
+    def _center_loss(self) -> float:
         if not self.map.occupied.any():
             return LOSS_CAP
-        errors = localization_metrics(self.predicted_centres(), self.object_positions())
+        errors = localization_metrics(self.predicted_centers(), self.world.object_positions())
         return min(errors["center_error"], LOSS_CAP)
 
     def _task_step(self, action):
-        t0 = self.data.time
-        self._steps += 1
         info = {"reward_invalid": 0.0, "reward_success": 0.0}
-        done = False
-        changed = False
+        done = changed = False
         if self.control == "primitive":
-            if action == self.grid.num_cells:
+            name, index = self.action_layout.decode(action)
+            if name == "done":
                 done = True
-            elif self.map.probed[action]:
-                info["reward_invalid"] = -INVALID_COST
+            elif self.map.probed[index[0]]:
+                info["reward_invalid"] = -self.invalid_action_cost
             else:
-                result = self.map.probe(self.controller, action)
+                result = self.world.probe(self.grid.centers[index[0]])
                 self._contact, self._area = result.contact, result.area
-                changed = bool(self.map.occupied[action])
+                changed = self.map.record_probe(index[0], result)
         else:
-            self._contact, self._area = self.apply_joint_action(action), None
-            changed = self.map.mark_contacts(self._contact, self.hand.tip_positions(self.data))
-            done = self._steps >= JOINT_HORIZON
-        loss = self._centre_loss() if changed else self._loss
-        info["reward_progress"] = 10.0 * (self._loss - loss)
+            self._contact, self._area = self.world.joint_step(action), None
+            changed = self.map.mark_contacts(self._contact, self.world.tip_positions())
+        loss = self._center_loss() if changed else self._loss
+        info["reward_progress"] = self.progress_weight * (self._loss - loss)
         self._loss = loss
         info["probes"] = int(self.map.probed.sum())
-        info["sim_time"] = float(self.data.time)
-        return self.finish_step(info, t0, self.episode_metrics() if done else None)
+        info["sim_time"] = float(self.world.data.time)
+        return info, (self._end_metrics() if done else None)
 
-    def episode_metrics(self) -> dict:
-        predicted = self.predicted_centres()
-        truth = self.object_positions()
+    def _end_metrics(self) -> dict:
+        predicted = self.predicted_centers()
+        truth = self.world.object_positions()
         metrics = localization_metrics(predicted, truth)
-        metrics["displacement"] = float(self.object_displacements().mean())
+        metrics["displacement"] = float(self.world.object_displacements().mean())
         metrics["predicted_centers"] = predicted
         metrics["true_centers"] = truth[:, :2].copy()
         return metrics

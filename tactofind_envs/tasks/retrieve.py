@@ -6,177 +6,208 @@ import numpy as np
 from gymnasium import spaces
 from gymnasium.utils import EzPickle
 
-from tactofind_envs.grasping import SUCCESS_LIFT, HoldTimer, cage_and_lift, hold_lifted
-from tactofind_envs.grid import OccupancyMap, ProbeGrid
-from tactofind_envs.metrics import kmeans_centres, localization_metrics
-from tactofind_envs.tapping import MAX_LEVELS, TapBuffer
+from tactofind_envs import constants as C
+from tactofind_envs.actions import ActionLayout
+from tactofind_envs.base_env import TactoFindEnv, robot_observation_space
+from tactofind_envs.components import GraspCheck, OccupancyMap, ProbeGrid, TapMemory
+from tactofind_envs.metrics import SUCCESS_RADIUS, localization_metrics
+from tactofind_envs.tapping import MAX_LEVELS
 from tactofind_envs.tasks.grasp import GRASP_LEVELS
-from tactofind_envs.tasks.identify import INVALID_COST, IdentifyEnv
-
-JOINT_HORIZON = 1200  # 60 s at 50 ms
+from tactofind_envs.tasks.identify import present_target
 
 
-class RetrieveEnv(IdentifyEnv):
+class RetrieveEnv(TactoFindEnv):
     """Retrieve the target from a bin of ``num_objects`` (default 3) unknown, movable objects.
 
-    Reset as in Identify-v0 (the target is tapped first at a known pose, then every object is
-    placed at a random pose in the bin), but nothing about the bin is given: the agent probes
-    the grid (Localize-v0), clusters the occupancy map into K candidates, taps them
-    (Identify-v0) and grasps one (Grasp-v0). Success: the target rises 10 cm and is held 1 s.
+    ## Description
+    The paper's whole pipeline. The target is tapped first at a known pose (as in
+    Identify-v0), then every object stands at a random pose in the bin and nothing about the
+    bin is given: the agent probes the grid (Localize-v0's occupancy map), clusters it into K
+    candidates, taps them (Identify-v0's tap memory) and grasps one (Grasp-v0's check).
+    Success: the target rises 10 cm and is held 1 s.
 
-    ## Action space
-    ``control="primitive"``: ``Discrete(M + 1 + K * 20 + K + K * 10)``, M grid cells (81).
+    ## Action Space
+    ``control="primitive"``: ``Discrete(M + 1 + K * 20 + K + K * 10)``, M grid cells (81);
+    ``env.unwrapped.action_layout`` names them (``probe(cell)``, ``cluster()``,
+    ``tap(candidate, level)``, ``relocalize(candidate)``, ``grasp(candidate, level)``).
 
     | action | meaning |
     |---|---|
     | 0..M-1 | probe cell i |
-    | M | cluster: K-means on the occupancy map gives K candidate centres (again: re-cluster) |
+    | M | cluster: K-means on the occupancy map gives K candidate centers (again: re-cluster) |
     | M+1 + j*20 + h | tap candidate j at level h |
     | M+1+20K + j | relocalize candidate j |
     | M+1+21K + j*10 + g | caging grasp of candidate j at level g, lift and hold; ends |
 
     Taps, relocalizations and grasps before the first cluster action, repeated probes and
-    empty relocalizations are no-ops costing 0.01 (``action_masks()``).
+    empty relocalizations are no-ops costing ``invalid_action_cost`` (``action_masks()``).
 
     ``control="joint"``: ``Box(-1, 1, (13,))`` setpoint deltas (clipped); contacts fill the
-    occupancy map, the candidate centres follow its K-means clusters and contacts are recorded
-    for the nearest candidate; the episode ends when any object is held 10 cm up for 1 s, or after 1200
-    steps (60 s).
+    occupancy map, the candidate centers follow its K-means clusters and contacts are recorded
+    for the nearest candidate.
 
-    ## Observation space (``Dict`` of flat ``Box``)
-    Robot keys (tip_pos, contact, contact_area, joints), the map keys of Localize-v0
-    (probed, occupied, contact_height), the tap keys of Identify-v0 (target_points,
-    target_mask, candidate_points, candidate_mask, candidate_centres) and ``clustered`` (1).
+    ## Observation Space
+    ``Dict`` of flat ``Box``: the robot keys (tip_pos, contact, contact_area, joints), the map
+    keys of Localize-v0 (probed, occupied, contact_height), the tap keys of Identify-v0
+    (target_points, target_mask, candidate_points, candidate_mask, candidate_centers) and
+    ``clustered`` (1).
 
-    ## Reward
-    ``reward_success`` +1 when the target is retrieved; ``reward_time`` -0.005 per simulated
-    second; ``reward_invalid`` -0.01.
+    ## Rewards
+    ``reward_success`` ``success_reward`` (1) when the target is retrieved; ``reward_time``
+    -``time_cost`` (0.005) per simulated second; ``reward_invalid`` -``invalid_action_cost``
+    (0.01).
+
+    ## Starting State
+    K objects at random stable poses in the bin, the target's touch sequence recorded (as in
+    Identify-v0); nothing probed, no candidates.
+
+    ## Episode End
+    ``terminated`` after a grasp action (primitive) or when any object has been held 10 cm up
+    for 1 s (joint). ``truncated`` at the time limit: 400 steps (primitive), 1200 steps = 60 s
+    (joint), with ``grasped_index`` -1.
 
     ## Info
-    At the end: ``is_success``, ``localized`` (all centres within 7.5 cm at the last
-    clustering), ``center_error`` (m), ``grasped_index`` (true object lifted, -1 if none),
-    ``target_index``, ``successful_taps``, ``probes``, ``displacement`` (m).
+    At the end: ``is_success``, ``localized`` (all centers within 7.5 cm at the last
+    clustering), ``center_error`` (m), ``identified`` (the grasped candidate's center lay
+    within 7.5 cm of the target when the grasp began), ``localized_and_identified`` (both),
+    ``grasped_index`` (true object lifted, -1 if none), ``target_index``,
+    ``successful_taps``, ``probes``, ``displacement`` (m).
+
+    ## Arguments
+    Those of the base env (``num_objects`` default 3) and ``grid_size`` (m, default 0.05),
+    ``invalid_action_cost`` (0.01).
 
     ## Version History
-    - v0: initial release.
+    - v0: initial release. ``candidate_centres`` renamed ``candidate_centers``; info gains
+      ``identified`` and ``localized_and_identified``; joint control's 1200-step limit now
+      truncates (it terminated before).
     """
 
-    def __init__(self, num_objects: int = 3, grid_size: float = 0.05, **kwargs):
+    time_limits = {"primitive": 400, "joint": 1200}
+
+    def __init__(self, num_objects: int = 3, grid_size: float = 0.05,
+                 invalid_action_cost: float = 0.01, **kwargs):
         super().__init__(num_objects=num_objects, **kwargs)
-        EzPickle.__init__(self, num_objects=num_objects, grid_size=grid_size, **kwargs)
-        self.grid = ProbeGrid(grid_size)
-        m = self.grid.num_cells
-        obs = dict(self.observation_space.spaces)
-        obs["probed"] = spaces.Box(0.0, 1.0, (m,), np.float32)
-        obs["occupied"] = spaces.Box(0.0, 1.0, (m,), np.float32)
-        obs["contact_height"] = spaces.Box(0.0, 0.5, (m,), np.float32)
-        obs["clustered"] = spaces.Box(0.0, 1.0, (1,), np.float32)
-        self.observation_space = spaces.Dict(obs)
+        EzPickle.__init__(self, num_objects=num_objects, grid_size=grid_size,
+                          invalid_action_cost=invalid_action_cost, **kwargs)
+        self.invalid_action_cost = float(invalid_action_cost)
         k = self.num_objects
-        self._offsets = np.cumsum([0, m, 1, k * MAX_LEVELS, k, k * GRASP_LEVELS])
+        self.map = OccupancyMap(ProbeGrid(grid_size))
+        self.taps = TapMemory(k)
+        self.check = GraspCheck()
+        self.observation_space = spaces.Dict({
+            **robot_observation_space(), **self.map.space(), **self.taps.space(),
+            "clustered": spaces.Box(0.0, 1.0, (1,), np.float32),
+        })
         if self.control == "primitive":
-            self.action_space = spaces.Discrete(int(self._offsets[-1]))
+            self.action_layout = ActionLayout([
+                ("probe", {"cell": self.map.grid.num_cells}),
+                ("cluster", {}),
+                ("tap", {"candidate": k, "level": MAX_LEVELS}),
+                ("relocalize", {"candidate": k}),
+                ("grasp", {"candidate": k, "level": GRASP_LEVELS}),
+            ])
+            self.action_space = self.action_layout.space()
         else:
             self.action_space = self.joint_action_space()
 
-    def reset(self, *, seed=None, options=None):
-        obs, info = super().reset(seed=seed, options=options)
-        self.map = OccupancyMap(self.grid)
-        self.buffers = [TapBuffer(centre=np.zeros(2)) for _ in range(self.num_objects)]
-        self.clustered = False
-        self._hold = HoldTimer()
-        self.cluster_metrics = {"center_error": float("nan"), "localized": False}
-        return self._observation(), info
+    @property
+    def grid(self) -> ProbeGrid:
+        return self.map.grid
 
-    def action_masks(self) -> np.ndarray:
-        if self.control != "primitive":
-            return np.ones(1, bool)
+    def _task_reset(self, options: dict) -> dict:
         k = self.num_objects
-        clustered = np.full(k * MAX_LEVELS, self.clustered)
-        relocalize = np.array([self.clustered and len(b.last_points) > 0 for b in self.buffers])
-        return np.concatenate([~self.map.probed, [True], clustered, relocalize,
-                               np.full(k * GRASP_LEVELS, self.clustered)])
+        drawn = int(self.np_random.integers(k))  # drawn even when options name it: one stream
+        self.target_index = int(options.get("target_index", drawn))
+        target = present_target(self.world, self.target_index)
+        self.map.reset()
+        self.taps.reset(np.zeros((k, 2)), target)
+        self.check.reset(self.world.initial_object_positions[:, 2])
+        self.clustered = False
+        self.cluster_metrics = {"center_error": float("nan"), "localized": False}
+        self._contact = np.zeros(C.NUM_FINGERS, bool)
+        self._area = None
+        return {}
 
-    def _observation(self):
-        obs = super()._observation()
-        if hasattr(self, "map"):
-            obs.update(self.map.observation())
-            obs["clustered"] = np.array([float(self.clustered)], np.float32)
-        else:  # during IdentifyEnv.reset, before the map exists
-            m = self.grid.num_cells
-            obs.update(probed=np.zeros(m, np.float32), occupied=np.zeros(m, np.float32),
-                       contact_height=np.zeros(m, np.float32), clustered=np.zeros(1, np.float32))
-        return obs
+    def _task_masks(self):
+        clustered = self.clustered
+        return self.action_layout.mask({
+            "probe": ~self.map.probed, "tap": clustered, "grasp": clustered,
+            "relocalize": clustered & self.taps.can_relocalize(),
+        })
+
+    def _task_observation(self):
+        return {
+            **self.robot_observation(self._contact, self._area), **self.map.observation(),
+            **self.taps.observation(), "clustered": np.array([float(self.clustered)], np.float32),
+        }
 
     def _cluster(self) -> None:
-        centres = kmeans_centres(self.grid.centres[self.map.occupied], self.num_objects)
-        self.buffers = [TapBuffer(centre=c.copy()) for c in centres]
+        centers = self.map.cluster(self.num_objects)
+        self.taps.reset(centers)
         self.clustered = True
-        metrics = localization_metrics(centres, self.object_positions())
+        metrics = localization_metrics(centers, self.world.object_positions())
         self.cluster_metrics = {"center_error": metrics["center_error"],
                                 "localized": metrics["is_success"]}
 
-    def _grasp(self, j: int, level: int) -> int:
-        """Grasp candidate j; returns the index of the object held 10 cm up for 1 s, or -1."""
-        rest = self.object_positions()[:, 2].copy()
-        cage_and_lift(self.tapper, self.buffers[j].centre, level)
-        lifted = hold_lifted(self.controller, lambda: self.object_positions()[:, 2], rest)
-        return int(np.flatnonzero(lifted)[0]) if lifted.any() else -1
-
     def _task_step(self, action):
-        t0 = self.data.time
-        self._steps += 1
         info = {"reward_invalid": 0.0, "reward_success": 0.0}
-        grasped = None
-        if self.control == "primitive":
-            probe, cluster, tap, reloc, grasp, _ = self._offsets
-            valid = bool(self.action_masks()[action])
-            if not valid:
-                info["reward_invalid"] = -INVALID_COST
-            elif action < cluster:
-                result = self.map.probe(self.controller, action)
-                self._contact, self._area = result.contact, result.area
-                self.tapper.level = None
-            elif action < tap:
-                self._cluster()
-            elif action < reloc:
-                j, level = divmod(action - tap, MAX_LEVELS)
-                self.buffers[j].centre = self.tapper.go_to(self.buffers[j].centre, level)
-                result = self.tapper.tap()
-                self._contact, self._area = result.contact, result.area
-                self.buffers[j].record(level, self._contact, result.tips)
-            elif action < grasp:
-                self.buffers[action - reloc].relocalize()
-            else:
-                j, level = divmod(action - grasp, GRASP_LEVELS)
-                grasped = self._grasp(j, level)
+        if self.control == "joint":
+            return info, self._joint_step(action)
+        if not self.action_masks()[action]:
+            info["reward_invalid"] = -self.invalid_action_cost
+            return info, None
+        name, index = self.action_layout.decode(action)
+        if name == "probe":
+            result = self.world.probe(self.grid.centers[index[0]])
+            self._contact, self._area = result.contact, result.area
+            self.map.record_probe(index[0], result)
+        elif name == "cluster":
+            self._cluster()
+        elif name == "tap":
+            buffer, level = self.taps.buffers[index[0]], index[1]
+            result = self.world.tap(buffer.center, level)
+            buffer.center = result.center
+            self._contact, self._area = result.contact, result.area
+            buffer.record(level, self._contact, result.tips)
+        elif name == "relocalize":
+            self.taps.buffers[index[0]].relocalize()
         else:
-            self._contact, self._area = self.apply_joint_action(action), None
-            if self.map.mark_contacts(self._contact, self.hand.tip_positions(self.data)):
-                # the candidates follow the map: centres from K-means, their points are kept
-                centres = kmeans_centres(self.grid.centres[self.map.occupied], self.num_objects)
-                for buffer, centre in zip(self.buffers, centres, strict=True):
-                    buffer.centre = centre.copy()
-                self.clustered = True
-            if self.clustered:
-                self._record_joint_contacts()
-            grasped = self._joint_hold_check()
-        metrics = None if grasped is None else self.retrieve_metrics(grasped)
-        return self.finish_step(info, t0, metrics)
+            return info, self._grasp(*index)
+        return info, None
 
-    def _joint_hold_check(self):
-        lifted = self.object_positions()[:, 2] - self.initial_object_positions[:, 2] >= SUCCESS_LIFT
-        if self._hold.update(bool(lifted.any()), self.data.time):
-            return int(np.flatnonzero(lifted)[0])
-        return -1 if self._steps >= JOINT_HORIZON else None
+    def _grasp(self, j: int, level: int) -> dict:
+        center = self.taps.buffers[j].center
+        target_xy = self.world.object_positions()[self.target_index, :2]
+        identified = bool(np.linalg.norm(center - target_xy) <= SUCCESS_RADIUS)
+        result = self.world.grasp(center, level)
+        self._contact = result.contact
+        grasped = int(np.flatnonzero(result.lifted)[0]) if result.lifted.any() else -1
+        return self.retrieve_metrics(grasped, identified)
 
-    def retrieve_metrics(self, grasped: int) -> dict:
+    def _joint_step(self, action) -> dict | None:
+        self._contact, self._area = self.world.joint_step(action), None
+        if self.map.mark_contacts(self._contact, self.world.tip_positions()):
+            # the candidates follow the map: centers from K-means, their points are kept
+            self.taps.move_centers(self.map.cluster(self.num_objects))
+            self.clustered = True
+        if self.clustered:
+            self.taps.record_joint_contacts(self._contact, self.world.tip_positions())
+        held = self.check.held(self.world, self.world.data.time)
+        return None if held is None else self.retrieve_metrics(held, False)
+
+    def _end_metrics(self) -> dict:
+        return self.retrieve_metrics(-1, False)
+
+    def retrieve_metrics(self, grasped: int, identified: bool) -> dict:
         return {
             "is_success": bool(grasped == self.target_index),
             "grasped_index": int(grasped),
             "target_index": self.target_index,
             **self.cluster_metrics,
-            "successful_taps": int(sum(b.successful_taps for b in self.buffers)),
+            "identified": identified,
+            "localized_and_identified": bool(self.cluster_metrics["localized"] and identified),
+            "successful_taps": self.taps.metrics()["successful_taps"],
             "probes": int(self.map.probed.sum()),
-            "displacement": float(self.object_displacements().mean()),
+            "displacement": float(self.world.object_displacements().mean()),
         }
