@@ -5,6 +5,7 @@ from __future__ import annotations
 import gymnasium as gym
 import numpy as np
 import pytest
+from PIL import Image
 from stable_baselines3.common.evaluation import evaluate_policy
 
 import tactofind_envs  # noqa: F401
@@ -53,22 +54,27 @@ def test_caging_grasp_lifts_a_cylinder_through_evaluate_policy():
     assert mean_reward > 0.5  # success bonus (+1) and lift potential (+1) minus time cost
 
 
+def _actions(env, policy, seed):
+    obs, _ = env.reset(seed=seed)
+    policy.reset()
+    actions = []
+    for _ in range(400):
+        action, _ = policy.predict(obs)
+        actions.append(int(action))
+        obs, _, terminated, truncated, info = env.step(action)
+        if terminated or truncated:
+            return actions, terminated, info
+    raise AssertionError("the episode did not end in 400 steps")
+
+
 def test_tapping_identifies_primitives_from_observations_only():
     env = gym.make("TactoFind/Identify-v0", object_set="primitives")
     policy = TappingIdentifyPolicy(5, matcher=RadialHistogramMatcher())
-    hidden = ObservationsOnly(env)
-    with pytest.raises(AttributeError):
-        _ = hidden.unwrapped
-    obs, _ = hidden.reset(seed=0)
-    policy.reset()
-    for _ in range(400):
-        action, _ = policy.predict(obs)
-        obs, _, terminated, truncated, _ = hidden.step(action)
-        if terminated or truncated:
-            break
-    assert terminated
-    # the same policy on the same seed, this time reading info: it named the target
-    info, _ = run_episode(env, policy, seed=0)
+    hidden, terminated, _ = _actions(ObservationsOnly(env), policy, seed=0)
+    assert terminated  # it declared a candidate, with no info and no simulator to read
+    # The same seed with info visible: the same actions, so the hidden run named the target.
+    shown, _, info = _actions(env, policy, seed=0)
+    assert shown == hidden
     assert info["is_success"] and info["successful_taps"] > 50
 
 
@@ -105,9 +111,16 @@ def test_particle_filter_estimates_inside_the_bin():
     assert steps <= env.unwrapped.grid.num_cells
 
 
-def test_retrieve_cli_writes_its_files(tmp_path):
+def test_retrieve_cli_writes_its_files(tmp_path, capsys):
     from tactofind.cli import main
 
     assert main(["retrieve", "--seed", "0", "--out", str(tmp_path)]) == 0
+    out = capsys.readouterr().out
+    wrote = [line for line in out.splitlines() if line.startswith("wrote ")]
+    assert len(wrote) == 1, out
     for name in ("occupancy.png", "taps.png"):
-        assert (tmp_path / name).stat().st_size > 1000
+        assert str(tmp_path / name) in wrote[0]
+        with Image.open(tmp_path / name) as image:
+            image.load()
+            assert image.width >= 200 and image.height >= 200
+            assert np.asarray(image).std() > 5  # a drawn plot, not a blank canvas
