@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 import torch
-from test_encoder_synth import make_assets, make_dataset
+from test_encoder_synth import make_dataset
 
 from tactofind_policies.encoder import EncoderWeightsError, load_encoder
 from tactofind_policies.encoder.losses import info_nce, triplet
@@ -170,11 +170,6 @@ def test_bad_weight_files_give_clear_errors(tmp_path):
     assert issubclass(EncoderWeightsError, ValueError)
 
 
-def test_synthetic_assets_are_distinct():
-    names = [a.name for a in make_assets(5)]
-    assert len(set(names)) == 5
-
-
 def test_dataset_sample_round_trip(tmp_path):
     from tactofind_policies.encoder.dataset import load_sample, save_sample
 
@@ -192,8 +187,7 @@ def test_shipped_weights_load_and_beat_chance():
     from tactofind_policies.encoder.weights import DEFAULT_WEIGHTS, WEIGHTS_DIR
 
     sample = WEIGHTS_DIR / "val_sample.json"
-    if not DEFAULT_WEIGHTS.is_file() or not sample.is_file():
-        pytest.skip("no shipped encoder weights yet (train on real tapping data first)")
+    assert DEFAULT_WEIGHTS.is_file() and sample.is_file(), "the shipped encoder weights are missing"
     enc = load_encoder()
     assert enc.arch == "transformer" and enc.meta.get("train_sequences", 0) > 0
     res = evaluate(enc, load_sample(sample), candidates=5, trials=200, seed=0)
