@@ -31,6 +31,7 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
+from tactofind_envs.atomic import atomic_write
 from tactofind_envs.objects import SPLITS, load_object_set
 from tactofind_envs.objects.catalog import default_root, read_catalog
 from tactofind_envs.objects.cli import build
@@ -139,8 +140,7 @@ def main(argv: list[str] | None = None) -> int:
               f"({rate * 0.0025:.0f}x real time), {cpu_rate:,.0f} steps per CPU second; "
               f"{ncon} contacts at rest", ""]
     text = "\n".join(lines)
-    args.out.parent.mkdir(parents=True, exist_ok=True)
-    args.out.write_text(text)
+    atomic_write(args.out, text + "\n")
     print(text)
     return 0
 

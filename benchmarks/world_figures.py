@@ -16,9 +16,10 @@ from pathlib import Path
 
 import mujoco
 import numpy as np
-from common import provenance, write_markdown
 
+from tactofind.bench.common import provenance
 from tactofind_envs import constants as C
+from tactofind_envs.atomic import atomic_write
 from tactofind_envs.controllers import MOUNT_SPEED, PROBE_SPEED
 from tactofind_envs.primitives import default_primitives
 from tactofind_envs.tasks.localize import LocalizeEnv
@@ -120,10 +121,10 @@ def main() -> None:
         f"| reset, same objects | {same * 1e3:.1f} ms (median of 10) |",
         f"| reset, new objects (MjSpec compile) | {new * 1e3:.1f} ms (median of 10) |",
         "", "Reset includes placing the objects and 0.3 s of settling physics.", "",
-        provenance("mount targets: numpy default_rng(0); probe scenes 0..9; speed scene 0; "
-                   "resets 1..10 and 1001..1010", time.perf_counter() - start),
+        *provenance("mount targets: numpy default_rng(0); probe scenes 0..9; speed scene 0; "
+                    "resets 1..10 and 1001..1010", time.perf_counter() - start, "1 process"),
     ]
-    write_markdown(RESULTS, lines)
+    atomic_write(RESULTS, "\n".join(lines) + "\n")
     print("\n".join(lines[:14]))
 
 

@@ -8,8 +8,9 @@ from __future__ import annotations
 
 import argparse
 
+from tactofind.bench import cli as bench_cli
 from tactofind_envs.objects import cli as objects_cli
-from tactofind_policies import bench_cli, retrieve_cli
+from tactofind_policies import retrieve_cli
 from tactofind_policies.encoder import cli as encoder_cli
 
 COMMAND_MODULES = (retrieve_cli, objects_cli, encoder_cli, bench_cli)

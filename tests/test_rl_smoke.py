@@ -12,7 +12,8 @@ from stable_baselines3.common.evaluation import evaluate_policy
 from stable_baselines3.common.monitor import Monitor
 
 import tactofind_envs  # noqa: F401
-from tactofind_policies.rl import RLConfig, plot_learning_curve, train_and_evaluate, write_report
+from tactofind.bench.rl import write_report
+from tactofind_policies.rl import RLConfig, plot_learning_curve, train_and_evaluate
 from tactofind_policies.rl.harness import summarize
 
 # Episode caps: short where resets are cheap, long where the reset taps the target (~0.3 s).
@@ -49,7 +50,7 @@ def test_bench_harness_masked_ppo_same_seeds(tmp_path):
     assert len(results["curves"][0]) >= 2  # step 0 and at least one later point
     png = plot_learning_curve(results["curves"], summarize(results["scripted"], ()),
                               tmp_path / "curve.png", "smoke")
-    md = write_report(results, tmp_path, "smoke", png.name)
+    md = write_report(results, tmp_path, ["- run: smoke"], png.name)
     text = md.read_text()
     assert "| learned: maskable_ppo" in text and "| scripted: tactofind" in text
     assert png.stat().st_size > 1000
@@ -68,3 +69,6 @@ def test_cli_parses_bench_rl():
     args = build_parser().parse_args(["bench", "rl", "--task", "Grasp-v0", "--algo", "sac",
                                       "--control", "joint", "--steps", "100", "--seeds", "2"])
     assert callable(args.func) and args.algo == "sac" and args.seeds == 2 and args.n_envs == 2
+    assert (args.backend, args.address, args.workers) == ("local", None, 1)
+    args = build_parser().parse_args(["bench", "rl", "--backend", "ray", "--address", "auto"])
+    assert (args.backend, args.address) == ("ray", "auto")

@@ -13,8 +13,18 @@ def _data(args) -> int:
 
     tapping = {"friction": args.friction, "static_objects": args.static_objects,
                "sensor_noise": args.sensor_noise, "relocalize": not args.no_relocalize}
-    summary = generate(args.out, split=args.split, poses=args.poses, jobs=args.jobs,
-                       seed=args.seed, tapping=tapping, object_set=args.object_set)
+    make_pool = getattr(args, "make_pool", None)  # set by the application (tactofind.jobs)
+    if make_pool is None:
+        if args.backend != "local" or args.address:
+            print("--backend ray needs the `tactofind` command (tactofind.jobs)")
+            return 2
+        summary = generate(args.out, split=args.split, poses=args.poses, jobs=args.jobs,
+                           seed=args.seed, tapping=tapping, object_set=args.object_set)
+    else:
+        with make_pool(args.backend, args.jobs, args.address) as pool:
+            summary = generate(args.out, split=args.split, poses=args.poses, jobs=args.jobs,
+                               seed=args.seed, tapping=tapping, object_set=args.object_set,
+                               map_fn=pool.imap_unordered, workers=pool.workers)
     print(json.dumps({k: v for k, v in summary.items() if k != "errors"}, indent=2))
     for err in summary["errors"][:5]:
         print("failed rollout:", err)
@@ -84,7 +94,12 @@ def add_subcommand(subparsers) -> None:
     p.add_argument("--out", required=True, help="dataset root; shards go to OUT/SPLIT/")
     p.add_argument("--split", default="train", choices=["train", "val", "test"])
     p.add_argument("--poses", type=int, default=20, help="random poses per object")
-    p.add_argument("--jobs", type=int, default=2, help="worker processes")
+    p.add_argument("--jobs", type=int, default=2,
+                   help="worker processes (local) or CPUs of an embedded Ray")
+    p.add_argument("--backend", default="local", choices=["local", "ray"],
+                   help="local: a process pool (default); ray: Ray core tasks")
+    p.add_argument("--address", default=None,
+                   help="Ray cluster to join ('auto' after `ray start --head`)")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--friction", type=float, default=0.5)
     p.add_argument("--sensor-noise", type=float, default=0.0)

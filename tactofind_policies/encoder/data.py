@@ -1,6 +1,9 @@
 """Dataset generation: radial-tapping rollouts of every object of a split at many random poses.
 
-Jobs are (object, pose index) pairs mapped over worker processes. Each job's seed is a hash of
+Jobs are (object, pose index) pairs mapped over worker processes: by default a local process
+pool; ``generate(map_fn=...)`` takes any ``map_fn(fn, jobs)`` that yields ``(index, fn(job))``
+in any order (the ``tactofind`` command passes ``tactofind.jobs``' process pool or Ray). Each
+job's seed is a hash of
 (base seed, object name, pose index), so a sequence does not depend on scheduling, on the number
 of workers or on which objects were generated before; each object's poses go to one shard,
 written atomically once all of its poses are done, and a rerun skips complete shards (resume).
@@ -22,7 +25,7 @@ from .dataset import TouchSequence, shard_complete, shard_name, write_manifest, 
 DEFAULT_TAPPING = {"friction": 0.5, "static_objects": False, "sensor_noise": 0.0,
                    "relocalize": True}
 
-# Per-process state, set by _init_worker (fork inherits injected callables in tests).
+# Per-process state of the default pool, set by _init_worker (fork inherits injected callables).
 _STATE: dict = {}
 
 
@@ -58,11 +61,26 @@ def _init_worker(objects, tap_fn, tapping: dict) -> None:
     _STATE["tapping"] = dict(tapping)
 
 
+class Rollout:
+    """One job as a picklable callable: ``Rollout(objects, tap_fn, tapping)((name, pose, seed))``
+    taps one object at one pose; a failed rollout becomes an empty sequence plus its error."""
+
+    def __init__(self, objects, tap_fn, tapping: dict):
+        self.assets = {a.name: a for a in objects}
+        self.tap_fn, self.tapping = tap_fn, dict(tapping)
+
+    def __call__(self, job: tuple[str, int, int]) -> tuple[TouchSequence, str | None]:
+        return _tap(self.assets, self.tap_fn, self.tapping, job)
+
+
 def _run_job(job: tuple[str, int, int]) -> tuple[TouchSequence, str | None]:
-    """Tap one object at one pose; a failed rollout becomes an empty sequence plus its error."""
+    return _tap(_STATE["assets"], _STATE["tap_fn"], _STATE["tapping"], job)
+
+
+def _tap(assets: dict, tap_fn, tapping: dict, job) -> tuple[TouchSequence, str | None]:
     name, pose, seed = job
     try:
-        rec = _STATE["tap_fn"](_STATE["assets"][name], seed=seed, **_STATE["tapping"])
+        rec = tap_fn(assets[name], seed=seed, **tapping)
         seq = TouchSequence(
             np.asarray(rec.points, np.float32).reshape(-1, 3),
             np.asarray(rec.finger, np.int64).reshape(-1),
@@ -87,12 +105,16 @@ def generate(
     tap_fn=None,
     progress: bool = True,
     object_set: str | Path | None = None,
+    map_fn=None,
+    workers: int | None = None,
 ) -> dict:
     """Generate (or resume) ``out/split``; returns a summary dict (also saved as the manifest).
 
     ``objects`` (assets with ``name``/``family``) and ``tap_fn`` (``tap_object``'s signature)
     default to the project's object set (or the user's folder ``object_set``) and tapping
-    policy; tests inject synthetic ones.
+    policy; tests inject synthetic ones. ``map_fn(fn, jobs)`` (yielding ``(index, result)``)
+    replaces the default pool of ``jobs`` processes; ``workers`` is then the worker count it
+    really uses, for the manifest.
     """
     if poses < 1:
         raise ValueError(f"poses must be >= 1, got {poses}")
@@ -101,7 +123,7 @@ def generate(
     tapping = {**DEFAULT_TAPPING, **(tapping or {})}
     split_dir = Path(out) / split
     split_dir.mkdir(parents=True, exist_ok=True)
-    for stale in split_dir.glob(".tmp-*"):  # left by a killed run; never a complete shard
+    for stale in [*split_dir.glob(".tmp-*"), *split_dir.glob(".*.tmp*")]:  # left by a kill
         stale.unlink()
     tap_fn = tap_fn if tap_fn is not None else _default_tap_fn()  # fail before any work
     assets = objects if objects is not None else _default_objects(split, object_set)
@@ -128,7 +150,11 @@ def generate(
             buffers[seq.object_name] = []
         bar.update(1)
 
-    if jobs == 1 or len(work) <= 1:
+    if map_fn is not None:
+        rollout = Rollout(*init)
+        for _, result in map_fn(rollout, work):
+            collect(result)
+    elif jobs == 1 or len(work) <= 1:
         _init_worker(*init)
         for job in work:
             collect(_run_job(job))
@@ -141,14 +167,15 @@ def generate(
     elapsed = time.perf_counter() - start
     previous = split_dir / "manifest.json"
     total = elapsed
+    used = int(workers) if (map_fn is not None and workers) else jobs
     if previous.is_file() and todo != [a.name for a in assets]:  # a resumed run: add up
         total += float(json.loads(previous.read_text()).get("total_seconds", 0.0))
     summary = {
-        "split": split, "poses": poses, "seed": seed, "jobs": jobs, "tapping": tapping,
+        "split": split, "poses": poses, "seed": seed, "jobs": used, "tapping": tapping,
         "objects": len(assets), "generated_objects": len(todo), "rollouts": len(work),
         "failed_rollouts": len(errors), "errors": errors[:50],
         "seconds": round(elapsed, 2), "total_seconds": round(total, 2),
-        "seconds_per_rollout": round(elapsed * jobs / max(1, len(work)), 3),
+        "seconds_per_rollout": round(elapsed * used / max(1, len(work)), 3),
     }
     write_manifest(split_dir, summary)
     return summary

@@ -9,13 +9,13 @@ resumes by skipping objects whose shard already reads back with the expected num
 from __future__ import annotations
 
 import json
-import os
 import re
-import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+
+from tactofind_envs.atomic import atomic_path, atomic_write
 
 SHARD_VERSION = 1
 
@@ -64,16 +64,8 @@ def write_shard(path: str | Path, sequences: list[TouchSequence], family: str = 
         "seed": np.array([s.seed for s in sequences], np.int64),
         "displacement": np.array([s.displacement for s in sequences], np.float64),
     }
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=".tmp-", suffix=".npz", dir=path.parent)
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            np.savez(fh, **arrays)
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
+    with atomic_path(path) as tmp, open(tmp, "wb") as fh:
+        np.savez(fh, **arrays)
     return path
 
 
@@ -106,11 +98,7 @@ def shard_complete(path: str | Path, poses: int) -> bool:
 
 def write_manifest(split_dir: str | Path, info: dict) -> None:
     """Record how a split was generated (atomically)."""
-    split_dir = Path(split_dir)
-    split_dir.mkdir(parents=True, exist_ok=True)
-    tmp = split_dir / ".manifest.json.tmp"
-    tmp.write_text(json.dumps(info, indent=2, sort_keys=True))
-    os.replace(tmp, split_dir / "manifest.json")
+    atomic_write(Path(split_dir) / "manifest.json", json.dumps(info, indent=2, sort_keys=True))
 
 
 @dataclass
@@ -176,11 +164,7 @@ def save_sample(dataset: TouchDataset, path: str | Path, objects: int = 12, pose
              "points": np.round(np.asarray(s.points, float), 4).tolist(),
              "finger": np.asarray(s.finger).tolist(), "tap": np.asarray(s.tap).tolist()}
             for name in data.objects[:objects] for s in data.by_object[name][:poses]]
-    path = Path(path)
-    tmp = path.with_suffix(".tmp")
-    tmp.write_text(json.dumps({"version": SHARD_VERSION, "sequences": rows}))
-    os.replace(tmp, path)
-    return path
+    return atomic_write(path, json.dumps({"version": SHARD_VERSION, "sequences": rows}))
 
 
 def load_sample(path: str | Path) -> TouchDataset:

@@ -10,11 +10,11 @@ architecture -- raises ``EncoderWeightsError`` naming the file and what was expe
 from __future__ import annotations
 
 import json
-import os
-import tempfile
 from pathlib import Path
 
 import torch
+
+from tactofind_envs.atomic import atomic_path
 
 from .models import ARCHS, TouchEncoder, build_model
 
@@ -30,17 +30,9 @@ class EncoderWeightsError(ValueError):
 
 
 def _atomic_write(path: Path, write) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=".tmp-", suffix=path.suffix, dir=path.parent)
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            write(fh)
-        os.chmod(tmp, 0o644)  # mkstemp makes 0600; weights are shipped files
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
+    """``write(binary file)`` into ``path`` atomically (``tactofind_envs.atomic``)."""
+    with atomic_path(path) as tmp, open(tmp, "wb") as fh:
+        write(fh)
 
 
 def save_weights(path: str | Path, model: torch.nn.Module, arch: str, config: dict,

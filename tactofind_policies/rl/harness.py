@@ -232,47 +232,70 @@ class CurveCallback:
 
 
 # -- the whole run --------------------------------------------------------------------------
-def train_and_evaluate(cfg: RLConfig) -> dict:
-    """Train every seed, evaluate learned and scripted policies; returns the results dict
-    (config, per-seed learned episodes, scripted episodes, curves, wall time)."""
+def train_seed(job: tuple) -> dict:
+    """Train and evaluate one seed: ``job = (cfg, seed)``; one unit of a parallel job (its own
+    vector envs, one torch thread), so seeds can run on worker processes or Ray tasks."""
     import torch
 
-    from tactofind_policies import scripted_policy
-
-    torch.set_num_threads(1)  # the workers use the other cores
-    start = time.perf_counter()
-    metrics = METRICS[cfg.task]
-    results = {"config": dataclasses.asdict(cfg), "learned": {}, "curves": {}, "train_wall": {}}
-    # One training vec env for every seed (the agent seeds it: SB3's set_random_seed calls
-    # env.seed), so workers start once per run.
+    cfg, seed = job
+    torch.set_num_threads(1)  # the SubprocVecEnv workers use the other cores
+    t0 = time.perf_counter()
     env, eval_env = make_vec(cfg), make_vec(cfg)
     try:
-        for seed in cfg.seeds:
-            t0 = time.perf_counter()
-            model = make_agent(cfg, env, seed)
-            curve: list = []
-            every = max(1, cfg.steps // max(1, cfg.curve_points))
-            callback = CurveCallback.build(cfg, eval_env, every, curve) if cfg.curve_points else None
-            model.learn(cfg.steps, callback=callback, tb_log_name=f"{cfg.name}_s{seed}",
-                        progress_bar=cfg.progress)
-            if cfg.log_dir:
-                model.save(f"{cfg.log_dir}/{cfg.name}_s{seed}.zip")
-            results["train_wall"][seed] = time.perf_counter() - t0
-            results["curves"][seed] = curve
-            results["learned"][seed] = evaluate_episodes(model, eval_env, cfg.eval_episodes,
-                                                         cfg.algo == "maskable_ppo")
-        env.close()
-        if cfg.control != "primitive":  # the scripted policy drives primitive control
-            eval_env.close()
-            eval_env = make_vec(cfg, control="primitive")
-        layout = gym.make(cfg.env_id, control="primitive", **_object_kwargs(cfg))
-        policy = scripted_policy(layout)
-        layout.close()
-        results["scripted"] = evaluate_episodes(policy, eval_env, cfg.eval_episodes)
+        model = make_agent(cfg, env, seed)
+        curve: list = []
+        every = max(1, cfg.steps // max(1, cfg.curve_points))
+        callback = CurveCallback.build(cfg, eval_env, every, curve) if cfg.curve_points else None
+        model.learn(cfg.steps, callback=callback, tb_log_name=f"{cfg.name}_s{seed}",
+                    progress_bar=cfg.progress)
+        if cfg.log_dir:
+            model.save(f"{cfg.log_dir}/{cfg.name}_s{seed}.zip")
+        learned = evaluate_episodes(model, eval_env, cfg.eval_episodes, cfg.algo == "maskable_ppo")
     finally:
         env.close()
         eval_env.close()
-    results["metrics"] = metrics
+    return {"seed": seed, "curve": curve, "learned": learned,
+            "train_wall": time.perf_counter() - t0}
+
+
+def evaluate_scripted(cfg: RLConfig) -> list[dict]:
+    """The scripted policy (primitive control) on the evaluation seeds of the learned agents."""
+    from tactofind_policies import scripted_policy
+
+    layout = gym.make(cfg.env_id, control="primitive", **_object_kwargs(cfg))
+    policy = scripted_policy(layout)
+    layout.close()
+    eval_env = make_vec(cfg, control="primitive")
+    try:
+        return evaluate_episodes(policy, eval_env, cfg.eval_episodes)
+    finally:
+        eval_env.close()
+
+
+def _serial_map(fn, items):
+    for i, item in enumerate(items):
+        yield i, fn(item)
+
+
+def train_and_evaluate(cfg: RLConfig, map_fn=None) -> dict:
+    """Train every seed, evaluate learned and scripted policies; returns the results dict
+    (config, per-seed learned episodes, scripted episodes, curves, wall time).
+
+    ``map_fn(fn, items)`` yields ``(index, fn(items[index]))`` in any order; the default runs
+    the seeds one after another here. The application passes a process pool's or Ray's
+    ``imap_unordered`` (``tactofind.jobs``): one unit per training seed."""
+    start = time.perf_counter()
+    results = {"config": dataclasses.asdict(cfg), "learned": {}, "curves": {}, "train_wall": {}}
+    jobs = [(cfg, seed) for seed in cfg.seeds]
+    done = {}
+    for i, out in (map_fn or _serial_map)(train_seed, jobs):
+        done[jobs[i][1]] = out
+    for seed in cfg.seeds:  # in seed order, whatever order the units finished in
+        results["train_wall"][seed] = done[seed]["train_wall"]
+        results["curves"][seed] = done[seed]["curve"]
+        results["learned"][seed] = done[seed]["learned"]
+    results["scripted"] = evaluate_scripted(cfg)
+    results["metrics"] = METRICS[cfg.task]
     results["wall"] = time.perf_counter() - start
     return results
 

@@ -6,18 +6,22 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
+from scipy import stats
+
+from tactofind_envs.atomic import atomic_path
 
 
 def _mean_se(rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Per-column mean and ``scipy.stats.sem`` over seeds (a band of zero for one seed)."""
     mean = np.nanmean(rows, axis=0)
     if rows.shape[0] < 2:
         return mean, np.zeros_like(mean)
-    return mean, np.nanstd(rows, axis=0, ddof=1) / np.sqrt(rows.shape[0])
+    return mean, np.asarray(stats.sem(rows, axis=0, nan_policy="omit"), float)
 
 
 def plot_learning_curve(curves: dict, scripted: dict, path, title: str) -> Path:
     """``curves``: seed -> [(steps, success, return), ...]; ``scripted``: {"is_success",
-    "return"} means. Writes a PNG (temp name, then rename) and returns its path."""
+    "return"} means. Writes a PNG atomically and returns its path."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -46,9 +50,7 @@ def plot_learning_curve(curves: dict, scripted: dict, path, title: str) -> Path:
     axes[0].legend(loc="best", fontsize=8)
     fig.suptitle(title, fontsize=10)
     fig.tight_layout()
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(path.stem + ".tmp.png")
-    fig.savefig(tmp, dpi=110)
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, dpi=110, format="png")
     plt.close(fig)
-    tmp.replace(path)
     return path

@@ -1,15 +1,18 @@
-"""The benchmark table: learned vs scripted on the same seeded evaluation episodes (markdown)."""
+"""The `tactofind bench rl` report: learned vs scripted on the same seeded evaluation episodes.
+
+Written from the results of ``tactofind_policies.rl.train_and_evaluate``: a Markdown table, the
+raw episodes as JSON beside it, and the provenance lines of ``tactofind.bench.common``.
+"""
 
 from __future__ import annotations
 
-import importlib.util
 import json
-import platform
-from importlib.metadata import version
 from pathlib import Path
 
 import numpy as np
 
+from tactofind.bench.common import mean_se
+from tactofind_envs.atomic import atomic_write
 from tactofind_policies.rl.harness import learned_rows, summarize
 
 # metric -> (column header, scale from SI, format)
@@ -23,32 +26,12 @@ COLUMNS = {
 }
 
 
-def _common():
-    """benchmarks/common.py (mean_se, provenance) when run from the repository, else None."""
-    path = Path(__file__).resolve().parents[2] / "benchmarks" / "common.py"
-    if not path.exists():
-        return None
-    spec = importlib.util.spec_from_file_location("tactofind_bench_common", path)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
-
-
-def _mean_se(values) -> tuple[float, float]:
-    common = _common()
-    if common is not None:
-        return common.mean_se(values)
-    values = np.asarray(values, float)
-    se = values.std(ddof=1) / np.sqrt(len(values)) if len(values) > 1 else float("nan")
-    return float(values.mean()), float(se)
-
-
 def _fmt(values, scale=1.0, fmt=".2f", percent=False) -> str:
     values = np.asarray(values, float)
     values = values[np.isfinite(values)] * (100.0 if percent else scale)
     if len(values) == 0:
         return "-"
-    mean, se = _mean_se(values)
+    mean, se = mean_se(values)
     unit = " %" if percent else ""
     se_txt = "" if not np.isfinite(se) else f" ± {se:{fmt}}"
     return f"{mean:{fmt}}{se_txt}{unit}"
@@ -89,16 +72,14 @@ def verdict(results: dict) -> str:
         word = "does not reach"
     else:
         word = "ties"
-    text = (f"**Learned {word} scripted** on success ({100 * learned:.1f} % vs {100 * scripted:.1f} %); "
-            f"return {ret_l:.2f} vs {ret_s:.2f}.")
-    if ret_l > ret_s and learned < scripted:
-        text += (" The higher return comes without the success: the time cost of the scripted "
-                 "episodes exceeds the bonus it earns, so doing little scores better on return.")
-    return text
+    return (f"**Learned {word} scripted** on success ({100 * learned:.1f} % vs "
+            f"{100 * scripted:.1f} %); return {ret_l:.2f} vs {ret_s:.2f}.")
 
 
-def write_report(results: dict, out_dir, command: str, png_name: str | None = None) -> Path:
-    """Write ``<out_dir>/<name>.md`` (and ``<name>.json`` with the raw episodes)."""
+def write_report(results: dict, out_dir, provenance_lines: list[str],
+                 png_name: str | None = None) -> Path:
+    """Write ``<out_dir>/<name>.md`` (and ``<name>.json`` with the raw episodes); the
+    provenance lines (``tactofind.bench.cli.rl_provenance``) end the page."""
     cfg = results["config"]
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
@@ -128,37 +109,14 @@ def write_report(results: dict, out_dir, command: str, png_name: str | None = No
                   f"Curve: deterministic evaluation every {cfg['steps'] // max(1, cfg['curve_points'])} "
                   f"steps on the first {cfg['curve_episodes']} evaluation seeds; the dashed line is the "
                   "scripted policy on those same episodes.", ""]
-    lines += [_provenance(results, command)]
+    lines += list(provenance_lines)
     path = out_dir / f"{name}.md"
-    _atomic_write(path, "\n".join(lines))
+    atomic_write(path, "\n".join(lines) + "\n")
     raw = {k: v for k, v in results.items() if k != "config"}
     raw["config"] = {**cfg, "seeds": list(cfg["seeds"])}
-    _atomic_write(out_dir / f"{name}.json", json.dumps(raw, indent=1, default=float))
+    atomic_write(out_dir / f"{name}.json", json.dumps(raw, indent=1, default=float) + "\n")
     return path
 
 
 def _name(cfg: dict) -> str:
     return f"rl_{cfg['task'].split('-')[0].lower()}_{cfg['control']}_{cfg['algo']}"
-
-
-def _provenance(results: dict, command: str) -> str:
-    cfg = results["config"]
-    seeds = f"training {list(cfg['seeds'])}; evaluation {results['scripted'][0]['seed']}.."\
-            f"{results['scripted'][-1]['seed']}"
-    common = _common()
-    extra = ", ".join(f"{p} {version(p)}" for p in ("stable-baselines3", "sb3-contrib", "torch"))
-    if common is not None:
-        text = common.provenance(seeds, results["wall"])
-    else:
-        text = (f"- seeds: {seeds}\n- versions: Python {platform.python_version()}\n"
-                f"- machine: {platform.node()}\n- wall time: {results['wall']:.0f} s\n")
-    if common is not None:  # provenance names this process's argv; name the CLI call too
-        text = text.replace("- command:", f"- run: `{command}` (as")
-        text = text.replace("`\n- seeds", "`)\n- seeds", 1)
-    return text + f"- RL stack: {extra}\n"
-
-
-def _atomic_write(path: Path, text: str) -> None:
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(text)
-    tmp.replace(path)

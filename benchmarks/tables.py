@@ -1,0 +1,16 @@
+"""The paper's tables (localization, interaction, encoder, retrieval): `tactofind bench tables`.
+
+A thin wrapper kept for the habit of running benchmarks/ scripts; the table code lives in
+``tactofind.bench``. Every flag is passed through, e.g.
+
+    python benchmarks/tables.py --only localization --scenes 200 --backend ray --address auto
+"""
+
+from __future__ import annotations
+
+import sys
+
+from tactofind.cli import main
+
+if __name__ == "__main__":
+    raise SystemExit(main(["bench", "tables", *sys.argv[1:]]))

@@ -1,0 +1,169 @@
+"""`tactofind bench tables|rl`: the paper's tables and learned-vs-scripted RL benchmarks.
+
+    tactofind bench tables [--only NAME ...] [--scenes N] [--seed-start S]
+                           [--backend local|ray] [--address A] [--workers W] [--out DIR]
+    tactofind bench rl --task Localize-v0 --algo maskable_ppo --control primitive --steps 4096 \
+        --seeds 3 --eval-episodes 20 --object-set primitives [--backend ray]
+
+``tables`` writes ``DIR/NAME.md`` and the per-scene records ``DIR/NAME.json`` for each NAME
+among localization, interaction, encoder, retrieval; a rerun resumes from the records already
+written. ``rl`` trains one agent per training seed (one job unit, hence one Ray task, per seed)
+and writes ``<out>/rl_<task>_<control>_<algo>.md`` (table), ``.png`` (learning curve) and
+``.json`` (raw evaluation episodes).
+"""
+
+from __future__ import annotations
+
+import argparse
+import shlex
+import sys
+from pathlib import Path
+
+from tactofind.jobs import add_backend_arguments, make_pool, pool_from_args
+
+TABLES = ("localization", "interaction", "encoder", "retrieval")
+PUBLISHED_SEED_START = 1_000_000  # DESIGN.md: published tables use seeds from 1,000,000 up
+
+
+def table_module(name: str):
+    from tactofind.bench import encoder, interaction, localization, retrieval
+
+    return {"localization": localization, "interaction": interaction, "encoder": encoder,
+            "retrieval": retrieval}[name]
+
+
+def add_subcommand(subparsers) -> None:
+    from tactofind_policies.rl.harness import ALGOS, CONTROLS, TASKS
+
+    bench = subparsers.add_parser("bench", help="benchmarks: the paper's tables, learned vs scripted",
+                                  description=__doc__.splitlines()[0])
+    sub = bench.add_subparsers(dest="bench_command", required=True)
+
+    tables = sub.add_parser("tables", help="the paper's tables, with per-scene records")
+    tables.add_argument("--only", nargs="+", default=list(TABLES), choices=TABLES, metavar="NAME",
+                        help=f"tables to run (default: all of {', '.join(TABLES)})")
+    tables.add_argument("--scenes", type=int, default=200, help="scenes (episodes, trials) per row")
+    tables.add_argument("--seed-start", type=int, default=PUBLISHED_SEED_START,
+                        help="first seed (default 1,000,000: published tables; tune below it)")
+    tables.add_argument("--out", default="benchmarks/results", help="folder for NAME.md/NAME.json")
+    tables.add_argument("--rows", nargs="+", default=None,
+                        help="localization only: a subset of its rows")
+    tables.add_argument("--weights", action="append", default=[], metavar="NAME=PATH",
+                        help="encoder only: extra encoder weights scored beside the shipped ones")
+    tables.add_argument("--fresh", action="store_true", help="ignore records already written")
+    tables.add_argument("--no-progress", action="store_true")
+    add_backend_arguments(tables)
+    tables.set_defaults(func=run_tables)
+
+    rl = sub.add_parser("rl", help="train SB3 agents and compare them with the scripted policy")
+    rl.add_argument("--task", default="Localize-v0", choices=TASKS + tuple(f"TactoFind/{t}" for t in TASKS))
+    rl.add_argument("--algo", default="ppo", choices=ALGOS)
+    rl.add_argument("--control", default="primitive", choices=CONTROLS)
+    rl.add_argument("--steps", type=int, default=4096, help="env steps per training seed")
+    rl.add_argument("--seeds", type=int, default=3, help="training seeds 0..N-1")
+    rl.add_argument("--eval-episodes", type=int, default=20,
+                    help="seeded evaluation episodes (rounded up to a multiple of --n-envs)")
+    rl.add_argument("--n-envs", type=int, default=2, help="SubprocVecEnv workers per seed")
+    rl.add_argument("--curve-points", type=int, default=5, help="periodic evaluations (0: none)")
+    rl.add_argument("--curve-episodes", type=int, default=6, help="episodes per periodic evaluation")
+    rl.add_argument("--object-set", default=None,
+                    help="'primitives' (5 quick shapes), a mesh folder, or omit for the mesh set")
+    rl.add_argument("--object-split", default=None, choices=("train", "val", "test"))
+    rl.add_argument("--num-objects", type=int, default=None)
+    rl.add_argument("--max-episode-steps", type=int, default=None)
+    rl.add_argument("--out", default="benchmarks/results")
+    rl.add_argument("--log-dir", default="runs", help="TensorBoard log folder ('' for none)")
+    rl.add_argument("--no-progress", action="store_true")
+    add_backend_arguments(rl, workers_default=1)
+    rl.set_defaults(func=run_rl)
+    _give_pools_to_encoder_data(subparsers)
+
+
+def _give_pools_to_encoder_data(subparsers) -> None:
+    """`tactofind encoder data` is the library's parser (it may not import this package): hand
+    it ``tactofind.jobs.make_pool`` so that its --backend ray works from the command line."""
+    encoder = subparsers.choices.get("encoder")
+    for action in getattr(encoder, "_actions", ()):
+        if isinstance(action, argparse._SubParsersAction) and "data" in action.choices:
+            action.choices["data"].set_defaults(make_pool=make_pool)
+
+
+def run_tables(args) -> int:
+    from tactofind.bench.common import run_table
+
+    if args.scenes < 1:
+        print("--scenes must be at least 1", file=sys.stderr)
+        return 2
+    weights = dict(item.partition("=")[::2] for item in args.weights)
+    with pool_from_args(args) as pool:
+        for name in args.only:
+            options = {}
+            if name == "localization" and args.rows:
+                options["rows"] = tuple(args.rows)
+            if name == "encoder" and weights:
+                options["weights"] = weights
+            result = run_table(table_module(name), args.scenes, args.seed_start, pool, args.out,
+                               progress=not args.no_progress, fresh=args.fresh, **options)
+            print(f"{name}: {result['ran']} scenes run, {len(result['records'])} records, "
+                  f"{result['wall']:.0f} s -> {result['markdown']}", flush=True)
+    return 0
+
+
+def run_rl(args) -> int:
+    from tactofind_policies.rl.report import write_report
+
+    from tactofind_policies.rl.harness import RLConfig, summarize, train_and_evaluate
+    from tactofind_policies.rl.plots import plot_learning_curve
+
+    if args.seeds < 1:
+        print("--seeds must be at least 1", file=sys.stderr)
+        return 2
+    env_kwargs = {}
+    if args.object_split:
+        env_kwargs["object_split"] = args.object_split
+    if args.num_objects:
+        env_kwargs["num_objects"] = args.num_objects
+    try:
+        cfg = RLConfig(task=args.task, algo=args.algo, control=args.control, steps=args.steps,
+                       seeds=tuple(range(args.seeds)), eval_episodes=args.eval_episodes,
+                       n_envs=args.n_envs, curve_points=args.curve_points,
+                       curve_episodes=args.curve_episodes, object_set=args.object_set,
+                       max_episode_steps=args.max_episode_steps, env_kwargs=env_kwargs,
+                       log_dir=args.log_dir or None, progress=not args.no_progress)
+    except ValueError as error:
+        print(f"tactofind bench rl: {error}", file=sys.stderr)
+        return 2
+    with pool_from_args(args) as pool:
+        results = train_and_evaluate(cfg, map_fn=pool.imap_unordered)
+        workers = pool.describe()
+    # The curve is evaluated on the first curve_episodes evaluation seeds: so is the level line.
+    scripted = summarize(results["scripted"][: cfg.curve_episodes], ())
+    png = f"{cfg.name}.png"
+    plot_learning_curve(results["curves"], scripted, Path(args.out) / png,
+                        f"{cfg.task}, {cfg.control} control: {cfg.algo} ({cfg.steps} steps, "
+                        f"{len(cfg.seeds)} seeds) vs scripted")
+    path = write_report(results, args.out, rl_provenance(results, args, workers), png)
+    print(Path(path).read_text())
+    return 0
+
+
+def rl_provenance(results: dict, args, workers: str) -> list[str]:
+    from tactofind.bench.common import provenance
+
+    cfg = results["config"]
+    seeds = (f"training {list(cfg['seeds'])}; evaluation {results['scripted'][0]['seed']}.."
+             f"{results['scripted'][-1]['seed']}")
+    lines = provenance(seeds, results["wall"], f"{workers}; {cfg['n_envs']} SubprocVecEnv "
+                       "workers per seed", ("stable-baselines3", "sb3-contrib"))
+    return [f"- run: `tactofind bench rl {_flags(args)}`", *lines]
+
+
+def _flags(args) -> str:
+    """The call as flags, rebuilt from the namespace (also when called from a script)."""
+    parts = []
+    for key, value in sorted(vars(args).items()):
+        if key in ("func", "command", "bench_command") or value in (None, False, ""):
+            continue
+        flag = "--" + key.replace("_", "-")
+        parts.append(flag if value is True else f"{flag} {shlex.quote(str(value))}")
+    return " ".join(parts)

@@ -1,0 +1,226 @@
+"""What every benchmark table shares: mean +- SE, provenance, resumable per-scene records, the runner.
+
+A table module (``localization``, ``interaction``, ``encoder``, ``retrieval``) defines
+
+- ``NAME`` and ``units(scenes, seed_start, **options) -> list[dict]``: one unit per (row, seed),
+  each a plain dict with at least ``row`` and ``seed``;
+- ``run_unit(unit) -> dict``: the per-scene record (``seed``, ``row``, ``is_success``, the
+  table's metrics, and ``wall``, the only timing field), a module-level function so that worker
+  processes and Ray tasks can import it;
+- ``render(records, units) -> list[str]``: the Markdown table, computed from the records only.
+
+``run_table`` maps ``run_unit`` over the units on a ``tactofind.jobs`` pool and keeps
+``DIR/NAME.json`` (the records, rewritten atomically every few seconds) and a journal
+``DIR/NAME.json.partial`` (one JSON line appended per finished unit) up to date, so an
+interrupted run resumes where it stopped; ``DIR/NAME.md`` is written when every unit is done.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import platform
+import shlex
+import subprocess
+import sys
+import time
+from importlib.metadata import PackageNotFoundError, version
+from pathlib import Path
+
+import numpy as np
+from scipy import stats
+
+from tactofind_envs.atomic import atomic_write
+from tactofind_policies.base import run_episode  # the one episode loop
+
+TIMING_FIELDS = ("wall",)  # fields that may differ between runs of the same seeds
+PACKAGES = ("mujoco", "gymnasium", "numpy", "scipy", "scikit-learn", "torch")
+SAVE_EVERY_S = 5.0
+
+__all__ = ["TIMING_FIELDS", "commit", "fmt_mean_se", "mean_se", "provenance", "run_episode",
+           "run_table", "unit_key", "without_timing"]
+
+
+# -- statistics ----------------------------------------------------------------------------
+def mean_se(values) -> tuple[float, float]:
+    """Mean and standard error of the mean (``scipy.stats.sem``) of the finite values;
+    NaN for an empty list, SE NaN for a single value."""
+    values = np.asarray(values, float).ravel()
+    values = values[np.isfinite(values)]
+    if len(values) == 0:
+        return float("nan"), float("nan")
+    se = float(stats.sem(values)) if len(values) > 1 else float("nan")
+    return float(values.mean()), se
+
+
+def fmt_mean_se(values, scale: float = 1.0, digits: int = 1, unit: str = "") -> str:
+    """'12.3 ± 0.4 unit' (values times ``scale``); '-' when there are none."""
+    mean, se = mean_se(np.asarray(values, float) * scale)
+    if not math.isfinite(mean):
+        return "-"
+    se_txt = f" ± {se:.{digits}f}" if math.isfinite(se) else ""
+    return f"{mean:.{digits}f}{se_txt}{(' ' + unit) if unit else ''}"
+
+
+# -- provenance ----------------------------------------------------------------------------
+def commit() -> str:
+    """The checked-out commit (with ``+dirty`` when tracked files differ), or 'unknown'."""
+    root = Path(__file__).resolve().parents[2]
+    try:
+        sha = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=root, capture_output=True,
+                             text=True, check=False).stdout.strip()
+        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"], cwd=root,
+                               capture_output=True, text=True, check=False).stdout.strip()
+    except OSError:
+        return "unknown"
+    return (sha + ("+dirty" if dirty else "")) if sha else "unknown"
+
+
+def _version(package: str) -> str | None:
+    try:
+        return version(package)
+    except PackageNotFoundError:
+        return None
+
+
+def provenance(seeds: str, wall: float, workers: str, extra_packages: tuple = ()) -> list[str]:
+    """Markdown bullet lines: command, seeds, commit, versions, machine, workers, wall time."""
+    packages = ", ".join(f"{p} {v}" for p in (*PACKAGES, *extra_packages)
+                         if (v := _version(p)) is not None)
+    cpu = platform.processor() or platform.machine()
+    return [
+        f"- command: `{shlex.join(sys.argv)}`",
+        f"- seeds: {seeds}",
+        f"- commit: {commit()}",
+        f"- versions: Python {platform.python_version()}, {packages}",
+        f"- machine: {platform.node()} ({cpu}, {platform.system()}, {os.cpu_count()} CPUs)",
+        f"- workers: {workers}",
+        f"- wall time: {wall:.0f} s",
+    ]
+
+
+# -- records -------------------------------------------------------------------------------
+def unit_key(unit: dict) -> str:
+    return f"{unit['row']}|{unit['seed']}"
+
+
+def without_timing(record: dict) -> dict:
+    return {k: v for k, v in record.items() if k not in TIMING_FIELDS}
+
+
+def plain(value):
+    """JSON-ready: numpy scalars and arrays to Python numbers and lists."""
+    if isinstance(value, dict):
+        return {str(k): plain(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [plain(v) for v in value]
+    if isinstance(value, np.ndarray):
+        return plain(value.tolist())
+    if isinstance(value, np.bool_):
+        return bool(value)
+    if isinstance(value, np.integer):
+        return int(value)
+    if isinstance(value, np.floating):
+        return float(value)
+    return value
+
+
+class RecordStore:
+    """``NAME.json`` (``{"table", "config", "records": {key: record}}``) plus its journal."""
+
+    def __init__(self, path: Path, table: str, config: dict, fresh: bool = False):
+        self.path = Path(path)
+        self.journal = self.path.with_name(self.path.name + ".partial")
+        self.table, self.config = table, plain(config)
+        self.records: dict[str, dict] = {}
+        self._saved_at = 0.0
+        if fresh:
+            self.journal.unlink(missing_ok=True)
+        else:
+            self._load()
+
+    def _load(self) -> None:
+        if self.path.is_file():
+            try:
+                data = json.loads(self.path.read_text())
+            except ValueError:
+                data = {}
+            if data.get("table") == self.table and data.get("config") == self.config:
+                self.records.update(data.get("records", {}))
+        if self.journal.is_file():
+            for line in self.journal.read_text().splitlines():
+                try:
+                    entry = json.loads(line)
+                except ValueError:  # a line cut short by a kill: that unit runs again
+                    continue
+                if entry.get("config") == self.config:
+                    self.records[entry["key"]] = entry["record"]
+
+    def add(self, key: str, record: dict) -> None:
+        record = plain(record)
+        self.records[key] = record
+        line = json.dumps({"key": key, "config": self.config, "record": record}) + "\n"
+        fd = os.open(self.journal, os.O_WRONLY | os.O_APPEND | os.O_CREAT, 0o644)
+        try:
+            os.write(fd, line.encode())  # one write of one line: whole or cut, never mixed
+        finally:
+            os.close(fd)
+        if time.monotonic() - self._saved_at > SAVE_EVERY_S:
+            self.save()
+
+    def save(self, keys: list[str] | None = None) -> None:
+        records = self.records if keys is None else {k: self.records[k] for k in keys}
+        atomic_write(self.path, json.dumps({"table": self.table, "config": self.config,
+                                            "records": records}, indent=1) + "\n")
+        self._saved_at = time.monotonic()
+
+    def finish(self, keys: list[str]) -> None:
+        """Write the complete records of this run's units and drop the journal."""
+        self.save(keys)
+        self.journal.unlink(missing_ok=True)
+
+
+def run_table(table, scenes: int, seed_start: int, pool, out: str | Path, progress: bool = True,
+              fresh: bool = False, **options) -> dict:
+    """Run (or resume) one table; returns ``{"markdown", "json", "records", "ran", "wall"}``."""
+    from tqdm import tqdm
+
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    units = table.units(scenes, seed_start, **options)
+    config = {"table": table.NAME, **getattr(table, "CONFIG", {}), **options}
+    store = RecordStore(out / f"{table.NAME}.json", table.NAME, config, fresh=fresh)
+    keys = [unit_key(u) for u in units]
+    todo = [u for u, k in zip(units, keys, strict=True) if k not in store.records]
+    start = time.perf_counter()
+    bar = tqdm(total=len(units), initial=len(units) - len(todo), desc=table.NAME, unit="scene",
+               disable=not progress)
+    try:
+        for i, record in pool.imap_unordered(table.run_unit, todo):
+            store.add(unit_key(todo[i]), record)
+            bar.update(1)
+    finally:
+        bar.close()
+        store.save()
+    wall = time.perf_counter() - start
+    store.finish(keys)
+    records = [store.records[k] for k in keys]
+    seeds = f"{seed_start}..{seed_start + scenes - 1} per row"
+    resumed = len(units) - len(todo)
+    lines = table.render(records, units) + ["", *provenance(
+        seeds, wall, pool.describe() + (f"; {resumed} of {len(units)} scenes resumed from "
+                                        "earlier records" if resumed else ""),
+        getattr(table, "EXTRA_PACKAGES", ()))]
+    md = atomic_write(out / f"{table.NAME}.md", "\n".join(lines) + "\n")
+    return {"markdown": md, "json": store.path, "records": records, "ran": len(todo), "wall": wall}
+
+
+def single_threaded() -> None:
+    """One torch thread per worker: the workers are the parallelism, and a fixed thread count
+    keeps float reductions (hence every argmax) the same on every backend."""
+    try:
+        import torch
+    except ImportError:
+        return
+    torch.set_num_threads(1)

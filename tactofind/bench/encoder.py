@@ -1,0 +1,118 @@
+"""Tables II and III of the paper: identification accuracy of the touch encoder, trial by trial.
+
+A scene is one trial of the paper's protocol, run in the simulator: five distinct objects of the
+novel ``val`` split; the target is tapped alone in the bin at one random pose (the touch
+"outside the bin") and every candidate at another random pose, by the radial-tapping policy with
+the row's tapping options. The trial succeeds for an embedder when the target's candidate has
+the highest cosine similarity to the query; the 3-candidate trial keeps the target and the first
+two other candidates. Every embedder (the shipped encoder, the radial-histogram baseline and any
+``weights`` given as ``NAME=PATH``) scores the same rollouts.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from tactofind.bench.common import fmt_mean_se, single_threaded
+
+NAME = "encoder"
+CANDIDATES = 5
+CONFIG = {"object_split": "val", "candidates": CANDIDATES}
+ROWS = {  # tapping options of tactofind_policies.tapping.tap_object
+    "ours": {},
+    "no relocalization": {"relocalize": False},
+    "noisy sensors": {"sensor_noise": 1.0},
+}
+PAPER = {  # val 5 objects, val 3 objects (Table III: transformer + InfoNCE; Table II: ablations)
+    "ours": ("69.8 ± 1.2 %", "80.3 ± 1.0 %"),
+    "no relocalization": ("58.5 ± 1.4 %", "-"),
+    "noisy sensors": ("54.4 ± 1.4 %", "-"),
+}
+_CACHE: dict = {}  # per worker process: the object set and the embedders
+
+
+def units(scenes: int, seed_start: int, weights: dict | None = None) -> list[dict]:
+    return [{"row": row, "seed": seed, "weights": dict(weights or {})}
+            for seed in range(seed_start, seed_start + scenes) for row in ROWS]
+
+
+def _embedders(weights: dict) -> dict:
+    from tactofind_policies.encoder import DEFAULT_WEIGHTS, RadialHistogramMatcher, load_encoder
+
+    key = tuple(sorted(weights.items()))
+    if key not in _CACHE:
+        found = {"encoder": load_encoder()} if DEFAULT_WEIGHTS.exists() else {}
+        found["baseline"] = RadialHistogramMatcher()
+        found.update({name: load_encoder(path) for name, path in weights.items()})
+        _CACHE[key] = found
+    return _CACHE[key]
+
+
+def _objects(split: str) -> list:
+    if split not in _CACHE:
+        from tactofind_envs.objects import load_object_set
+
+        _CACHE[split] = list(load_object_set(split=split))
+    return _CACHE[split]
+
+
+def run_unit(unit: dict) -> dict:
+    from tactofind_policies.tapping import tap_object
+
+    single_threaded()
+    objects = _objects(CONFIG["object_split"])
+    rng = np.random.default_rng(unit["seed"])
+    chosen = [objects[i] for i in rng.choice(len(objects), CANDIDATES, replace=False)]
+    seeds = rng.integers(0, 2**31, size=CANDIDATES + 1)  # query, then one per candidate
+    order = rng.permutation(CANDIDATES)  # candidate slot -> object; chosen[0] is the target
+    answer = int(np.flatnonzero(order == 0)[0])
+    options = ROWS[unit["row"]]
+    start = time.perf_counter()
+    query = tap_object(chosen[0], seed=int(seeds[0]), **options)
+    cands = [tap_object(chosen[o], seed=int(seeds[1 + o]), **options) for o in order]
+    three = sorted([answer] + [j for j in range(CANDIDATES) if j != answer][:2])
+    record = {"row": unit["row"], "seed": unit["seed"], "target": chosen[0].name,
+              "candidates": [c.object_name for c in cands], "answer": answer,
+              "contacts": float(np.mean([len(c.points) for c in [query, *cands]])),
+              "displacement": float(np.mean([c.displacement for c in [query, *cands]]))}
+    for name, embedder in _embedders(unit["weights"]).items():
+        z = np.asarray(embedder.embed_batch([(r.points, r.finger, r.tap)
+                                             for r in [query, *cands]]))
+        scores = z[1:] @ z[0]
+        prefix = "" if name == "encoder" else f"{name}_"
+        record[f"{prefix}is_success"] = bool(int(np.argmax(scores)) == answer)
+        record[f"{prefix}is_success_3"] = bool(three[int(np.argmax(scores[three]))] == answer)
+    record["wall"] = time.perf_counter() - start
+    return record
+
+
+def render(records: list[dict], units_: list[dict]) -> list[str]:
+    names = [k[: -len("_is_success")] for k in (records[0] if records else {})
+             if k.endswith("_is_success")]
+    has_encoder = bool(records) and "is_success" in records[0]
+    columns = (["encoder"] if has_encoder else []) + names
+    label = {"encoder": "shipped encoder", "baseline": "radial-histogram baseline"}
+    head = ["tapping", *[f"{label.get(c, c)}, {k} objects" for c in columns for k in (5, 3)],
+            "contacts per rollout", "displacement", "trials", "paper (5, 3; ours: Table III, "
+            "ablations: Table II)"]
+    lines = [f"# Touch encoder: identification accuracy (paper Tables II and III), "
+             f"`{CONFIG['object_split']}` objects", "",
+             "| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    for row in ROWS:
+        got = [r for r in records if r["row"] == row]
+        if not got:
+            continue
+        cells = [row]
+        for c in columns:
+            prefix = "" if c == "encoder" else f"{c}_"
+            cells += [fmt_mean_se([r[f"{prefix}is_success"] for r in got], 100, 1, "%"),
+                      fmt_mean_se([r[f"{prefix}is_success_3"] for r in got], 100, 1, "%")]
+        cells += [fmt_mean_se([r["contacts"] for r in got], 1, 1),
+                  fmt_mean_se([r["displacement"] for r in got], 100, 2, "cm"), str(len(got)),
+                  " / ".join(PAPER[row])]
+        lines.append("| " + " | ".join(cells) + " |")
+    lines += ["", "Mean ± standard error over trials. Each trial taps the target once and each "
+              f"of its {CANDIDATES} candidates once (`tactofind_policies.tapping.tap_object`)."]
+    return lines

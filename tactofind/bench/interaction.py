@@ -1,0 +1,79 @@
+"""Tables II and IV of the paper: interaction strategies for identification, in the env.
+
+Each row runs Identify-v0 episodes (5 candidates from the novel ``val`` split) with a scripted
+tapping variant and records identification success (the default matcher: the shipped touch
+encoder, else the radial-histogram baseline), successful taps (contact points recorded over all
+five candidates) and the mean object displacement.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from tactofind.bench.common import fmt_mean_se, run_episode
+
+NAME = "interaction"
+NOISY_SIGMA = 1.0  # N, sensor_noise of the noisy-sensors row
+CONFIG = {"env": "TactoFind/Identify-v0", "object_split": "val", "noisy_sigma": NOISY_SIGMA}
+ROWS = {  # name -> (policy variant, env kwargs)
+    "ours (moving objects)": ("tactofind", {}),
+    "no relocalization": ("no_relocalization", {}),
+    "noisy sensors": ("tactofind", {"sensor_noise": NOISY_SIGMA}),
+    "ours (static objects)": ("tactofind", {"static_objects": True}),
+}
+PAPER = {  # accuracy (5 objects, val), successful taps
+    "ours (moving objects)": "69.8 ± 1.2 % | 228.4 ± 0.7",
+    "no relocalization": "58.5 ± 1.4 % | 157.1 ± 0.8",
+    "noisy sensors": "54.4 ± 1.4 % | 183.8 ± 0.7",
+    "ours (static objects)": "86.2 ± 0.9 % | 235.4 ± 1.2",
+}
+
+
+def units(scenes: int, seed_start: int) -> list[dict]:
+    return [{"row": row, "seed": seed} for seed in range(seed_start, seed_start + scenes)
+            for row in ROWS]
+
+
+def run_unit(unit: dict) -> dict:
+    import gymnasium as gym
+
+    import tactofind_envs  # noqa: F401
+    from tactofind_policies import scripted_policy
+
+    variant, kwargs = ROWS[unit["row"]]
+    env = gym.make(CONFIG["env"], object_split=CONFIG["object_split"], **kwargs)
+    try:
+        policy = scripted_policy(env, variant)
+        start = time.perf_counter()
+        info, steps = run_episode(env, policy, unit["seed"])
+        wall = time.perf_counter() - start
+    finally:
+        env.close()
+    return {"row": unit["row"], "seed": unit["seed"], "is_success": bool(info["is_success"]),
+            "successful_taps": int(info["successful_taps"]),
+            "displacement": float(info["displacement"]), "steps": int(steps),
+            "matcher": type(policy.matcher).__name__, "wall": wall}
+
+
+def render(records: list[dict], units_: list[dict]) -> list[str]:
+    matchers = sorted({r["matcher"] for r in records})
+    lines = [f"# Interaction strategies (paper Tables II and IV), Identify-v0, "
+             f"`{CONFIG['object_split']}` split", "",
+             f"Identification by `{', '.join(matchers)}`; 5 candidates per episode; "
+             f"noisy sensors: sensor_noise={NOISY_SIGMA} N.", "",
+             "| method | accuracy | successful taps | displacement | episodes | wall s/episode "
+             "| paper (accuracy, taps) |", "|---|---|---|---|---|---|---|"]
+    for row in ROWS:
+        got = [r for r in records if r["row"] == row]
+        if not got:
+            continue
+        col = lambda key, got=got: [r[key] for r in got]  # noqa: E731
+        lines.append(f"| {row} | {fmt_mean_se(col('is_success'), 100, 1, '%')} "
+                     f"| {fmt_mean_se(col('successful_taps'), 1, 1)} "
+                     f"| {fmt_mean_se(col('displacement'), 100, 2, 'cm')} | {len(got)} "
+                     f"| {np.mean(col('wall')):.1f} | {PAPER[row]} |")
+    lines += ["", "Mean ± standard error over episodes. Successful taps: fingertip contacts "
+              "recorded on the five candidates."]
+    return lines

@@ -1,0 +1,66 @@
+"""`tactofind bench tables`: the same seeds give the same per-scene records on the local pool
+and on Ray; every table runs end to end and writes NAME.md beside NAME.json."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from tactofind.bench import localization
+from tactofind.bench.cli import TABLES, table_module
+from tactofind.bench.common import mean_se, run_table, without_timing
+from tactofind.cli import build_parser, main
+from tactofind.jobs import make_pool
+
+ROW = "ours, 1 object"
+
+
+def test_cli_parses_bench_tables():
+    args = build_parser().parse_args(["bench", "tables", "--only", "encoder", "retrieval",
+                                      "--scenes", "4", "--seed-start", "7", "--backend", "ray",
+                                      "--address", "auto", "--out", "x"])
+    assert (args.only, args.scenes, args.seed_start, args.backend, args.address, args.out) == \
+        (["encoder", "retrieval"], 4, 7, "ray", "auto", "x")
+    args = build_parser().parse_args(["bench", "tables"])
+    assert args.only == list(TABLES) and args.backend == "local" and args.seed_start == 1_000_000
+
+
+def test_units_are_row_seed_pairs():
+    for name in TABLES:
+        units = table_module(name).units(3, 50)
+        assert {u["seed"] for u in units} == {50, 51, 52}
+        assert len({(u["row"], u["seed"]) for u in units}) == len(units)
+
+
+def test_mean_se_is_scipy_sem():
+    mean, se = mean_se([1.0, 2.0, 3.0, float("nan")])
+    assert mean == 2.0 and se == pytest.approx(1 / 3**0.5)
+    assert all(v != v for v in mean_se([]))  # NaN, NaN
+    assert mean_se([5.0])[0] == 5.0
+
+
+def test_four_scenes_local_and_ray_give_identical_records(tmp_path):
+    pytest.importorskip("ray")
+    kwargs = dict(progress=False, rows=(ROW,))
+    with make_pool("local", 2) as pool:
+        local = run_table(localization, 4, 1_000_000, pool, tmp_path / "local", **kwargs)
+    with make_pool("ray", 2) as pool:
+        remote = run_table(localization, 4, 1_000_000, pool, tmp_path / "ray", **kwargs)
+    assert len(local["records"]) == 4
+    assert [without_timing(r) for r in local["records"]] == \
+        [without_timing(r) for r in remote["records"]]
+    records = json.loads((tmp_path / "ray" / "localization.json").read_text())["records"]
+    assert all({"seed", "is_success", "center_error", "displacement"} <= set(r)
+               for r in records.values())
+    assert "Ray" in (tmp_path / "ray" / "localization.md").read_text()
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", TABLES)
+def test_every_table_runs_from_the_command_line(tmp_path, name):
+    assert main(["bench", "tables", "--only", name, "--scenes", "1", "--workers", "2",
+                 "--out", str(tmp_path), "--no-progress"]) == 0
+    data = json.loads((tmp_path / f"{name}.json").read_text())
+    assert data["records"] and all("is_success" in r for r in data["records"].values())
+    assert "- commit:" in (tmp_path / f"{name}.md").read_text()

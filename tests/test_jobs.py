@@ -1,0 +1,135 @@
+"""tactofind.jobs: the local pool and Ray give the same results, survive a killed worker, and
+a table run resumes from the records already written."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+import types
+from pathlib import Path
+
+import pytest
+
+from tactofind.bench.common import RecordStore, run_table, without_timing
+from tactofind.jobs import LocalPool, make_pool
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def square(x):
+    return x * x
+
+
+def kill_once(unit):
+    """Kill this worker process the first time unit ``victim`` runs (a marker file remembers)."""
+    marker = Path(unit["marker"])
+    if unit["seed"] == unit["victim"] and not marker.exists():
+        marker.write_text("killed")
+        os.kill(os.getpid(), signal.SIGKILL)
+    time.sleep(0.05)
+    return {"row": unit["row"], "seed": unit["seed"], "is_success": unit["seed"] % 2 == 0,
+            "center_error": 0.01 * unit["seed"], "wall": 0.05}
+
+
+def fake_table(tmp_path, victim=-1, fail_at=None):
+    """A table module of cheap units; ``victim`` kills its worker once, ``fail_at`` raises."""
+
+    def units(scenes, seed_start):
+        return [{"row": "r", "seed": s, "victim": victim, "marker": str(tmp_path / "marker"),
+                 "fail_at": fail_at} for s in range(seed_start, seed_start + scenes)]
+
+    def render(records, units_):
+        return [f"# fake: {len(records)} records",
+                *(f"| {r['seed']} | {r['is_success']} |" for r in records)]
+
+    return types.SimpleNamespace(NAME="fake", units=units, run_unit=unit_fn, render=render)
+
+
+def unit_fn(unit):
+    if unit["fail_at"] is not None and unit["seed"] == unit["fail_at"]:
+        raise RuntimeError("stop here")
+    return kill_once(unit)
+
+
+def _ray_can_pickle_this_module():
+    import ray.cloudpickle
+
+    ray.cloudpickle.register_pickle_by_value(sys.modules[__name__])
+
+
+def test_import_needs_no_ray():
+    code = "import tactofind.jobs, tactofind.bench.cli, sys; assert 'ray' not in sys.modules"
+    subprocess.run([sys.executable, "-c", code], check=True, cwd=ROOT)
+
+
+def test_libraries_never_import_the_application():
+    for package in ("tactofind_envs", "tactofind_policies"):
+        for path in (ROOT / package).rglob("*.py"):
+            text = path.read_text()
+            assert "from tactofind." not in text and "import tactofind\n" not in text \
+                and "from tactofind import" not in text, path
+            assert "benchmarks" not in text or "benchmarks/results" in text, path
+
+
+@pytest.mark.parametrize("workers", [1, 2])
+def test_local_pool_maps_every_item(workers):
+    with make_pool("local", workers) as pool:
+        got = dict(pool.imap_unordered(square, range(7)))
+    assert got == {i: i * i for i in range(7)}
+
+
+def test_local_pool_survives_a_killed_worker(tmp_path):
+    table = fake_table(tmp_path, victim=2)
+    pool = LocalPool(2)
+    result = run_table(table, 6, 0, pool, tmp_path / "out", progress=False)
+    assert pool.restarts == 1 and (tmp_path / "marker").exists()
+    assert [r["seed"] for r in result["records"]] == list(range(6))
+    data = json.loads((tmp_path / "out" / "fake.json").read_text())
+    assert len(data["records"]) == 6
+    assert "# fake: 6 records" in (tmp_path / "out" / "fake.md").read_text()
+    assert not (tmp_path / "out" / "fake.json.partial").exists()
+
+
+def test_a_unit_that_always_kills_its_worker_gives_up(tmp_path):
+    def always(unit):
+        os.kill(os.getpid(), signal.SIGKILL)
+
+    with pytest.raises(RuntimeError, match="died"):
+        list(LocalPool(2, retries=1).imap_unordered(always, range(2)))
+
+
+def test_interrupted_run_resumes_from_its_records(tmp_path):
+    out = tmp_path / "out"
+    with pytest.raises(RuntimeError, match="stop here"):
+        run_table(fake_table(tmp_path, fail_at=4), 8, 0, LocalPool(1), out, progress=False)
+    store = RecordStore(out / "fake.json", "fake", {"table": "fake"})
+    assert sorted(int(k.split("|")[1]) for k in store.records) == [0, 1, 2, 3]
+    with open(out / "fake.json.partial", "a") as fh:  # a line cut short by a kill is ignored
+        fh.write('{"key": "r|5", "conf')
+    result = run_table(fake_table(tmp_path), 8, 0, LocalPool(2), out, progress=False)
+    assert result["ran"] == 4 and [r["seed"] for r in result["records"]] == list(range(8))
+    again = run_table(fake_table(tmp_path), 8, 0, LocalPool(2), out, progress=False)
+    assert again["ran"] == 0 and "4 of 8 scenes resumed" not in again["markdown"].read_text()
+    assert "8 of 8 scenes resumed" in again["markdown"].read_text()
+    fresh = run_table(fake_table(tmp_path), 8, 0, LocalPool(2), out, progress=False, fresh=True)
+    assert fresh["ran"] == 8  # --fresh ignores every record written before
+
+
+def test_ray_matches_local_and_retries_a_killed_worker(tmp_path):
+    pytest.importorskip("ray")
+    _ray_can_pickle_this_module()
+    local = run_table(fake_table(tmp_path / "a"), 6, 10, LocalPool(2), tmp_path / "a",
+                      progress=False)
+    (tmp_path / "b").mkdir()
+    with make_pool("ray", workers=2) as pool:
+        assert list(pool.imap_unordered(square, [3])) == [(0, 9)]
+        remote = run_table(fake_table(tmp_path / "b", victim=12), 6, 10, pool, tmp_path / "b",
+                           progress=False)
+        assert "Ray" in pool.describe() and pool.workers == 2
+    assert (tmp_path / "b" / "marker").exists()  # the worker died, Ray re-ran its unit
+    assert [without_timing(r) for r in local["records"]] == \
+        [without_timing(r) for r in remote["records"]]
