@@ -12,15 +12,17 @@ from pathlib import Path
 import pytest
 
 REPO = Path(__file__).resolve().parents[1]
-SOURCES = ("pyproject.toml", "README.md", "tactofind_envs", "tactofind_policies", "xml", "meshes")
+SOURCES = ("pyproject.toml", "README.md", "LICENSE", "tactofind", "tactofind_envs", "tactofind_policies",
+           "xml", "meshes")
 
 CHECK = """
 import os, sys
-import tactofind_envs, tactofind_envs.paths as p
+import tactofind, tactofind_envs, tactofind_envs.paths as p
 from tactofind_envs.tasks.localize import LocalizeEnv
 import mujoco
 root = os.path.realpath(sys.argv[1])
-assert os.path.realpath(tactofind_envs.__file__).startswith(root), tactofind_envs.__file__
+for package in (tactofind, tactofind_envs):
+    assert os.path.realpath(package.__file__).startswith(root), package.__file__
 assert not os.path.realpath(str(p.scene_xml())).startswith(sys.argv[2]), p.scene_xml()
 mujoco.MjModel.from_xml_path(str(p.scene_xml()))
 assert (p.meshes_dir() / "catalog.json").exists()
