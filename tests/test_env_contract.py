@@ -53,7 +53,8 @@ def _equal_obs(a, b):
 def test_default_construction(task_id, control):
     """``gym.make(id)`` with the default object set (the committed meshes) works."""
     env = gym.make(task_id, control=control)
-    env.reset(seed=0)
+    obs, _ = env.reset(seed=0)
+    assert env.observation_space.contains(obs)
     env.close()
 
 
