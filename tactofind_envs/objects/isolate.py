@@ -16,15 +16,18 @@ computing. Functions are named ``"module:function"`` and imported in the worker.
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import multiprocessing as mp
 import os
 import signal
+import sys
 import threading
 import time
 import traceback
 from multiprocessing.connection import wait as mp_wait
 
+STARTUP_GRACE = 60.0  # s a worker may take to start (the first one starts the forkserver)
 PRELOAD = ["numpy", "trimesh", "manifold3d", "coacd", "mujoco", "tactofind_envs.objects.stages"]
 _CONTEXT = None
 
@@ -60,6 +63,7 @@ def _watch_parent(parent_pid: int) -> None:
 
 def _worker(conn, fn_name: str, args: tuple, parent_pid: int) -> None:
     threading.Thread(target=_watch_parent, args=(parent_pid,), daemon=True).start()
+    conn.send(("started", None, ""))  # the time limit runs from here
     from tactofind_envs.objects.process import MeshError
     from tactofind_envs.objects.stages import resolve
 
@@ -75,6 +79,23 @@ def _worker(conn, fn_name: str, args: tuple, parent_pid: int) -> None:
     conn.close()
 
 
+@contextlib.contextmanager
+def _main_hidden():
+    """Start a worker without it re-importing the caller's ``__main__`` (a user's script that
+    builds an env at top level would otherwise run again in every worker)."""
+    main = sys.modules.get("__main__")
+    saved = {k: main.__dict__.pop(k) for k in ("__file__", "__spec__")
+             if main is not None and k in main.__dict__}
+    if main is not None:
+        main.__spec__ = None
+    try:
+        yield
+    finally:
+        if main is not None:
+            main.__dict__.pop("__spec__", None)
+            main.__dict__.update(saved)
+
+
 class Call:
     """One function call running in a worker process."""
 
@@ -85,9 +106,11 @@ class Call:
         self.process = ctx.Process(target=_worker, args=(send, fn_name, args, os.getpid()),
                                    daemon=True)
         self.start = time.monotonic()
-        self.process.start()
+        with _main_hidden():
+            self.process.start()
         send.close()
-        self.deadline = self.start + self.limit
+        self.started = False
+        self.deadline = self.start + STARTUP_GRACE + self.limit
         self.outcome: Outcome | None = None
 
     def handles(self) -> list:
@@ -98,16 +121,21 @@ class Call:
         if self.outcome is not None:
             return self.outcome
         elapsed = time.monotonic() - self.start
-        if self._recv.poll():
+        while self._recv.poll():
             try:
                 status, value, detail = self._recv.recv()
             except (EOFError, OSError):
                 return self._finish(self._died(), elapsed)
+            if status == "started":
+                self.started = True
+                self.start = time.monotonic()
+                self.deadline = self.start + self.limit
+                continue
             self.process.join(5)
             if self.process.is_alive():
                 self.process.kill()
-            return self._finish(Outcome(status, value, detail), elapsed)
-        if not self.process.is_alive():
+            return self._finish(Outcome(status, value, detail), time.monotonic() - self.start)
+        if not self.process.is_alive() and not self._recv.poll():
             return self._finish(self._died(), elapsed)
         if time.monotonic() >= self.deadline:
             self.kill()

@@ -1,0 +1,320 @@
+"""Import a folder of user meshes: isolated workers, a fallback chain, a time limit per mesh.
+
+:func:`import_folder` finds the objects of a folder (:func:`tactofind_envs.objects.user.scan`),
+reuses finished cache entries and imports the rest, ``jobs`` at a time. Each object is a small
+state machine whose every step runs in a fresh worker process
+(:mod:`tactofind_envs.objects.isolate`): ``prepare`` (read, repair, scale), then the methods of
+:data:`tactofind_envs.objects.stages.METHODS` until one passes the physical checks. A crash, a
+timeout or an error of a step is recorded in the object's ``attempts`` and the next method
+runs; the caller's process never ends because of a mesh.
+
+Time limit (``timeout``, default 120 s) is per mesh and covers all its steps, so the worst mesh
+costs at most that. The last method (one convex hull, seconds at most) keeps a reserve of
+:func:`hull_reserve` seconds; each coacd-based method may use an equal share of what is left
+before the reserve (the first a third, the second half the rest, the third the remainder), so a
+hanging first method still leaves time for the next. An entry whose chain lost a step to the
+limit is rebuilt when a later import allows more time.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import os
+import shutil
+import time
+from collections import deque
+from pathlib import Path
+
+from tqdm import tqdm
+
+from tactofind_envs.objects.asset import ObjectAsset
+from tactofind_envs.objects.cache import CACHE_VERSION, Cache, object_key
+from tactofind_envs.objects.isolate import Call, wait_any
+from tactofind_envs.objects.stages import DEFAULT_DECOMPOSER, FIRST_CHOICE, METHODS
+
+DEFAULT_TIMEOUT = 120.0
+MIN_STEP = 0.5  # s: a step with less time than this left is skipped
+
+
+def hull_reserve(timeout: float) -> float:
+    """Seconds kept for the last method (a convex hull and its physical checks)."""
+    return min(max(0.15 * timeout, 2.0), 20.0)
+
+
+def default_jobs() -> int:
+    """All cores this process may use."""
+    return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
+
+
+@dataclasses.dataclass
+class ObjectReport:
+    """What happened to one object: the row of the summary table and its record."""
+
+    name: str
+    files: list[str]
+    key: str = ""
+    status: str = "pending"  # imported | cached | refused | failed
+    method: str = ""
+    faces: int = 0
+    parts: int = 0
+    seconds: float = 0.0
+    warnings: list[str] = dataclasses.field(default_factory=list)
+    attempts: list[dict] = dataclasses.field(default_factory=list)
+    reason: str = ""
+
+    @property
+    def usable(self) -> bool:
+        return self.status in ("imported", "cached")
+
+    @property
+    def fallback(self) -> bool:
+        return self.usable and self.method not in FIRST_CHOICE
+
+
+@dataclasses.dataclass
+class ImportResult:
+    """Reports (folder order), the assets of usable objects, and the run's settings."""
+
+    folder: str
+    reports: list[ObjectReport]
+    assets: list[ObjectAsset]
+    jobs: int
+    timeout: float
+    seconds: float
+
+    def counts(self) -> dict[str, int]:
+        out: dict[str, int] = {}
+        for r in self.reports:
+            label = r.method if r.usable else r.status
+            out[label] = out.get(label, 0) + 1
+        return out
+
+
+class _Job:
+    """One object's steps: prepare, then the methods in order, within one deadline."""
+
+    def __init__(self, report: ObjectReport, files: list[Path], rescale, timeout, decomposer,
+                 cache: Cache):
+        self.report, self.files, self.rescale = report, files, rescale
+        self.timeout, self.decomposer, self.cache = float(timeout), decomposer, cache
+        self.lock = None
+        self.build: Path | None = None
+        self.steps = deque(["prepare", *METHODS])
+        self.deadline = None
+        self.started = 0.0
+        self.prepared: dict = {}
+        self.result: dict | None = None
+        self.timed_out = False
+
+    def next_call(self) -> Call | None:
+        """The worker call of the next step, or None when the job has finished."""
+        if self.deadline is None:
+            self.started = time.monotonic()
+            self.deadline = self.started + self.timeout
+            self.build = self.cache.new_build_dir(self.report.key)
+        reserve = hull_reserve(self.timeout)
+        while self.steps and self.report.status == "pending":
+            step = self.steps[0]
+            left = self.deadline - time.monotonic()
+            if step == "hull":
+                limit = max(left, MIN_STEP)
+            else:
+                share = sum(s not in ("prepare", "hull") for s in self.steps) or 1
+                limit = (left - reserve) if step == "prepare" else (left - reserve) / share
+            if limit < MIN_STEP:
+                self.steps.popleft()
+                self.report.attempts.append({"method": step, "outcome": "skipped",
+                                             "seconds": 0.0, "detail": "no time left"})
+                if step == "prepare":
+                    self._end("failed", "no time left to read the mesh")
+                continue
+            if step == "prepare":
+                args = ([str(f) for f in self.files], self.rescale, str(self.build))
+                return Call("tactofind_envs.objects.stages:prepare", args, limit, tag=self)
+            args = (str(self.build), step, self.seed, self.decomposer,
+                    bool(self.prepared.get("convex")))
+            return Call("tactofind_envs.objects.stages:decompose", args, limit, tag=self)
+        return None
+
+    @property
+    def seed(self) -> int:
+        return int(self.report.key[:8], 16)
+
+    def record(self, outcome) -> None:
+        step = self.steps.popleft()
+        self.report.attempts.append({"method": step, "outcome": outcome.status,
+                                     "seconds": outcome.seconds, "detail": outcome.detail})
+        self.timed_out |= outcome.status == "timeout"
+        if step == "prepare":
+            if outcome.status == "ok":
+                self.prepared = outcome.value
+                self.report.faces = int(outcome.value["faces"])
+                self.report.warnings.extend(outcome.value["warnings"])
+            elif outcome.status == "refused":
+                self._end("refused", outcome.detail)
+            else:
+                self._end("failed", f"reading and repair {outcome.status}: {outcome.detail}")
+            return
+        if outcome.status == "ok":
+            self.result = outcome.value
+            self.report.method = outcome.value["method"]
+            self.report.parts = int(outcome.value["num_parts"])
+            if step != METHODS[0]:
+                self.report.warnings.append(f"fell back to {step}")
+            self._end("imported")
+        elif not self.steps:  # the last method failed too
+            if outcome.status == "refused":
+                self._end("refused", outcome.detail)
+            else:
+                self._end("failed", f"every method failed (last: {outcome.status}: "
+                                    f"{outcome.detail})")
+
+    def _end(self, status: str, reason: str = "") -> None:
+        self.report.status, self.report.reason = status, reason
+        self.steps.clear()
+
+    def finish(self) -> None:
+        """Publish the entry (imported or refused) and release the lock."""
+        r = self.report
+        r.seconds = round(time.monotonic() - self.started, 3) if self.deadline else 0.0
+        try:
+            record = {"method": r.method, "faces": r.faces, "warnings": r.warnings,
+                      "attempts": r.attempts, "seconds": r.seconds, "timeout_s": self.timeout,
+                      "timed_out": self.timed_out, "cache_version": CACHE_VERSION}
+            if r.status == "imported":
+                stage = self.build / self.result["method"].replace("convex", "coacd")
+                for name in ("visual.obj", "collision.obj"):
+                    os.replace(stage / name, self.build / name)
+                self._tidy()
+                entry = dict(self.result, seed=self.seed, source=str(self.files[0]),
+                             **{"import": record})
+                self.cache.publish(r.key, self.build, entry)
+            elif r.status == "refused":
+                self._tidy()
+                self.cache.publish(r.key, self.build, {"refused": r.reason, "import": record,
+                                                       "source": str(self.files[0])})
+            elif self.build is not None:
+                shutil.rmtree(self.build, ignore_errors=True)
+        finally:
+            if self.lock is not None:
+                self.lock.release()
+                self.lock = None
+
+    def _tidy(self) -> None:
+        for path in self.build.iterdir():
+            if path.is_dir():
+                shutil.rmtree(path)
+            elif path.name not in ("visual.obj", "collision.obj"):
+                path.unlink()
+
+
+def _from_entry(report: ObjectReport, entry: dict) -> None:
+    record = entry.get("import", {})
+    report.status = "refused" if "refused" in entry else "cached"
+    report.reason = entry.get("refused", "")
+    report.method = record.get("method", "")
+    report.faces = int(record.get("faces", 0))
+    report.parts = int(entry.get("num_parts", 0))
+    report.warnings = list(record.get("warnings", []))
+    report.attempts = list(record.get("attempts", []))
+
+
+def _reusable(entry: dict | None, timeout: float) -> bool:
+    if entry is None:
+        return False
+    record = entry.get("import", {})
+    return not (record.get("timed_out") and timeout > float(record.get("timeout_s", 0)) + 1e-9)
+
+
+def import_folder(folder, rescale: float | None = None, jobs: int | None = None,
+                  timeout: float = DEFAULT_TIMEOUT, decomposer: str = DEFAULT_DECOMPOSER,
+                  progress: bool = True, cache: Cache | None = None) -> ImportResult:
+    """Import every object of ``folder`` into the cache (see module docstring)."""
+    from tactofind_envs.objects.user import scan
+
+    if rescale is not None and not 0.005 <= float(rescale) <= 1.0:
+        raise ValueError(f"rescale={rescale!r}: give the target size in metres (0.005-1.0)")
+    if not float(timeout) > 0:
+        raise ValueError(f"timeout={timeout!r}: give the per-mesh time limit in seconds (> 0)")
+    jobs = default_jobs() if jobs is None else int(jobs)
+    if jobs < 1:
+        raise ValueError(f"jobs={jobs!r}: give the number of worker processes (>= 1)")
+    cache = cache or Cache()
+    start = time.monotonic()
+    objects, refused = scan(Path(folder))
+    reports = [ObjectReport(name, [str(f) for f in files]) for name, files in objects]
+    for report, (_, files) in zip(reports, objects, strict=True):
+        report.key = object_key(files, rescale)
+    pending = deque(_Job(r, [Path(f) for f in r.files], rescale, timeout, decomposer, cache)
+                    for r in reports)
+    bar = tqdm(total=len(reports), desc="importing meshes", unit="mesh", disable=not progress)
+    waiting: list[_Job] = []  # locked by another process
+    ready: deque[_Job] = deque()
+    running: list[Call] = []
+    claimed: list[_Job] = []
+
+    def done(job: _Job) -> None:
+        bar.update()
+        bar.set_postfix_str(f"{job.report.name}: {job.report.method or job.report.status}")
+
+    try:
+        while pending or waiting or ready or running:
+            for job in list(waiting) + list(pending):  # claim what can be claimed
+                entry = cache.entry(job.report.key)
+                if _reusable(entry, timeout):
+                    _from_entry(job.report, entry)
+                    (waiting if job in waiting else pending).remove(job)
+                    done(job)
+                    continue
+                if job in pending and len(ready) + len(running) >= jobs:
+                    continue
+                lock = cache.lock(job.report.key)
+                (waiting if job in waiting else pending).remove(job)
+                if lock is None:
+                    waiting.append(job)
+                    continue
+                entry = cache.entry(job.report.key)  # finished while we took the lock?
+                if _reusable(entry, timeout):
+                    lock.release()
+                    _from_entry(job.report, entry)
+                    done(job)
+                    continue
+                job.lock = lock
+                claimed.append(job)
+                ready.append(job)
+            while ready and len(running) < jobs:
+                job = ready.popleft()
+                call = job.next_call()
+                if call is None:
+                    job.finish()
+                    done(job)
+                else:
+                    running.append(call)
+            if not running:
+                if waiting and not ready:
+                    time.sleep(0.25)
+                continue
+            for call in wait_any(running, timeout=0.25 if waiting else 5.0):
+                running.remove(call)
+                call.tag.record(call.outcome)
+                ready.appendleft(call.tag)
+    finally:
+        for call in running:  # an interrupt (Ctrl-C): stop the workers
+            call.kill()
+        for job in claimed:  # no-ops for finished jobs; drops unfinished builds and locks
+            if job.report.status == "pending":
+                job.finish()
+        bar.close()
+    assets = []
+    for report in reports:
+        if report.usable:
+            entry = cache.entry(report.key)
+            entry.update({"name": report.name, "family": "user", "split": "user"})
+            assets.append(ObjectAsset.from_entry(entry, cache.path(report.key)))
+    reports += [ObjectReport(name, [str(path)], status="refused", reason=reason)
+                for name, path, reason in refused]
+    return ImportResult(str(folder), reports, assets, jobs, float(timeout),
+                        round(time.monotonic() - start, 3))
+
+
+__all__ = ["import_folder", "ImportResult", "ObjectReport", "DEFAULT_TIMEOUT", "hull_reserve"]
