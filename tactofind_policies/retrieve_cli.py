@@ -39,13 +39,12 @@ def _reset_options(env, target: str | None, seed: int) -> dict | None:
     return {"objects": picks, "target_index": slot}
 
 
+SEGMENT_PHASE = {"probe": "localize", "cluster": "cluster", "tap": "identify",
+                 "relocalize": "identify", "grasp": "grasp"}
+
+
 def _phase(base, action: int) -> str:
-    m = base.grid.num_cells
-    if action < m:
-        return "localize"
-    if action == m:
-        return "cluster"
-    return "grasp" if action >= base._offsets[4] else "identify"
+    return SEGMENT_PHASE[base.action_layout.decode(action)[0]]
 
 
 def run(args) -> int:
@@ -78,9 +77,9 @@ def run(args) -> int:
     policy = scripted_policy(env)
     start = time.perf_counter()
     obs, info = env.reset(seed=args.seed, options=_reset_options(env, args.target, args.seed))
-    names = [a.name for a in base.objects]
+    names = [a.name for a in base.world.objects]
     print(f"bin: {', '.join(names)}; target: {names[base.target_index]} "
-          f"({len(base.target.sequence()[0])} contacts at the known pose)")
+          f"({len(base.taps.target.sequence()[0])} contacts at the known pose)")
     counts = dict.fromkeys(PHASES, 0)
     with tqdm(unit="action", desc="retrieve") as bar:
         while True:
@@ -95,14 +94,14 @@ def run(args) -> int:
     print("actions per phase: " + ", ".join(f"{p} {n}" for p, n in counts.items()))
     wall = time.perf_counter() - start
 
-    truth = base.initial_object_positions[:, :2]
-    predicted = np.array([b.centre for b in base.buffers])
-    print(f"localization: {'ok' if info.get('localized') else 'failed'}, centre error "
+    truth = base.world.initial_object_positions[:, :2]
+    predicted = np.array([b.center for b in base.taps.buffers])
+    print(f"localization: {'ok' if info.get('localized') else 'failed'}, center error "
           f"{100 * info.get('center_error', float('nan')):.1f} cm")
     for j, c in enumerate(predicted):
         nearest = int(np.argmin(np.linalg.norm(truth - c, axis=1)))
         score = policy.identify.last_scores[j] if policy.identify.last_scores is not None else np.nan
-        print(f"  candidate {j}: centre ({c[0]:+.3f}, {c[1]:+.3f}) m, nearest true object "
+        print(f"  candidate {j}: center ({c[0]:+.3f}, {c[1]:+.3f}) m, nearest true object "
               f"{names[nearest]} at ({truth[nearest][0]:+.3f}, {truth[nearest][1]:+.3f}), "
               f"similarity {score:.3f}")
     grasped = info.get("grasped_index", -1)

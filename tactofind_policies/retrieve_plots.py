@@ -34,8 +34,8 @@ def plot_occupancy(env, predicted: np.ndarray, truth: np.ndarray, path: Path) ->
 
 def plot_taps(env, path: Path) -> None:
     """Contact points of the target (at its known pose) and of every candidate."""
-    sequences = [("target (known pose)", env.target)] + [
-        (f"candidate {j}", b) for j, b in enumerate(env.buffers)
+    sequences = [("target (known pose)", env.taps.target)] + [
+        (f"candidate {j}", b) for j, b in enumerate(env.taps.buffers)
     ]
     fig = plt.figure(figsize=(3.2 * len(sequences), 3.4))
     for i, (title, buffer) in enumerate(sequences):

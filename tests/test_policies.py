@@ -69,7 +69,7 @@ def _actions(env, policy, seed):
 
 def test_tapping_identifies_primitives_from_observations_only():
     env = gym.make("TactoFind/Identify-v0", object_set="primitives")
-    policy = TappingIdentifyPolicy(5, matcher=RadialHistogramMatcher())
+    policy = TappingIdentifyPolicy(env.unwrapped.action_layout, 5, matcher=RadialHistogramMatcher())
     hidden, terminated, _ = _actions(ObservationsOnly(env), policy, seed=0)
     assert terminated  # it declared a candidate, with no info and no simulator to read
     # The same seed with info visible: the same actions, so the hidden run named the target.

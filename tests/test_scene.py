@@ -53,7 +53,7 @@ def _object_pairs_in_contact(model, data, sc) -> list:
 
 
 def _check_rest(env, label):
-    sc = env._scene
+    sc = env.world.scene
     speeds = []
     for o in sc.objects:
         v = env.data.qvel[o.dof : o.dof + 6]
@@ -61,7 +61,7 @@ def _check_rest(env, label):
     pen = _penetration(env.data)
     assert pen < 0.001, f"{label}: penetration {pen * 1e3:.2f} mm after settling"
     assert not _object_pairs_in_contact(env.model, env.data, sc), label
-    for pos in env.object_positions():
+    for pos in env.world.object_positions():
         assert np.abs(pos[:2]).max() < C.BIN_HALF_SIZE, label
     lin = max(s[0] for s in speeds)
     ang = max(s[1] for s in speeds)
@@ -75,8 +75,8 @@ def test_placed_objects_touch_nothing_before_settling():
         env.reset(seed=seed)
         # Re-place the drawn poses and look at the contacts before any physics step.
         mujoco.mj_resetData(env.model, env.data)
-        scene.apply_placements(env._scene, env.data, env.placements)
-        env.hand.set_home(env.data)
+        scene.apply_placements(env.world.scene, env.data, env.world.placements)
+        env.world.hand.set_home(env.data)
         mujoco.mj_forward(env.model, env.data)
         assert env.data.ncon == 0, f"seed {seed}: {env.data.ncon} contacts at placement"
     env.close()
@@ -98,7 +98,7 @@ def test_objects_come_to_rest_mesh_set():
     worst = (0.0, 0.0, 0.0)
     for seed in range(6):
         env.reset(seed=seed)
-        worst = np.maximum(worst, _check_rest(env, f"seed {seed} {[a.name for a in env.objects]}"))
+        worst = np.maximum(worst, _check_rest(env, f"seed {seed} {[a.name for a in env.world.objects]}"))
     print(f"mesh set after settling: max penetration {worst[0] * 1e3:.3f} mm, "
           f"max speed {worst[1]:.2e} m/s, {worst[2]:.2e} rad/s")
     env.close()
@@ -109,11 +109,11 @@ def test_friction_and_mass_randomised_without_recompiling():
     names = [a.name for a in PRIMS[:3]]
     env.reset(seed=0, options={"objects": names})
     model = env.model
-    bodies = [o.body for o in env._scene.objects]
-    geoms = np.concatenate([o.geoms for o in env._scene.objects])
+    bodies = [o.body for o in env.world.scene.objects]
+    geoms = np.concatenate([o.geoms for o in env.world.scene.objects])
     masses = env.model.body_mass[bodies].copy()
-    ratio = env.model.body_inertia[bodies] / env._base_inertia
-    np.testing.assert_allclose(ratio, np.repeat((masses / env._base_mass)[:, None], 3, axis=1))
+    ratio = env.model.body_inertia[bodies] / env.world._base_inertia
+    np.testing.assert_allclose(ratio, np.repeat((masses / env.world._base_mass)[:, None], 3, axis=1))
     assert ((masses >= 0.05) & (masses <= 0.4)).all()
     np.testing.assert_array_equal(env.model.geom_friction[geoms, 0], 0.3)
     for seed in (1, 2, 3):
@@ -174,7 +174,7 @@ def test_cached_scene_gives_each_env_its_own_model():
     a.reset(seed=0, options={"objects": names})
     b.reset(seed=0, options={"objects": names})
     assert a.model is not b.model
-    geoms = np.concatenate([o.geoms for o in a._scene.objects])
+    geoms = np.concatenate([o.geoms for o in a.world.scene.objects])
     np.testing.assert_array_equal(a.model.geom_friction[geoms, 0], 0.2)
     np.testing.assert_array_equal(b.model.geom_friction[geoms, 0], 0.9)
     a.close()

@@ -109,14 +109,14 @@ def test_free_air_reads_exactly_zero():
 def test_threshold_classifies_as_documented():
     env = LocalizeEnv(object_set="primitives", num_objects=1)
     env.reset(seed=0)
-    adr = env.hand.touch_adr
+    adr = env.world.hand.touch_adr
     assert (env.data.sensordata[adr] == 0.0).all()
-    assert not env.read_contacts(env.data).any()
+    assert not env.world.read_contacts(env.data).any()
     env.data.sensordata[adr] = [C.CONTACT_THRESHOLD_N * 0.99, C.CONTACT_THRESHOLD_N,
                                 C.CONTACT_THRESHOLD_N * 1.01]
-    np.testing.assert_array_equal(env.read_contacts(env.data), [False, False, True])
+    np.testing.assert_array_equal(env.world.read_contacts(env.data), [False, False, True])
     env.data.sensordata[adr] = [5e-4, 0.05, 0.7]  # noise floor, light hold, first touch
-    np.testing.assert_array_equal(env.read_contacts(env.data), [False, True, True])
+    np.testing.assert_array_equal(env.world.read_contacts(env.data), [False, True, True])
     assert C.CONTACT_THRESHOLD_N == pytest.approx(0.02)
     env.close()
 
@@ -126,12 +126,12 @@ def test_sensor_noise_is_gaussian_with_a_raised_threshold():
     sigma = 0.05
     env = LocalizeEnv(object_set="primitives", num_objects=1, sensor_noise=sigma)
     env.reset(seed=0)
-    adr = env.hand.touch_adr
+    adr = env.world.hand.touch_adr
     threshold = C.CONTACT_THRESHOLD_N + 4 * sigma
 
     def rate(force):
         env.data.sensordata[adr] = force
-        return np.mean([env.read_contacts(env.data) for _ in range(4000)])
+        return np.mean([env.world.read_contacts(env.data) for _ in range(4000)])
 
     assert rate(0.0) < 1e-3  # false alarms: P(Z > 4.4) ~ 5e-6
     assert rate(threshold) == pytest.approx(0.5, abs=0.04)  # at the raised threshold: a coin flip
@@ -147,8 +147,8 @@ def test_joint_control_latches_every_substep_from_the_sensor_history():
 
     env = LocalizeEnv(object_set="primitives", num_objects=1, control="joint")
     env.reset(seed=0)
-    target = env.initial_object_positions[0]
-    env.controller.move_mount((target[0], target[1], 0.45))
+    target = env.world.initial_object_positions[0]
+    env.world.controller.move_mount((target[0], target[1], 0.45))
     model, data = env.model, env.data
     touched = 0
     down = np.zeros(13, np.float32)
@@ -156,15 +156,15 @@ def test_joint_control_latches_every_substep_from_the_sensor_history():
     for _ in range(40):
         twin = copy.copy(data)
         twin.ctrl[:] = data.ctrl
-        latched = env.apply_joint_action(down)
+        latched = env.world.joint_step(down)
         # replay the same step substep by substep on the twin
-        twin.ctrl[env.hand.mount_act] = env.controller.mount_setpoint
+        twin.ctrl[env.world.hand.mount_act] = env.world.controller.mount_setpoint
         per_substep = []
         for _ in range(env.frame_skip):
             mujoco.mj_step(model, twin)
-            per_substep.append(twin.sensordata[env.hand.touch_adr].copy())
+            per_substep.append(twin.sensordata[env.world.hand.touch_adr].copy())
         per_substep = np.array(per_substep).T[:, ::-1]  # newest first, like touch_history
-        np.testing.assert_allclose(env.hand.touch_history(data, env.frame_skip), per_substep)
+        np.testing.assert_allclose(env.world.hand.touch_history(data, env.frame_skip), per_substep)
         np.testing.assert_array_equal(latched, (per_substep > C.CONTACT_THRESHOLD_N).any(axis=1))
         touched += int(latched.any())
     assert touched > 0  # the descent reached the object
