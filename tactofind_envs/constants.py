@@ -61,6 +61,6 @@ TOUCH_HISTORY = 64
 OBJECT_PREFIX = "obj"
 
 # The hand's pose for probing (fingertips together under the palm) and for tapping (open).
-PROBE_FINGER_POSE = (0.0, 0.18, 0.34)  # tips 15.5 mm from the centre line, 27 mm apart
+PROBE_FINGER_POSE = (0.0, 0.18, 0.34)  # tips 15.5 mm from the center line, 27 mm apart
 OPEN_FINGER_POSE = (0.0, -0.7, 0.6)
 HOME_MOUNT = (0.0, 0.0, 0.45, 0.0)

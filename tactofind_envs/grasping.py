@@ -19,7 +19,7 @@ LIFT_HEIGHT = 0.15  # m
 LIFT_SPEED = 0.10  # m/s
 HOLD_SECONDS = 1.0
 SUCCESS_LIFT = 0.10  # m above the resting height, held for HOLD_SECONDS
-RECENTRE_TRIES = 2  # re-centre on the contact centroid and close again, at most this often
+RECENTRE_TRIES = 2  # re-center on the contact centroid and close again, at most this often
 
 
 @dataclass
@@ -28,20 +28,20 @@ class GraspAttempt:
     contact_area: np.ndarray  # (3,) cm^2 when the lift started
 
 
-def cage_and_lift(tapper: Tapper, centre: np.ndarray, level: int) -> GraspAttempt:
-    """Hand to ``centre`` at tap ``level`` with open fingers, close, squeeze, lift and hold.
+def cage_and_lift(tapper: Tapper, center: np.ndarray, level: int) -> GraspAttempt:
+    """Hand to ``center`` at tap ``level`` with open fingers, close, squeeze, lift and hold.
 
     Only what the robot senses decides: the squeeze grows until every tip reports at least
     MIN_CONTACT_AREA (or MAX_SQUEEZE is reached); the lift happens either way, and the task
     judges the outcome from the object's height.
     """
     ctl: Controller = tapper.ctl
-    tapper.go_to(centre, level)
+    tapper.go_to(center, level)
     result = ctl.close_fingers(closed_pose(), speed=GRASP_CLOSE_SPEED)
     for _ in range(RECENTRE_TRIES):
         if not result.contact.all():
             break
-        # Three contacts around the object: their centroid is a better centre; close again.
+        # Three contacts around the object: their centroid is a better center; close again.
         centroid = result.tips[:, :2].mean(axis=0)
         if np.linalg.norm(centroid - ctl.hand.mount_position(ctl.data)[:2]) < 0.003:
             break

@@ -49,7 +49,7 @@ class Hand:
         self.mount_lead = -model.actuator_biasprm[mount_x, 2] / model.actuator_gainprm[mount_x, 0]
 
     def tip_positions(self, data: mujoco.MjData) -> np.ndarray:
-        """(3, 3) fingertip centres in the world frame (forward kinematics), m."""
+        """(3, 3) fingertip centers in the world frame (forward kinematics), m."""
         return data.site_xpos[self.tip_sites].copy()
 
     def touch_forces(self, data: mujoco.MjData) -> np.ndarray:

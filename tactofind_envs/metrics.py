@@ -1,4 +1,4 @@
-"""The paper's localization metrics: K-means on an occupancy map, matching to true centres."""
+"""The paper's localization metrics: K-means on an occupancy map, matching to true centers."""
 
 from __future__ import annotations
 
@@ -7,11 +7,11 @@ from scipy.optimize import linear_sum_assignment
 from sklearn.cluster import KMeans
 from threadpoolctl import threadpool_limits
 
-SUCCESS_RADIUS = 0.075  # m, Table I: every true centre within 7.5 cm of a predicted one
+SUCCESS_RADIUS = 0.075  # m, Table I: every true center within 7.5 cm of a predicted one
 
 
 def kmeans_centers(points: np.ndarray, k: int, seed: int = 0) -> np.ndarray:
-    """(k, 2) cluster centres of occupied cell centres (fewer points than k: repeat them)."""
+    """(k, 2) cluster centers of occupied cell centers (fewer points than k: repeat them)."""
     points = np.asarray(points, float).reshape(-1, 2)
     if len(points) == 0:
         return np.zeros((k, 2))
@@ -25,7 +25,7 @@ def kmeans_centers(points: np.ndarray, k: int, seed: int = 0) -> np.ndarray:
 
 
 def match_centers(predicted: np.ndarray, truth: np.ndarray) -> np.ndarray:
-    """Distances between true and predicted centres under the best one-to-one assignment."""
+    """Distances between true and predicted centers under the best one-to-one assignment."""
     cost = np.linalg.norm(truth[:, None, :2] - predicted[None, :, :2], axis=2)
     rows, cols = linear_sum_assignment(cost)
     return cost[rows, cols]

@@ -172,5 +172,5 @@ def apply_placements(scene: CompiledScene, data: mujoco.MjData, placements) -> N
 
 
 def object_positions(scene: CompiledScene, data: mujoco.MjData) -> np.ndarray:
-    """(K, 3) world positions of the objects' centres of mass (ground truth, for info only)."""
+    """(K, 3) world positions of the objects' centers of mass (ground truth, for info only)."""
     return np.array([data.xipos[o.body] for o in scene.objects]).reshape(-1, 3)

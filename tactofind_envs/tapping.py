@@ -1,6 +1,6 @@
 """Radial tapping (the paper's interaction for identification), as guarded finger moves.
 
-One tap: with the hand centred on the object's estimated center and the fingers open, close all
+One tap: with the hand centered on the object's estimated center and the fingers open, close all
 fingers; each finger stops on its own first contact and its fingertip position is recorded;
 then the fingers open again. Taps go up the object in steps of TAP_STEP. The memory of taps and
 the level-by-level rule live in tactofind_envs.components.tap_memory.
@@ -17,12 +17,12 @@ from tactofind_envs import paths
 from tactofind_envs.controllers import TAP_SPEED, Controller
 
 TAP_STEP = 0.01  # m between tap levels
-TAP_BASE = 0.015  # m, lowest fingertip-centre height of the lowest tap's sweep
+TAP_BASE = 0.015  # m, lowest fingertip-center height of the lowest tap's sweep
 MAX_LEVELS = 20  # levels 0..19 cover 1.5-20.5 cm, the tallest objects of the set
-CLOSED_J1 = 0.04  # rad, fingertips meet 15 mm from the centre line (open pose J2 kept)
+CLOSED_J1 = 0.04  # rad, fingertips meet 15 mm from the center line (open pose J2 kept)
 GAMMA = 0.5  # smoothing of the relocalization update
 APPROACH_SPEED = 0.15  # m/s, guarded descent to the first tap level
-BLOCKED_SHIFT = 0.025  # m the centre moves when an open fingertip lands on the object
+BLOCKED_SHIFT = 0.025  # m the center moves when an open fingertip lands on the object
 BLOCKED_RETRIES = 2
 
 
@@ -30,19 +30,19 @@ OPEN_TIP_RADIUS = 0.11  # m, fingertip distance from the hand's axis in the open
 FINGER_ANGLES = np.array([-np.pi / 3, np.pi / 3, np.pi])  # finger directions at yaw 0
 
 
-def wall_safe_yaw(centre: np.ndarray) -> float:
+def wall_safe_yaw(center: np.ndarray) -> float:
     """Hand yaw that keeps the open fingertips furthest inside the bin walls: near a wall the
     wall falls between two fingers instead of under one."""
     yaws = np.linspace(-np.pi / 3, np.pi / 3, 25)
     angles = yaws[:, None] + FINGER_ANGLES[None, :]
-    tips = centre[None, None, :] + OPEN_TIP_RADIUS * np.stack([np.cos(angles), np.sin(angles)], -1)
+    tips = center[None, None, :] + OPEN_TIP_RADIUS * np.stack([np.cos(angles), np.sin(angles)], -1)
     reach = np.abs(tips).max(axis=(1, 2))
     return float(yaws[np.argmin(reach + 1e-3 * np.abs(yaws))])
 
 
 @functools.lru_cache(maxsize=1)
 def sweep_drop() -> float:
-    """Mount height minus the lowest fingertip-centre height during a closing sweep (m)."""
+    """Mount height minus the lowest fingertip-center height during a closing sweep (m)."""
     model = mujoco.MjModel.from_xml_path(str(paths.xml_dir() / "dclaw.xml"))
     data = mujoco.MjData(model)
     z_mount = 0.5
@@ -67,7 +67,7 @@ def closed_pose() -> np.ndarray:
 
 
 class Tapper:
-    """Moves the hand for taps: to a level on a centre, one guarded closing, open again."""
+    """Moves the hand for taps: to a level on a center, one guarded closing, open again."""
 
     def __init__(self, controller: Controller):
         self.ctl = controller
@@ -81,34 +81,34 @@ class Tapper:
         ctl.move_mount((mount[0], mount[1], mount[2] + C.SAFE_TIP_HEIGHT - tips))
         self.level = None
 
-    def go_to(self, centre: np.ndarray, level: int) -> np.ndarray:
-        """Hand over ``centre`` with the fingers open at tap ``level``: a lift and a guarded
+    def go_to(self, center: np.ndarray, level: int) -> np.ndarray:
+        """Hand over ``center`` with the fingers open at tap ``level``: a lift and a guarded
         descent when coming from elsewhere, a short move when already beside the object.
 
         A descent blocked by a touch (an open fingertip landed on the object's top: the
-        object reaches further that way) lifts 1 cm, moves the centre BLOCKED_SHIFT towards
-        the touching fingers and tries again. Returns the centre the hand ended on.
+        object reaches further that way) lifts 1 cm, moves the center BLOCKED_SHIFT towards
+        the touching fingers and tries again. Returns the center the hand ended on.
         """
         ctl = self.ctl
         z = level_mount_z(level)
-        centre = np.asarray(centre, float).copy()
+        center = np.asarray(center, float).copy()
         mount = ctl.hand.mount_position(ctl.data)
-        if self.level is None or np.linalg.norm(mount[:2] - centre) > 0.03:
+        if self.level is None or np.linalg.norm(mount[:2] - center) > 0.03:
             self.lift_clear()
-            ctl.move_mount((centre[0], centre[1], ctl.mount_setpoint[2]), yaw=wall_safe_yaw(centre))
+            ctl.move_mount((center[0], center[1], ctl.mount_setpoint[2]), yaw=wall_safe_yaw(center))
         for _ in range(BLOCKED_RETRIES + 1):
             descending = z < ctl.hand.mount_position(ctl.data)[2] - 0.002
-            result = ctl.move_mount((centre[0], centre[1], z), speed=APPROACH_SPEED,
+            result = ctl.move_mount((center[0], center[1], z), speed=APPROACH_SPEED,
                                     guard=descending)
             if not (descending and result.contact.any()):
                 break  # arrived (or the arm's force guard stopped it: stay there)
-            away = result.tips[result.contact, :2].mean(axis=0) - centre
-            centre = centre + BLOCKED_SHIFT * away / max(np.linalg.norm(away), 1e-6)
+            away = result.tips[result.contact, :2].mean(axis=0) - center
+            center = center + BLOCKED_SHIFT * away / max(np.linalg.norm(away), 1e-6)
             here = ctl.hand.mount_position(ctl.data)
             ctl.move_mount((here[0], here[1], here[2] + 0.01))
-            ctl.move_mount((centre[0], centre[1], here[2] + 0.01))
+            ctl.move_mount((center[0], center[1], here[2] + 0.01))
         self.level = level
-        return centre
+        return center
 
     def tap(self):
         """Close until each finger touches, open again; returns the closing's ContactResult

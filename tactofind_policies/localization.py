@@ -26,7 +26,7 @@ class GridProbePolicy(ScriptedPolicy):
 class ParticleFilterPolicy(ScriptedPolicy):
     """Particle-filter localization in the spirit of Murali et al. (2018).
 
-    Each particle is a joint hypothesis of the K object centres (discs of a nominal radius).
+    Each particle is a joint hypothesis of the K object centers (discs of a nominal radius).
     A probe's outcome (touch or not) reweights particles by a likelihood with a miss/false-alarm
     rate; particles are resampled with jitter. The next probe is the unprobed cell where the
     particles disagree most (predicted occupancy nearest 0.5); after ``budget`` probes the
@@ -76,7 +76,7 @@ class ParticleFilterPolicy(ScriptedPolicy):
         return self.layout.encode("probe", int(np.argmin(np.abs(occ - 0.5))))
 
     def estimate(self, row: int = 0) -> np.ndarray:
-        """(K, 2) centres: K-means over the particles' object hypotheses."""
+        """(K, 2) centers: K-means over the particles' object hypotheses."""
 
         particles = self._states[row]["p"].reshape(-1, 2)
         return kmeans_centers(particles[:: max(1, len(particles) // 3000)], self.k)

@@ -1,4 +1,4 @@
-"""Figures of a retrieval: the occupancy map with centres, and the tapped point clouds."""
+"""Figures of a retrieval: the occupancy map with centers, and the tapped point clouds."""
 
 from __future__ import annotations
 
@@ -12,8 +12,8 @@ import numpy as np  # noqa: E402
 
 
 def plot_occupancy(env, predicted: np.ndarray, truth: np.ndarray, path: Path) -> None:
-    """The paper's localization figure: occupied cells, predicted centres (dots), true
-    centres (triangles)."""
+    """The paper's localization figure: occupied cells, predicted centers (dots), true
+    centers (triangles)."""
     grid = env.grid
     n = grid.cells_per_side
     half = n * grid.cell_size / 2
@@ -21,8 +21,8 @@ def plot_occupancy(env, predicted: np.ndarray, truth: np.ndarray, path: Path) ->
     image = env.map.occupied.reshape(n, n).T.astype(float)
     ax.imshow(image, origin="lower", extent=(-half, half, -half, half), cmap="Greys", vmin=0,
               vmax=1.6)
-    ax.scatter(predicted[:, 0], predicted[:, 1], c="tab:blue", s=60, label="predicted centre")
-    ax.scatter(truth[:, 0], truth[:, 1], c="tab:red", marker="^", s=70, label="true centre")
+    ax.scatter(predicted[:, 0], predicted[:, 1], c="tab:blue", s=60, label="predicted center")
+    ax.scatter(truth[:, 0], truth[:, 1], c="tab:red", marker="^", s=70, label="true center")
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")
     ax.set_title("occupancy map")

@@ -2,7 +2,7 @@
 
 The paper's square grid of side delta (5 cm) and its binary occupancy map H[i, j]: a probe
 that stops on a fingertip touch above the table band marks its cell occupied. K-means on the
-occupied cell centres gives the K object centres.
+occupied cell centers gives the K object centers.
 """
 
 from __future__ import annotations

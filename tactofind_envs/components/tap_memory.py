@@ -1,7 +1,7 @@
 """Tap memory (Identify-v0's): contact points per candidate, the target's, and the tap rule.
 
 Points live in a fixed slot per (level, finger), so a buffer of MAX_LEVELS * 3 points says by
-its layout which tap and which finger produced each point. After a tap that touched, the centre
+its layout which tap and which finger produced each point. After a tap that touched, the center
 estimate may follow the contacts by exponential smoothing (relocalization):
 c_new = gamma * c_old + (1 - gamma) * mean(contact points).
 """

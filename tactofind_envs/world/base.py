@@ -31,7 +31,7 @@ class ProbeResult:
 
 @dataclass
 class TapResult:
-    """One radial tap at a level: the centre the hand used, contacts and tip positions."""
+    """One radial tap at a level: the center the hand used, contacts and tip positions."""
 
     center: np.ndarray  # (2,) m, where the hand ended up (moved when the approach was blocked)
     contact: np.ndarray  # (3,) bool
@@ -105,12 +105,12 @@ class World(abc.ABC):
 
     @abc.abstractmethod
     def tip_positions(self) -> np.ndarray:
-        """(3, 3) fingertip centres, world frame (forward kinematics), m."""
+        """(3, 3) fingertip centers, world frame (forward kinematics), m."""
 
     # -- ground truth, for info and metrics only ----------------------------------------------
     @abc.abstractmethod
     def object_positions(self) -> np.ndarray:
-        """(K, 3) object centres of mass, m."""
+        """(K, 3) object centers of mass, m."""
 
     def object_displacements(self) -> np.ndarray:
         """(K,) horizontal distance each object moved since ``mark_start()``, m."""

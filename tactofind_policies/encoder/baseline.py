@@ -20,8 +20,8 @@ class RadialHistogramMatcher:
                  z_bins: int = 16, sigma_bins: float = 0.75):
         if r_max <= 0 or z_max <= 0 or r_bins < 1 or z_bins < 1 or sigma_bins <= 0:
             raise ValueError("r_max, z_max, sigma_bins must be > 0 and bins >= 1")
-        self.r_centres = (np.arange(r_bins) + 0.5) * (r_max / r_bins)
-        self.z_centres = (np.arange(z_bins) + 0.5) * (z_max / z_bins)
+        self.r_centers = (np.arange(r_bins) + 0.5) * (r_max / r_bins)
+        self.z_centers = (np.arange(z_bins) + 0.5) * (z_max / z_bins)
         self.r_sigma = sigma_bins * r_max / r_bins
         self.z_sigma = sigma_bins * z_max / z_bins
         self.dim = r_bins * z_bins
@@ -35,8 +35,8 @@ class RadialHistogramMatcher:
             return out
         r = np.hypot(*(pts[:, :2] - pts[:, :2].mean(axis=0)).T)
         z = pts[:, 2] - pts[:, 2].min()
-        wr = np.exp(-0.5 * ((r[:, None] - self.r_centres[None]) / self.r_sigma) ** 2)
-        wz = np.exp(-0.5 * ((z[:, None] - self.z_centres[None]) / self.z_sigma) ** 2)
+        wr = np.exp(-0.5 * ((r[:, None] - self.r_centers[None]) / self.r_sigma) ** 2)
+        wz = np.exp(-0.5 * ((z[:, None] - self.z_centers[None]) / self.z_sigma) ** 2)
         hist = np.sqrt(np.einsum("ni,nj->ij", wz, wr).ravel())
         norm = np.linalg.norm(hist)
         if norm == 0:

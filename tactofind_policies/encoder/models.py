@@ -26,7 +26,7 @@ FEATURES = 8  # x, y, z, r, finger one-hot (3), tap
 
 
 def principal_angle(xy: np.ndarray, order: int = 2) -> float:
-    """Phase of the ``order``-fold moment of centred xy points: arg(sum (x + iy)^order) / order.
+    """Phase of the ``order``-fold moment of centered xy points: arg(sum (x + iy)^order) / order.
 
     Order 2 is the major axis of the xy covariance (PCA); order 3 locks onto the three radial
     finger directions of a tapping sequence. The angle rotates with the input and is defined
