@@ -57,6 +57,10 @@ MAX_CONTACT_AREA = 50.0  # cm^2, upper bound of the contact-area observation
 # multi-substep mj_step can still latch a contact that lasted one substep.
 TOUCH_HISTORY = 64
 
+# Sliding, torsional and rolling friction of objects as built (xml/scene.xml's default class
+# for static scenery says the same); the sliding value is set per episode from ``friction``.
+OBJECT_FRICTION = (0.5, 0.005, 0.0001)
+
 # Object geoms: collision bits shared with xml/ (world contype 1 / conaffinity 3).
 OBJECT_PREFIX = "obj"
 

@@ -13,6 +13,8 @@ from dataclasses import dataclass
 
 import mujoco
 
+from tactofind_envs import constants as C
+
 
 @dataclass(frozen=True)
 class RestPose:
@@ -81,7 +83,7 @@ class PrimitiveAsset:
         size = list(self.size) + [0.0] * (3 - len(self.size))
         body.add_geom(
             name="collision", type=geom_type, size=size, density=self.density, group=3,
-            contype=1, conaffinity=3, friction=[0.5, 0.005, 0.0001], rgba=list(self.rgba),
+            contype=1, conaffinity=3, friction=list(C.OBJECT_FRICTION), rgba=list(self.rgba),
         )
         body.add_geom(
             name="visual", type=geom_type, size=size, density=0, group=2, contype=0,
