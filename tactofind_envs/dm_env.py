@@ -1,7 +1,7 @@
 """dm_env interface: any TactoFind task as a ``dm_env.Environment`` (dm_control / acme users).
 
-``load(task_id, **kwargs)`` makes the Gymnasium env with ``gym.make`` (so the registered time
-limit applies) and wraps it:
+``load(task_id, **kwargs)`` makes the Gymnasium env with ``gym.make`` (the env truncates itself
+at its control mode's time limit) and wraps it:
 
 - ``observation_spec()``: a dict of ``specs.BoundedArray``, one per observation key (a flat
   ``Box`` observation becomes the single key ``"observation"``), bounds and dtype of the
