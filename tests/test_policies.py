@@ -81,7 +81,7 @@ def test_tapping_identifies_primitives_from_observations_only():
 def test_no_relocalization_variant_never_relocalizes():
     env = gym.make("TactoFind/Identify-v0", object_set="primitives", num_objects=3)
     policy = scripted_policy(env, "no_relocalization")
-    k, levels = 3, 20
+    layout = env.unwrapped.action_layout
     obs, _ = env.reset(seed=1)
     actions = []
     while True:
@@ -90,7 +90,8 @@ def test_no_relocalization_variant_never_relocalizes():
         obs, _, terminated, truncated, info = env.step(action)
         if terminated or truncated:
             break
-    assert not any(k * levels <= a < k * (levels + 1) for a in actions)
+    names = [layout.decode(a)[0] for a in actions]
+    assert "tap" in names and "relocalize" not in names, names
 
 
 def test_scripted_policy_rejects_unknown_variant_and_joint_control():
