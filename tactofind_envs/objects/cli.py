@@ -1,9 +1,15 @@
-"""``tactofind objects``: build the committed object set, or render a contact sheet of it.
+"""``tactofind objects``: build the committed set, render a contact sheet, import user meshes.
 
 ``build [--jobs N] [--out DIR] [--only NAME]`` regenerates every object (or one) of the plan in
 parallel worker processes with a progress bar and rewrites ``catalog.json``; the same plan gives
 the same bytes; a full build removes object folders the plan no longer names.
 ``show --split S --out sheet.png`` renders the split's objects with MuJoCo.
+``import FOLDER [--rescale M] [--jobs N] [--timeout S] [--strict] [--out DIR]`` imports a folder
+of the user's meshes into the cache (``$TACTOFIND_CACHE``) in isolated workers, prints the
+summary table and writes ``DIR/import_report.md``, ``DIR/import_report.json`` and
+``DIR/sheet.png``. Exit status: 0 when every mesh was imported or reported as refused; 1 when a
+mesh failed (every method crashed or timed out) or, with ``--strict``, when any mesh needed a
+fallback or was refused; 2 for bad arguments (a missing folder, a bad value).
 """
 
 from __future__ import annotations
@@ -93,9 +99,55 @@ def _cmd_show(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_import(args: argparse.Namespace) -> int:
+    import shlex
+    import sys
+
+    from tactofind_envs.objects.importer import import_folder
+    from tactofind_envs.objects.process import MeshError
+    from tactofind_envs.objects.report import summary_table, write_report
+
+    folder = Path(args.folder)
+    if not folder.exists():
+        print(f"tactofind objects import: FOLDER {str(folder)!r} does not exist", file=sys.stderr)
+        return 2
+    try:
+        result = import_folder(folder, rescale=args.rescale, jobs=args.jobs,
+                               timeout=args.timeout)
+    except (ValueError, FileNotFoundError) as err:  # MeshError too: a folder with no mesh
+        print(f"tactofind objects import: {err}", file=sys.stderr)
+        return 2 if not isinstance(err, MeshError) else 1
+    out = Path(args.out) if args.out else Path("import_report")
+    paths = write_report(result, out, command=shlex.join(["tactofind", *sys.argv[1:]]),
+                         sheet=not args.no_sheet)
+    print(summary_table(result))
+    failed = [r for r in result.reports if r.status == "failed"]
+    flagged = [r for r in result.reports if r.fallback or r.status == "refused"]
+    usable = sum(r.usable for r in result.reports)
+    print(f"{usable} of {len(result.reports)} meshes usable in {result.seconds:.1f} s "
+          f"({result.jobs} workers); wrote {', '.join(str(p) for p in paths)}")
+    for r in failed:
+        print(f"FAILED {r.files[0]}: {r.reason}", file=sys.stderr)
+    if args.strict and flagged:
+        print(f"--strict: {len(flagged)} mesh(es) needed a fallback or were refused: "
+              f"{', '.join(r.name for r in flagged)}", file=sys.stderr)
+        return 1
+    return 1 if failed else 0
+
+
+def _positive(kind):
+    def parse(text: str):
+        value = kind(text)
+        if not value > 0:
+            raise argparse.ArgumentTypeError(f"{text!r}: must be > 0")
+        return value
+    return parse
+
+
 def add_subcommand(subparsers) -> None:
-    """Add ``objects`` with its ``build`` and ``show`` subcommands to the top-level parser."""
-    parser = subparsers.add_parser("objects", help="build or inspect the object set")
+    """Add ``objects`` with its ``build``, ``show`` and ``import`` subcommands."""
+    parser = subparsers.add_parser("objects", help="build or inspect the object set, "
+                                                   "import your own meshes")
     sub = parser.add_subparsers(dest="objects_command", required=True)
     p_build = sub.add_parser("build", help="regenerate meshes/ and catalog.json from seeds")
     p_build.add_argument("--jobs", type=int, default=2, help="worker processes (default 2)")
@@ -108,3 +160,18 @@ def add_subcommand(subparsers) -> None:
     p_show.add_argument("--out", default="sheet.png", help="PNG to write")
     p_show.add_argument("--size", type=int, default=160, help="pixels per tile")
     p_show.set_defaults(func=_cmd_show)
+    p_imp = sub.add_parser("import", help="import a folder of your own meshes into the cache")
+    p_imp.add_argument("folder", help="folder of OBJ/STL/PLY/GLB/OFF files or sub-folders")
+    p_imp.add_argument("--rescale", type=_positive(float), default=None, metavar="M",
+                       help="scale each mesh so its largest dimension is M metres (0.005-1)")
+    p_imp.add_argument("--jobs", type=_positive(int), default=None, metavar="N",
+                       help="worker processes (default: all cores)")
+    p_imp.add_argument("--timeout", type=_positive(float), default=120.0, metavar="S",
+                       help="time limit per mesh in seconds, all methods together (default 120)")
+    p_imp.add_argument("--strict", action="store_true",
+                       help="exit 1 when any mesh needed a fallback or was refused")
+    p_imp.add_argument("--out", default=None, metavar="DIR",
+                       help="folder for import_report.md/.json and sheet.png "
+                            "(default ./import_report)")
+    p_imp.add_argument("--no-sheet", action="store_true", help="skip the contact sheet")
+    p_imp.set_defaults(func=_cmd_import)

@@ -30,7 +30,7 @@ from tqdm import tqdm
 from tactofind_envs.objects.asset import ObjectAsset
 from tactofind_envs.objects.cache import CACHE_VERSION, Cache, object_key
 from tactofind_envs.objects.isolate import Call, wait_any
-from tactofind_envs.objects.stages import DEFAULT_DECOMPOSER, FIRST_CHOICE, METHODS
+from tactofind_envs.objects.stages import DEFAULT_DECOMPOSER, FIRST_CHOICE, METHODS, resolve
 
 DEFAULT_TIMEOUT = 120.0
 MIN_STEP = 0.5  # s: a step with less time than this left is skipped
@@ -239,6 +239,11 @@ def import_folder(folder, rescale: float | None = None, jobs: int | None = None,
     jobs = default_jobs() if jobs is None else int(jobs)
     if jobs < 1:
         raise ValueError(f"jobs={jobs!r}: give the number of worker processes (>= 1)")
+    try:
+        resolve(decomposer)  # fail here, not in every worker
+    except (ValueError, ImportError, AttributeError) as err:
+        raise ValueError(f"decomposer={decomposer!r} cannot be imported as 'module:function' "
+                         f"({type(err).__name__}: {err})") from err
     cache = cache or Cache()
     start = time.monotonic()
     objects, refused = scan(Path(folder))
