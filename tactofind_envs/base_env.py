@@ -19,7 +19,7 @@ from tactofind_envs import constants as C
 from tactofind_envs.actions import ActionLayout
 from tactofind_envs.controllers import PhysicsError
 from tactofind_envs.object_pool import resolve_object_pool
-from tactofind_envs.world.physics import PhysicsWorld
+from tactofind_envs.world import FIDELITIES, make_world
 from tactofind_envs.world.settings import MAX_NUM_OBJECTS, WorldSettings
 
 CONTROL_MODES = ("primitive", "joint")
@@ -70,6 +70,7 @@ class TactoFindEnv(gym.Env, EzPickle):
     | frame_skip | 20 | physics substeps per joint-control step (50 ms) |
     | time_cost | 0.005 | reward per simulated second, subtracted every step |
     | success_reward | 1.0 | reward when the episode ends in success |
+    | fidelity | "physics" | "physics" (MuJoCo dynamics) or "kinematic" (the twin for fast training: primitive control of Localize, Identify, Retrieve; see tactofind_envs.world.kinematic) |
 
     ``env.unwrapped.config`` is a read-only mapping of every world setting in force.
 
@@ -85,6 +86,8 @@ class TactoFindEnv(gym.Env, EzPickle):
     max_num_objects = MAX_NUM_OBJECTS
     #: env steps before truncation, per control mode (tasks override)
     time_limits: dict[str, int] = {"primitive": 100, "joint": 400}
+    #: whether the kinematic twin can answer this task's macro actions
+    supports_kinematic = False
 
     def __init__(
         self,
@@ -103,18 +106,26 @@ class TactoFindEnv(gym.Env, EzPickle):
         camera: str = "bin_view",
         time_cost: float = 0.005,
         success_reward: float = 1.0,
+        fidelity: str = "physics",
     ):
         EzPickle.__init__(
             self, num_objects=num_objects, object_split=object_split, object_set=object_set,
             friction=friction, mass_range=mass_range, sensor_noise=sensor_noise,
             static_objects=static_objects, control=control, render_mode=render_mode,
             frame_skip=frame_skip, width=width, height=height, camera=camera,
-            time_cost=time_cost, success_reward=success_reward,
+            time_cost=time_cost, success_reward=success_reward, fidelity=fidelity,
         )
         if control not in CONTROL_MODES:
             raise ValueError(f"control={control!r} is not one of {CONTROL_MODES}")
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode={render_mode!r} is not one of {self.metadata['render_modes']}")
+        if fidelity not in FIDELITIES:
+            raise ValueError(f"fidelity={fidelity!r} is not one of {FIDELITIES}")
+        if fidelity == "kinematic" and (control != "primitive" or not self.supports_kinematic):
+            raise ValueError(
+                f"fidelity='kinematic' serves primitive control of Localize, Identify and Retrieve "
+                f"only (got control={control!r} on {type(self).__name__}); use fidelity='physics'"
+            )
         if camera not in C.CAMERAS:
             raise ValueError(f"camera={camera!r} is not one of {C.CAMERAS}")
         self.settings = WorldSettings(
@@ -124,7 +135,8 @@ class TactoFindEnv(gym.Env, EzPickle):
         )
         self.num_objects = self.settings.num_objects
         self.object_pool = resolve_object_pool(object_split, object_set)
-        self.world = PhysicsWorld(self.settings, self.object_pool)
+        self.fidelity = fidelity
+        self.world = make_world(fidelity, self.settings, self.object_pool)
         self.world.on_model_change = self._close_renderer
         self.control = control
         self.render_mode = render_mode
@@ -132,7 +144,7 @@ class TactoFindEnv(gym.Env, EzPickle):
         self.time_cost = float(time_cost)
         self.success_reward = float(success_reward)
         self.config = self.settings.as_config(object_set=describe_object_set(object_set),
-                                              control=control)
+                                              control=control, fidelity=fidelity)
         self.action_layout: ActionLayout | None = None  # tasks set it in primitive control
         self._renderer = None
         self._needs_reset = True

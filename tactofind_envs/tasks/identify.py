@@ -98,6 +98,7 @@ class IdentifyEnv(TactoFindEnv):
       600-step limit now truncates (it terminated before; same answer and metrics).
     """
 
+    supports_kinematic = True
     time_limits = {"primitive": 200, "joint": 600}
 
     def __init__(self, num_objects: int = 5, localization_noise: float = 0.01,

@@ -87,6 +87,8 @@ class LocalizeEnv(TactoFindEnv):
       before the World refactor; same step count and metrics).
     """
 
+    supports_kinematic = True
+
     def __init__(self, grid_size: float = 0.05, progress_weight: float = 10.0,
                  invalid_action_cost: float = 0.01, **kwargs):
         super().__init__(**kwargs)

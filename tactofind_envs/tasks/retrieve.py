@@ -83,6 +83,7 @@ class RetrieveEnv(TactoFindEnv):
       truncates (it terminated before).
     """
 
+    supports_kinematic = True
     time_limits = {"primitive": 400, "joint": 1200}
 
     def __init__(self, num_objects: int = 3, grid_size: float = 0.05,
