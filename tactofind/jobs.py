@@ -67,6 +67,8 @@ class LocalPool:
         methods = mp.get_all_start_methods()
         self._context = mp.get_context("fork" if "fork" in methods else "spawn")
         self.restarts = 0  # pools rebuilt after a worker died (for reports and tests)
+        self._executor: ProcessPoolExecutor | None = None
+        self._fn = None
 
     def describe(self) -> str:
         return f"local process pool, {self.workers} worker process{'es' * (self.workers != 1)}"
@@ -81,8 +83,7 @@ class LocalPool:
         todo = list(range(len(items)))[::-1]  # a stack: pop() takes the lowest index
         attempts = [0] * len(items)
         while todo:
-            executor = ProcessPoolExecutor(self.workers, mp_context=self._context,
-                                           initializer=_install, initargs=(fn,))
+            executor = self._executor_for(fn)
             running: dict = {}
             broken = False
             try:
@@ -107,10 +108,22 @@ class LocalPool:
                             self._retry(i, attempts, todo)
                         running.clear()
                         break
-            finally:
-                executor.shutdown(wait=not broken, cancel_futures=True)
+            except BaseException:  # the caller stopped early or a unit raised: drop the pool
+                self.close()
+                raise
             if broken:
                 self.restarts += 1
+                self.close()
+
+    def _executor_for(self, fn):
+        """The pool's processes, kept between calls with the same ``fn`` (it is installed in
+        each worker once, by the initializer, so it need not pickle under fork)."""
+        if self._executor is None or self._fn is not fn:
+            self.close()
+            self._executor = ProcessPoolExecutor(self.workers, mp_context=self._context,
+                                                 initializer=_install, initargs=(fn,))
+            self._fn = fn
+        return self._executor
 
     def _retry(self, i: int, attempts: list, todo: list) -> None:
         attempts[i] += 1
@@ -119,7 +132,9 @@ class LocalPool:
         todo.append(i)
 
     def close(self) -> None:
-        pass
+        if self._executor is not None:
+            self._executor.shutdown(wait=False, cancel_futures=True)
+        self._executor, self._fn = None, None
 
     def __enter__(self):
         return self

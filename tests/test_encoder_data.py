@@ -80,6 +80,29 @@ def test_generate_is_deterministic_resumable_and_parallel(tmp_path):
     assert load_split(tmp_path / "a", "train").manifest["poses"] == 3
 
 
+@pytest.mark.parametrize("backend", ["local", pytest.param("ray", marks=pytest.mark.slow)])
+def test_generate_on_a_jobs_pool_matches_the_default(tmp_path, backend):
+    """The same shards from the library's own loop and from tactofind.jobs' pools (the map is
+    a parameter: the library never imports the application)."""
+    from tactofind.jobs import make_pool
+
+    if backend == "ray":
+        pytest.importorskip("ray")
+        import sys
+
+        import ray.cloudpickle
+
+        ray.cloudpickle.register_pickle_by_value(sys.modules[fake_tap.__module__])
+    assets = make_assets(3)
+    generate(tmp_path / "a", poses=3, jobs=1, seed=7, objects=assets, tap_fn=fake_tap,
+             progress=False)
+    with make_pool(backend, 2) as pool:
+        s = generate(tmp_path / "b", poses=3, seed=7, objects=assets, tap_fn=fake_tap,
+                     progress=False, map_fn=pool.imap_unordered, workers=pool.workers)
+    assert s["jobs"] == 2 and s["rollouts"] == 9
+    assert _read_all(tmp_path / "a") == _read_all(tmp_path / "b")
+
+
 def test_failed_rollouts_are_recorded_not_fatal(tmp_path):
     def flaky(asset, seed, **kw):
         if asset.name == "shape_001":
