@@ -2,9 +2,10 @@
 
 Random actions (primitive: uniform over the valid macro actions of ``action_masks()``; joint:
 uniform in the Box) on the mesh set's ``train`` split, seeded; resets are included in the
-wall time. Reports env steps/s, simulated seconds per wall second and physics substeps/s.
+wall time, their settling physics is not counted as simulated time. Reports env steps/s,
+simulated seconds per wall second and physics substeps/s (simulated time / timestep).
 
-    python benchmarks/task_speed.py --steps 300
+    python benchmarks/task_speed.py [--steps 300] [--out FILE]
 """
 
 from __future__ import annotations
@@ -15,9 +16,10 @@ from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
-from common import provenance, write_markdown
 
 import tactofind_envs
+from tactofind.bench.common import provenance
+from tactofind_envs.atomic import atomic_write
 
 RESULTS = Path(__file__).resolve().parent / "results" / "task_speed.md"
 
@@ -27,8 +29,8 @@ def measure(task_id: str, control: str, steps: int, seed: int = 0) -> tuple[floa
     base = env.unwrapped
     rng = np.random.default_rng(seed)
     env.reset(seed=seed)
-    sim, substeps, start = 0.0, 0, time.perf_counter()
-    t0, n0 = base.data.time, base.controller.substeps
+    sim, start = 0.0, time.perf_counter()
+    t0 = base.data.time
     for _ in range(steps):
         if control == "primitive":
             action = int(rng.choice(np.flatnonzero(base.action_masks())))
@@ -37,12 +39,11 @@ def measure(task_id: str, control: str, steps: int, seed: int = 0) -> tuple[floa
         _, _, terminated, truncated, _ = env.step(action)
         if terminated or truncated:
             sim += base.data.time - t0
-            substeps += base.controller.substeps - n0
             env.reset()
-            t0, n0 = base.data.time, base.controller.substeps
+            t0 = base.data.time
     sim += base.data.time - t0
-    substeps += base.controller.substeps - n0
     wall = time.perf_counter() - start
+    substeps = sim / base.model.opt.timestep
     env.close()
     return steps / wall, sim / wall, substeps / wall
 
@@ -50,6 +51,7 @@ def measure(task_id: str, control: str, steps: int, seed: int = 0) -> tuple[floa
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--steps", type=int, default=300)
+    parser.add_argument("--out", default=str(RESULTS))
     args = parser.parse_args()
     start = time.perf_counter()
     lines = ["# Env steps per second, one core, random actions, mesh `train` set", "",
@@ -60,13 +62,12 @@ def main() -> None:
             rate, sim, sub = measure(task_id, control, args.steps)
             lines.append(f"| {task_id} | {control} | {rate:.1f} | {sim:.1f} | {sub:.0f} |")
             print(lines[-1], flush=True)
-    lines += ["", "A primitive step is a whole macro action (a probe, a tap, a grasp and its 1 s "
-              "hold), so its rate is low and its simulated time per step high. Resets "
-              "(object compile on a new set, settling, the Identify/Retrieve target "
-              "presentation) count in the wall time.", "",
-              provenance(f"0 (actions from numpy default_rng(0)), {args.steps} steps per row",
-                         time.perf_counter() - start)]
-    write_markdown(RESULTS, lines)
+    lines += ["", "A primitive step is one whole macro action (a probe, a tap, a grasp with its "
+              "lift and hold), a joint step one control period. Resets (a compile when the object "
+              "set is new, settling, a task's target presentation) count in the wall time.", "",
+              *provenance(f"0 (actions from numpy default_rng(0)), {args.steps} steps per row",
+                          time.perf_counter() - start, "1 (the main process)")]
+    atomic_write(Path(args.out), "\n".join(lines) + "\n")
 
 
 if __name__ == "__main__":
