@@ -1,18 +1,17 @@
 """The user's own meshes: folders of files or of sub-folders, rescale, cache, clear errors.
 
-The fixture folder mixes STL, OBJ (in a sub-folder), GLB and PLY files and a README.
+The fixture folder mixes STL, OBJ (in a sub-folder), GLB and PLY files and a README. Crashes,
+hangs, concurrency and killed builds are in test_objects_import.py.
 """
 
 from __future__ import annotations
-
-import os
 
 import numpy as np
 import pytest
 import trimesh
 
+from tactofind_envs.objects import importer as importer_mod
 from tactofind_envs.objects import load_object_set
-from tactofind_envs.objects import user as user_mod
 from tactofind_envs.objects.generators import generate
 from tactofind_envs.objects.physics import settle
 from tactofind_envs.objects.process import MeshError, manifold_to_trimesh
@@ -26,9 +25,11 @@ def cache(tmp_path, monkeypatch):
 
 
 def _snapshot(root):
+    """Every cache file but the (empty, persistent) lock files."""
     if not root.exists():
         return {}
-    return {p.relative_to(root): p.read_bytes() for p in root.rglob("*") if p.is_file()}
+    return {p.relative_to(root): p.read_bytes() for p in root.rglob("*")
+            if p.is_file() and ".locks" not in p.parts}
 
 
 def _generated(family, seed):
@@ -77,7 +78,7 @@ def test_second_load_uses_the_cache(user_folder, cache, monkeypatch):
     def boom(*args, **kwargs):
         raise AssertionError("rebuilt although cached")
 
-    monkeypatch.setattr(user_mod, "build_user_object", boom)
+    monkeypatch.setattr(importer_mod, "Call", boom)
     second = load_object_set(object_set=user_folder)
     assert first == second and _snapshot(cache) == before
 
@@ -117,40 +118,44 @@ def test_non_mesh_file_names_the_file(tmp_path, cache):
         load_object_set(object_set=folder)
 
 
-def test_open_mesh_is_rejected_after_repair(tmp_path, cache):
+def test_open_mesh_is_repaired_not_refused(tmp_path, cache):
     folder = tmp_path / "open"
     folder.mkdir()
     sheet = trimesh.creation.box((0.1, 0.1, 0.1))
-    sheet.update_faces(np.arange(len(sheet.faces)) >= 6)  # drop half the box: one big hole
+    sheet.update_faces(np.arange(len(sheet.faces)) >= 2)  # drop one side: an open box
     sheet.export(folder / "open_box.obj")
-    with pytest.raises(MeshError, match="open_box.obj"):
-        load_object_set(object_set=folder)
-    assert _snapshot(cache) == {}
+    (asset,) = load_object_set(object_set=folder)
+    assert abs(asset.volume - 1e-3) < 5e-5  # closed again: the full cube
+    pose = asset.stable_poses[0]
+    assert settle(asset.build_spec(), pose.quat, pose.z).rests()
 
 
-def test_failed_build_leaves_the_cache_unchanged(user_folder, cache, monkeypatch):
-    load_object_set(object_set=user_folder)  # fill the cache with the two good objects
+def test_interrupted_import_leaves_the_cache_unchanged(user_folder, cache, monkeypatch):
+    load_object_set(object_set=user_folder)  # fill the cache with the good objects
     before = _snapshot(cache)
     _generated("cup", 4).export(user_folder / "late.ply")
+    real_wait = importer_mod.wait_any
 
-    def fail_midway(solid, out_dir, *args, **kwargs):
-        (out_dir / "visual.obj").write_text("half written")
-        raise KeyboardInterrupt  # an interrupted build, not just an error
+    def interrupt(calls, timeout):
+        real_wait(calls, timeout)
+        raise KeyboardInterrupt  # Ctrl-C while a worker builds the new object
 
-    monkeypatch.setattr(user_mod, "process_solid", fail_midway)
+    monkeypatch.setattr(importer_mod, "wait_any", interrupt)
     with pytest.raises(KeyboardInterrupt):
         load_object_set(object_set=user_folder)
     assert _snapshot(cache) == before
-    assert sorted(os.listdir(cache)) == sorted({p.parts[0] for p in before})
+    assert not list((cache / "objects").glob(".build-*"))
+    monkeypatch.setattr(importer_mod, "wait_any", real_wait)  # and the lock was released:
+    assert len(load_object_set(object_set=user_folder)) == 5
 
 
-def test_implausible_size_asks_for_rescale(tmp_path, cache):
+def test_implausible_size_is_read_in_a_guessed_unit(tmp_path, cache):
     folder = tmp_path / "mm"
     folder.mkdir()
     mesh = _generated("box", 5)
     mesh.apply_scale(1000.0)  # millimetres
     mesh.export(folder / "in_mm.stl")
-    with pytest.raises(MeshError, match="rescale"):
-        load_object_set(object_set=folder)
+    (asset,) = load_object_set(object_set=folder)
+    assert np.allclose(sorted(asset.extents), sorted(mesh.extents / 1000.0), atol=1e-3)
     (asset,) = load_object_set(object_set=folder, rescale=0.12)
     assert abs(max(asset.extents) - 0.12) < 1e-3

@@ -16,8 +16,8 @@ import os
 from functools import lru_cache
 from pathlib import Path
 
-from tactofind_envs.objects.asset import ObjectAsset
 from tactofind_envs.atomic import atomic_write
+from tactofind_envs.objects.asset import ObjectAsset
 
 SPLITS = ("train", "val", "test")
 SET_SEED = 20240501

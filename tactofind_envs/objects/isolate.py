@@ -82,15 +82,22 @@ def _worker(conn, fn_name: str, args: tuple, parent_pid: int) -> None:
 @contextlib.contextmanager
 def _main_hidden():
     """Start a worker without it re-importing the caller's ``__main__`` (a user's script that
-    builds an env at top level would otherwise run again in every worker)."""
+    builds an env at top level would otherwise run again in every worker), also from a
+    daemonic process."""
     main = sys.modules.get("__main__")
     saved = {k: main.__dict__.pop(k) for k in ("__file__", "__spec__")
              if main is not None and k in main.__dict__}
     if main is not None:
         main.__spec__ = None
+    # A daemonic process (an SB3 SubprocVecEnv worker building its env) may not start children;
+    # our workers end with their caller anyway (see _watch_parent), so allow it.
+    config = mp.current_process()._config
+    daemon = config.pop("daemon", None)
     try:
         yield
     finally:
+        if daemon is not None:
+            config["daemon"] = daemon
         if main is not None:
             main.__dict__.pop("__spec__", None)
             main.__dict__.update(saved)

@@ -19,8 +19,8 @@ import mujoco  # noqa: E402
 import numpy as np  # noqa: E402
 from PIL import Image, ImageDraw  # noqa: E402
 
-from tactofind_envs.objects.asset import ObjectAsset  # noqa: E402
 from tactofind_envs.atomic import atomic_write  # noqa: E402
+from tactofind_envs.objects.asset import ObjectAsset  # noqa: E402
 from tactofind_envs.objects.physics import table_scene  # noqa: E402
 
 LABEL_H = 14
