@@ -10,7 +10,9 @@ rests in MuJoCo) and in every task (make, reset, a few random steps).
 
 Writes ``benchmarks/results/user_meshes.md`` (command, versions, machine, commit, worker
 count, fallback counts, median and max seconds per mesh) and ``user_meshes.json`` (one record
-per mesh and jobs setting). Run: ``python benchmarks/user_meshes.py [--timeout 60]``.
+per mesh and jobs setting). Run: ``python benchmarks/user_meshes.py [--timeout 60]``; the
+published file was run in a clean ``git archive`` export of the commit it names (``GIT_COMMIT``),
+so that uncommitted edits elsewhere in the tree cannot change it.
 """
 
 from __future__ import annotations
@@ -153,8 +155,8 @@ def _commit() -> str:
                                 "benchmarks/user_meshes.py"], cwd=ROOT, capture_output=True,
                                text=True).stdout.strip()
         return head + (" (objects/ modified)" if dirty else "")
-    except (OSError, subprocess.CalledProcessError):
-        return "?"
+    except (OSError, subprocess.CalledProcessError):  # a clean export of a commit (git archive)
+        return os.environ.get("GIT_COMMIT", "?")
 
 
 def _summary(result, wall: float) -> dict:
