@@ -3,7 +3,10 @@
 Runs one after another (each uses two SubprocVecEnv workers), smallest first, with the budgets
 below (sized to about 35 minutes on a shared 2-core machine; see benchmarks/results/speed.md):
 
-    python benchmarks/rl_tables.py [--only grasp_primitive ...]
+    python benchmarks/rl_tables.py [--only grasp_primitive ...] [--backend ray --address auto]
+
+Flags after the script's own (``--backend``, ``--address``, ``--workers``) go to every
+`tactofind bench rl` call: with Ray, each run's training seeds are Ray tasks.
 """
 
 from __future__ import annotations
@@ -46,11 +49,12 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     default = [r for r in RUNS if r != "grasp_primitive_masked"]  # masks are all-true in Grasp
     parser.add_argument("--only", nargs="*", default=default, choices=list(RUNS))
-    args = parser.parse_args()
+    args, extra = parser.parse_known_args()
     for name in args.only:
         start = time.perf_counter()
-        print(f"== {name}: tactofind bench rl {' '.join(RUNS[name] + COMMON)}", flush=True)
-        code = tactofind(["bench", "rl", *RUNS[name], *COMMON])
+        flags = RUNS[name] + COMMON + extra
+        print(f"== {name}: tactofind bench rl {' '.join(flags)}", flush=True)
+        code = tactofind(["bench", "rl", *flags])
         print(f"== {name}: exit {code}, {time.perf_counter() - start:.0f} s", flush=True)
 
 

@@ -72,3 +72,22 @@ def test_cli_parses_bench_rl():
     assert (args.backend, args.address, args.workers) == ("local", None, 1)
     args = build_parser().parse_args(["bench", "rl", "--backend", "ray", "--address", "auto"])
     assert (args.backend, args.address) == ("ray", "auto")
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("backend", ["local", "ray"])
+def test_training_seeds_as_job_units_match_the_serial_run(backend):
+    """`tactofind bench rl --backend local|ray`: one unit per training seed, same episodes."""
+    from tactofind.jobs import make_pool
+
+    if backend == "ray":
+        pytest.importorskip("ray")
+    cfg = RLConfig(task="Localize-v0", algo="maskable_ppo", control="primitive", steps=32,
+                   seeds=(0, 1), eval_episodes=2, n_envs=1, curve_points=0,
+                   object_set="primitives", max_episode_steps=4, log_dir=None, progress=False,
+                   env_kwargs={"num_objects": 1},
+                   hyperparams={"n_steps": 16, "batch_size": 16, "n_epochs": 1})
+    serial = train_and_evaluate(cfg)
+    with make_pool(backend, 2) as pool:
+        mapped = train_and_evaluate(cfg, map_fn=pool.imap_unordered)
+    assert mapped["learned"] == serial["learned"] and mapped["scripted"] == serial["scripted"]

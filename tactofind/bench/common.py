@@ -5,8 +5,8 @@ A table module (``localization``, ``interaction``, ``encoder``, ``retrieval``) d
 - ``NAME`` and ``units(scenes, seed_start, **options) -> list[dict]``: one unit per (row, seed),
   each a plain dict with at least ``row`` and ``seed``;
 - ``run_unit(unit) -> dict``: the per-scene record (``seed``, ``row``, ``is_success``, the
-  table's metrics, and ``wall``, the only timing field), a module-level function so that worker
-  processes and Ray tasks can import it;
+  table's metrics, and ``wall``; ``run_table`` adds ``cpu``: these two are the timing fields),
+  a module-level function so that worker processes and Ray tasks can import it;
 - ``render(records, units) -> list[str]``: the Markdown table, computed from the records only.
 
 ``run_table`` maps ``run_unit`` over the units on a ``tactofind.jobs`` pool and keeps
@@ -34,7 +34,7 @@ from scipy import stats
 from tactofind_envs.atomic import atomic_write
 from tactofind_policies.base import run_episode  # the one episode loop
 
-TIMING_FIELDS = ("wall",)  # fields that may differ between runs of the same seeds
+TIMING_FIELDS = ("wall", "cpu")  # fields that may differ between runs of the same seeds
 PACKAGES = ("mujoco", "gymnasium", "numpy", "scipy", "scikit-learn", "torch")
 SAVE_EVERY_S = 5.0
 
@@ -101,6 +101,19 @@ def provenance(seeds: str, wall: float, workers: str, extra_packages: tuple = ()
 
 
 # -- records -------------------------------------------------------------------------------
+class Timed:
+    """``run_unit`` plus ``cpu``: the CPU seconds the unit's process spent on it (a timing field,
+    beside the table's own ``wall``), so a busy machine shows in the records."""
+
+    def __init__(self, fn):
+        self.fn = fn
+
+    def __call__(self, unit: dict) -> dict:
+        start = time.process_time()
+        record = self.fn(unit)
+        return {**record, "cpu": time.process_time() - start}
+
+
 def unit_key(unit: dict) -> str:
     return f"{unit['row']}|{unit['seed']}"
 
@@ -197,7 +210,7 @@ def run_table(table, scenes: int, seed_start: int, pool, out: str | Path, progre
     bar = tqdm(total=len(units), initial=len(units) - len(todo), desc=table.NAME, unit="scene",
                disable=not progress)
     try:
-        for i, record in pool.imap_unordered(table.run_unit, todo):
+        for i, record in pool.imap_unordered(Timed(table.run_unit), todo):
             store.add(unit_key(todo[i]), record)
             bar.update(1)
     finally:
