@@ -1,0 +1,345 @@
+"""KinematicWorld: the kinematic twin of PhysicsWorld, for fast training (``fidelity="kinematic"``).
+
+Same scenes, same macro actions, same results; no dynamics in any macro action. See the class
+docstring for exactly what it models and what it ignores; ``benchmarks/twin.py`` measures how
+well it agrees with physics (``benchmarks/results/twin.md``).
+"""
+
+from __future__ import annotations
+
+import math
+
+import mujoco
+import numpy as np
+
+from tactofind_envs import constants as C
+from tactofind_envs import scene
+from tactofind_envs.controllers import MOUNT_SPEED, PROBE_SPEED, TABLE_MARGIN, TAP_SPEED, YAW_SPEED
+from tactofind_envs.controllers import FINGER_SPEED
+from tactofind_envs.grasping import LIFT_HEIGHT, LIFT_SPEED, HOLD_SECONDS, RECENTRE_TRIES
+from tactofind_envs.tapping import (APPROACH_SPEED, BLOCKED_RETRIES, BLOCKED_SHIFT, CLOSED_J1,
+                                    level_mount_z, wall_safe_yaw)
+from tactofind_envs.world.base import GraspResult, ProbeResult, TapResult
+from tactofind_envs.world.kinematic_geometry import (RAY_GROUP, FingerSweep, HandFrames,
+                                                     RayCaster, axis_rotation)
+from tactofind_envs.world.physics import PARK_DY, PARK_X, PARK_Y0, PhysicsWorld
+
+# The arm's protective stop before issue 12 made it a setting (settings.force_guard), N.
+FORCE_GUARD_N = 2.0
+CONTACT_TOL = 0.001  # m: tips this close to the first one's contact touch in the same stop
+# cm^2: contact-area reading of a touching tip (no penetration to derive it from); physics
+# reads 0.05-0.5 cm^2 at a guarded stop (hand.contact_area at 0.1-0.7 mm of penetration)
+NOMINAL_CONTACT_AREA = 0.2
+GRASP_TOP_MARGIN = C.TIP_RADIUS  # m: a lifting grasp's tip centers are this far below the top
+GRASP_COM_MARGIN = 0.003  # m: the center of mass lies this far inside the contact triangle
+OPEN = np.array(C.OPEN_FINGER_POSE, float)
+PROBE = np.array(C.PROBE_FINGER_POSE, float)
+
+
+def _inside_triangle(p: np.ndarray, tri: np.ndarray, margin: float) -> bool:
+    """Whether (x, y) ``p`` lies inside triangle ``tri`` (3, 2) by at least ``margin``."""
+    signed = []
+    area = np.cross(tri[1] - tri[0], tri[2] - tri[0])
+    if abs(area) < 1e-9:
+        return False
+    sign = math.copysign(1.0, area)
+    for i in range(3):
+        a, b = tri[i], tri[(i + 1) % 3]
+        edge = b - a
+        signed.append(sign * np.cross(edge, p - a) / max(np.linalg.norm(edge), 1e-12))
+    return min(signed) >= margin
+
+
+class KinematicWorld(PhysicsWorld):
+    """The kinematic twin: PhysicsWorld's scenes, answered by geometry instead of dynamics.
+
+    Shared with PhysicsWorld (inherited): the object draw, placements, per-episode friction
+    and mass, the 0.3 s physics settle at reset (so a seed gives the same settled scene in
+    both fidelities), ground truth, and the robot readings (``robot_observation``,
+    ``tip_positions``, with the sensing model's tip-position noise where set). The macro
+    actions never call ``mj_step``: they write the hand's end state (mount x, y, z, yaw and
+    the nine finger joints into ``qpos`` and the actuator targets) and run ``mj_kinematics``.
+
+    How each macro action is approximated:
+
+    - **probe(xy)**: the hand in PROBE_FINGER_POSE, yaw 0, at the physics probe's safe
+      height; 36 near-vertical rays per fingertip (its lower hemisphere's footprint: center,
+      rings at 0.5 and 0.85 tip radius), all three tips in one ``mj_multiRay`` call against
+      the objects' collision geoms (table and bin walls from their model boxes). Each ray
+      gives the tip-center height at which the tip sphere would touch there; the hand
+      descends until the first tip touches, or until the tips are TABLE_MARGIN above the
+      table. Contact: tips within CONTACT_TOL (1 mm) of the first touch. Tips are reported at
+      that stop; the hand ends lifted back, as in physics.
+    - **tap(center, level)**: the approach of Tapper.go_to (lift clear, wall-safe yaw,
+      descent to the level with open fingers; an open tip landing on an object blocks it:
+      the same 1 cm lift, BLOCKED_SHIFT re-centering and retries), with the descent answered
+      by the same vertical rays. The closing sweeps each finger's J1 from the open pose
+      towards CLOSED_J1 as a rigid rotation about its J1 axis (forward kinematics), with
+      conservative advancement on ``mj_geomDistance`` between the tip capsule and the
+      object geoms near its path; each finger stops at its own first contact (0.1 mm),
+      its tip position there is reported, and the fingers end open.
+    - **grasp(center, level)**: the same approach and closing, with the physics grasp's
+      re-centering on the contact centroid (RECENTRE_TRIES). Rule: *caged* when all three
+      tips touch one object; *lifted* when caged, every tip center is at least
+      GRASP_TOP_MARGIN (one tip radius) below that object's top (its placement height),
+      and its center of mass lies inside the triangle of the three contacts by
+      GRASP_COM_MARGIN (3 mm). The object is not moved; the hand ends LIFT_HEIGHT up.
+    - **present_alone / restore_placements**: the poses are written exactly (resting height,
+      no drop, no settle); restore writes back the settled poses of reset.
+    - **hover, lift_clear**: the end pose of the physics move, written directly.
+    - ``data.time`` advances by an estimate of each action's duration (path lengths over the
+      controllers' speeds), so ``reward_time`` and ``sim_time`` stay meaningful.
+
+    What it ignores: object motion of every kind (objects never move, tip, slide or fall;
+    displacement is 0); any hand part but the fingertips (a servo or distal link that meets
+    an object first neither stops nor pushes anything); contact latency, stop deceleration
+    and overtravel (stops are geometric); the force guard; contact misses, false contacts
+    and touch-force noise (``sensor_noise``); friction, mass, squeeze force and contact
+    area (areas read NOMINAL_CONTACT_AREA on touching tips, 0 elsewhere); collisions
+    during unguarded moves (lateral moves, lifts, finger opening pass through objects);
+    a guarded approach that also moves sideways is checked at its end point only.
+    ``joint_step`` raises: the twin serves primitive control only.
+    """
+
+    # -- scene --------------------------------------------------------------------------------
+    def _load_scene(self, assets: tuple) -> None:
+        super()._load_scene(assets)
+        if getattr(self, "_prepared_model", None) is self.model:
+            return
+        model = self.model
+        geoms = np.concatenate([o.geoms for o in self.scene.objects]).astype(int)
+        # rays see only the objects' collision geoms: they go to a group of their own (hidden
+        # in renders, as group 3 is) and need a visible alpha (mj_ray skips alpha-0 geoms)
+        model.geom_group[geoms] = RAY_GROUP
+        model.geom_rgba[geoms, 3] = np.where(model.geom_rgba[geoms, 3] == 0, 1.0,
+                                             model.geom_rgba[geoms, 3])
+        self._geom_object = np.full(model.ngeom, -1)
+        for k, obj in enumerate(self.scene.objects):
+            self._geom_object[obj.geoms] = k
+        walls = [model.geom(n).id for n in C.BIN_WALL_GEOMS]
+        self.frames = HandFrames(model, self.hand)
+        self.rays = RayCaster(model, self.data, walls)
+        self.sweeper = FingerSweep(model, self.data, self.hand, geoms, self._geom_object)
+        self._prepared_model = model
+
+    def reset(self, rng: np.random.Generator, options: dict | None = None) -> None:
+        super().reset(rng, options)
+        self._settled_qpos = self.data.qpos.copy()
+        self._level: int | None = None
+
+    def place(self, placements, settle: float = 0.0) -> None:
+        """Write these object poses exactly (no drop, no settling)."""
+        scene.apply_placements(self.scene, self.data, placements)
+        mujoco.mj_kinematics(self.model, self.data)
+
+    def present_alone(self, index: int) -> None:
+        presentation = []
+        for k, asset in enumerate(self.objects):
+            pose = asset.stable_poses[0]
+            xy = (0.0, 0.0) if k == index else (PARK_X, PARK_Y0 + PARK_DY * k)
+            quat = scene.quat_mul(scene.yaw_quat(0.0), pose.quat)
+            presentation.append(scene.Placement(np.array([xy[0], xy[1], pose.z]), quat,
+                                                pose.radius_xy, pose.height))
+        self.place(presentation)
+
+    def restore_placements(self) -> None:
+        for obj in self.scene.objects:
+            if obj.qpos >= 0:
+                self.data.qpos[obj.qpos:obj.qpos + 7] = self._settled_qpos[obj.qpos:obj.qpos + 7]
+                self.data.qvel[obj.dof:obj.dof + 6] = 0.0
+        if self.scene.static:
+            scene.apply_placements(self.scene, self.data, self.placements)
+        mujoco.mj_kinematics(self.model, self.data)
+
+    # -- the robot's state --------------------------------------------------------------------
+    def _mount(self) -> np.ndarray:
+        return self.data.qpos[self.hand.mount_qpos].copy()
+
+    def _set_hand(self, mount, fingers, seconds: float = 0.0) -> None:
+        """Write the hand's pose (qpos and actuator targets), run forward kinematics and
+        advance the clock by ``seconds`` of estimated motion."""
+        hand, data = self.hand, self.data
+        mount = np.clip(np.asarray(mount, float), hand.ctrl_low[:4], hand.ctrl_high[:4])
+        fingers = np.broadcast_to(np.asarray(fingers, float), (3, 3))
+        data.qpos[hand.mount_qpos] = mount
+        data.qpos[hand.finger_qpos] = fingers
+        data.qvel[hand.dof_adr] = 0.0
+        data.ctrl[hand.mount_act] = mount
+        data.ctrl[hand.finger_act] = fingers
+        controller = getattr(self, "controller", None)
+        if controller is not None:  # keep the setpoints in step (physics code may run next)
+            controller.mount_setpoint = mount.copy()
+            controller.finger_setpoint = fingers.reshape(-1).copy()
+        data.time += seconds
+        mujoco.mj_kinematics(self.model, data)
+        if self.substep_callback is not None:
+            self.substep_callback()
+
+    def _travel(self, start, end, speed: float = MOUNT_SPEED) -> float:
+        """Seconds of a straight mount move (and yaw turn) from ``start`` to ``end``."""
+        start, end = np.asarray(start, float), np.asarray(end, float)
+        return max(np.linalg.norm(end[:3] - start[:3]) / speed,
+                   abs(end[3] - start[3]) / YAW_SPEED)
+
+    def _finger_time(self, fingers) -> float:
+        now = self.data.qpos[self.hand.finger_qpos]
+        return float(np.abs(np.broadcast_to(fingers, (3, 3)) - now).max()) / FINGER_SPEED
+
+    def _lowest_tip(self) -> float:
+        return float(self.data.site_xpos[self.hand.tip_sites][:, 2].min() - C.TIP_RADIUS)
+
+    # -- macro actions ------------------------------------------------------------------------
+    def _guarded_stop(self, frames: dict, travel: float):
+        """A guarded straight-down move of at most ``travel`` m for the hand in ``frames``:
+        (distance moved, tips touching (3,), force-guard stop). With a force guard
+        (``settings.force_guard``, the ideal world's 2 N) a hand part other than a tip
+        meeting a surface first stops the move; without one it is ignored (it would push)."""
+        guard = self._force_guard is not None
+        drop = self.rays.descent(frames, include_parts=guard)
+        tips_first = float(drop[:C.NUM_FINGERS].min())
+        first = min(tips_first, float(drop[C.NUM_FINGERS]))
+        if first >= travel:
+            return travel, np.zeros(C.NUM_FINGERS, bool), False
+        first = max(first, 0.0)
+        contact = drop[:C.NUM_FINGERS] <= first + CONTACT_TOL
+        return first, contact, bool(not contact.any())
+
+    @property
+    def _force_guard(self):
+        """The arm's protective stop in N, or None (issue 12's setting; 2 N before it)."""
+        return getattr(self.settings, "force_guard", FORCE_GUARD_N)
+
+    def probe(self, xy) -> ProbeResult:
+        mount = self._mount()
+        safe_z = float(mount[2] + C.SAFE_TIP_HEIGHT - self._lowest_tip())
+        top = np.array([xy[0], xy[1], safe_z, 0.0])
+        top = np.clip(top, self.hand.ctrl_low[:4], self.hand.ctrl_high[:4])
+        frames = self.frames.world(PROBE, top)
+        tips = frames["tips"]
+        floor_drop = float(tips[:, 2].min() - C.TIP_RADIUS - TABLE_MARGIN)
+        stop, contact, force_stop = self._guarded_stop(frames, floor_drop)
+        at_stop = tips - np.array([0.0, 0.0, stop])
+        seconds = (max(self._finger_time(PROBE), self._travel(mount, top))
+                   + stop / PROBE_SPEED + stop / MOUNT_SPEED)
+        self._set_hand(top, PROBE, seconds)
+        self._level = None
+        self.tapper.level = None
+        return ProbeResult(
+            contact=contact, tips=at_stop, area=np.where(contact, NOMINAL_CONTACT_AREA, 0.0),
+            stopped_on_contact=bool(contact.any() or force_stop), force_stop=force_stop,
+            stop_height=float(at_stop[:, 2].min() - C.TIP_RADIUS),
+        )
+
+    def tap(self, center, level: int) -> TapResult:
+        center = self._go_to(center, level)
+        contact, tips, _, _ = self._close(self._mount())
+        self._set_hand(self._mount(), OPEN, float(CLOSED_J1 - OPEN[1]) / FINGER_SPEED)
+        return TapResult(center=center, contact=contact, tips=tips,
+                         area=np.where(contact, NOMINAL_CONTACT_AREA, 0.0))
+
+    def grasp(self, center, level: int, rest_heights: np.ndarray | None = None) -> GraspResult:
+        """Kinematic caging rule (see the class docstring); ``rest_heights`` has no effect:
+        nothing moves, so the rule decides which object would have been held."""
+        self._go_to(center, level)
+        mount = self._mount()
+        contact, tips, angles, touched = self._close(mount)
+        for _ in range(RECENTRE_TRIES):
+            if not contact.all():
+                break
+            centroid = tips[:, :2].mean(axis=0)
+            if np.linalg.norm(centroid - mount[:2]) < 0.003:
+                break
+            mount = np.array([centroid[0], centroid[1], mount[2], mount[3]])
+            self._set_hand(mount, OPEN, self._travel(self._mount(), mount))
+            contact, tips, angles, touched = self._close(mount)
+        caged = bool(contact.all() and touched[0] >= 0 and np.all(touched == touched[0]))
+        lifted = np.zeros(len(self.scene.objects), bool)
+        if caged:
+            k = int(touched[0])
+            top = float(self.placements[k].height)
+            com = self.object_positions()[k, :2]
+            lifted[k] = bool(np.all(tips[:, 2] <= top - GRASP_TOP_MARGIN)
+                             and _inside_triangle(com, tips[:, :2], GRASP_COM_MARGIN))
+        fingers = np.tile(OPEN, (3, 1))
+        fingers[:, 1] = angles
+        up = mount + np.array([0.0, 0.0, LIFT_HEIGHT, 0.0])
+        self._set_hand(up, fingers, LIFT_HEIGHT / LIFT_SPEED + HOLD_SECONDS)
+        self._level = None
+        self.tapper.level = None
+        held = contact & lifted.any()
+        return GraspResult(caged=caged, contact=held,
+                           area=np.where(contact, NOMINAL_CONTACT_AREA, 0.0), lifted=lifted)
+
+    def joint_step(self, action: np.ndarray) -> np.ndarray:
+        raise RuntimeError(
+            "KinematicWorld answers primitive macro actions only; joint control needs "
+            "fidelity='physics'"
+        )
+
+    def lift_clear(self) -> None:
+        mount = self._mount()
+        up = mount.copy()
+        up[2] = mount[2] + C.SAFE_TIP_HEIGHT - self._lowest_tip()
+        self._set_hand(up, OPEN, self._finger_time(OPEN) + self._travel(mount, up))
+        self._level = None
+        self.tapper.level = None
+
+    def hover(self, xy) -> None:
+        mount = self._mount()
+        to = np.array([xy[0], xy[1], C.HOME_MOUNT[2], mount[3]])
+        self._set_hand(to, self.data.qpos[self.hand.finger_qpos].copy(), self._travel(mount, to))
+
+    # -- the pieces of a tap --------------------------------------------------------------------
+    def _go_to(self, center, level: int) -> np.ndarray:
+        """Tapper.go_to without dynamics: returns the center the hand ended on."""
+        z = level_mount_z(level)
+        center = np.asarray(center, float)[:2].copy()
+        mount = self._mount()
+        if self._level is None or np.linalg.norm(mount[:2] - center) > 0.03:
+            self.lift_clear()
+            here = self._mount()
+            over = np.array([center[0], center[1], here[2], wall_safe_yaw(center)])
+            self._set_hand(over, OPEN, self._travel(here, over))
+        for _ in range(BLOCKED_RETRIES + 1):
+            mount = self._mount()
+            target = np.array([center[0], center[1], z, mount[3]])
+            if z < mount[2] - 0.002:  # a guarded descent
+                frames = self.frames.world(OPEN, np.array([center[0], center[1], mount[2],
+                                                           mount[3]]))
+                moved, touching, force_stop = self._guarded_stop(frames, mount[2] - z)
+                if force_stop:  # the arm's guard stopped it: the tap happens there
+                    target[2] = mount[2] - moved
+                elif touching.any():  # an open tip landed on something: blocked
+                    tips = frames["tips"]
+                    away = tips[touching, :2].mean(axis=0) - center
+                    center = center + BLOCKED_SHIFT * away / max(np.linalg.norm(away), 1e-6)
+                    up = np.array([center[0], center[1], mount[2] - moved + 0.01, mount[3]])
+                    self._set_hand(up, OPEN, moved / APPROACH_SPEED + self._travel(mount, up))
+                    continue
+            self._set_hand(target, OPEN, self._travel(mount, target, APPROACH_SPEED))
+            break
+        self._level = level
+        self.tapper.level = level
+        return center
+
+    def _close(self, mount: np.ndarray):
+        """Sweep every finger from the open pose towards CLOSED_J1 at ``mount``; returns
+        contact (3,), tip positions (3, 3) at contact (else closed), J1 angles (3,) and the
+        object each tip touched (3,) (-1 none). The robot state is left for the caller."""
+        frames = self.frames.world(OPEN, mount)
+        span = float(CLOSED_J1 - OPEN[1])
+        contact = np.zeros(C.NUM_FINGERS, bool)
+        tips = np.empty((C.NUM_FINGERS, 3))
+        angles = np.full(C.NUM_FINGERS, CLOSED_J1)
+        touched = np.full(C.NUM_FINGERS, -1)
+        for f in range(C.NUM_FINGERS):
+            theta, geom = self.sweeper.sweep(f, frames, span)
+            a, u = frames["anchor"][f], frames["axis"][f]
+            tips[f] = a + axis_rotation(u, theta) @ (frames["tips"][f] - a)
+            if geom >= 0:
+                contact[f] = True
+                angles[f] = OPEN[1] + theta
+                touched[f] = self._geom_object[geom]
+        swept = float(np.max(angles - OPEN[1]))
+        self.data.time += swept / TAP_SPEED
+        return contact, tips, angles, touched
