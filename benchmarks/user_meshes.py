@@ -10,7 +10,7 @@ rests in MuJoCo) and in every task (make, reset, a few random steps).
 
 Writes ``benchmarks/results/user_meshes.md`` (command, versions, machine, commit, worker
 count, fallback counts, median and max seconds per mesh) and ``user_meshes.json`` (one record
-per mesh and jobs setting). Run: ``python benchmarks/user_meshes.py [--timeout 60]``; the
+per mesh and jobs setting). Run: ``python benchmarks/user_meshes.py [--timeout 120]``; the
 published file was run in a clean ``git archive`` export of the commit it names (``GIT_COMMIT``),
 so that uncommitted edits elsewhere in the tree cannot change it.
 """
@@ -87,9 +87,11 @@ def _run(folder: Path, jobs: int, timeout: float):
 
     with tempfile.TemporaryDirectory(prefix="tf-bench-cache-") as cache:
         os.environ["TACTOFIND_CACHE"] = cache
+        load = os.getloadavg()[0]
         start = time.perf_counter()
         result = import_folder(folder, jobs=jobs, timeout=timeout, progress=True)
         wall = time.perf_counter() - start
+        result.load = (round(load, 2), round(os.getloadavg()[0], 2))
         checks = _checks(result.assets) if jobs == 1 else {}
     return result, wall, checks
 
@@ -173,12 +175,14 @@ def _summary(result, wall: float) -> dict:
         "worker_timeouts": sum(a["outcome"] == "timeout" for a in attempts),
         "median_s": round(statistics.median(seconds), 2), "max_s": round(max(seconds), 2),
         "caller_crashes": 0,  # this process survived to write the file
+        "load_before_after": list(result.load),
     }
 
 
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--timeout", type=float, default=60.0, help="per-mesh limit (s)")
+    parser.add_argument("--timeout", type=float, default=120.0,
+                        help="per-mesh limit (s; default 120, the importer's default)")
     parser.add_argument("--jobs", type=int, nargs="+", default=[1, 2])
     parser.add_argument("--out", type=Path, default=RESULTS)
     parser.add_argument("--limit", type=int, default=None,
@@ -241,9 +245,12 @@ def render(doc: dict, meta: dict) -> str:
             ("worker crashes (isolated, recorded)", "worker_crashes"),
             ("worker timeouts (killed, recorded)", "worker_timeouts"),
             ("median s per mesh", "median_s"), ("max s per mesh", "max_s"),
-            ("wall s for the folder", "wall_s")]
+            ("wall s for the folder", "wall_s"),
+            ("1-min load average before / after (machine shared)", "load_before_after")]
     for label, key in rows:
-        lines.append(f"| {label} | " + " | ".join(str(s[j][key]) for j in jobs) + " |")
+        lines.append(f"| {label} | " + " | ".join(
+            " / ".join(map(str, s[j][key])) if isinstance(s[j][key], list) else str(s[j][key])
+            for j in jobs) + " |")
     for m in methods:
         lines.append(f"| method `{m}` | " + " | ".join(str(s[j]["methods"].get(m, 0))
                                                      for j in jobs) + " |")

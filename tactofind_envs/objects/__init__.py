@@ -1,8 +1,12 @@
 """The object set: generated household-like objects, novel-object splits, and user meshes.
 
 ``load_object_set(split="train")`` returns the committed set's assets (from
-``meshes/catalog.json``); ``load_object_set(object_set="path/to/folder")`` decomposes and caches
-the user's own meshes. Each :class:`ObjectAsset` builds a MuJoCo spec of one jointless body.
+``meshes/catalog.json``); ``load_object_set(object_set="path/to/folder")`` imports the user's own
+meshes on first use (repair, decomposition in isolated worker processes with a time limit and a
+fallback chain: :mod:`tactofind_envs.objects.importer`) into the cache under
+``$TACTOFIND_CACHE`` (:mod:`tactofind_envs.objects.cache`); ``tactofind objects import FOLDER``
+does the same and writes a report. Each :class:`ObjectAsset` builds a MuJoCo spec of one
+jointless body.
 """
 
 from __future__ import annotations

@@ -11,9 +11,11 @@ runs; the caller's process never ends because of a mesh.
 Time limit (``timeout``, default 120 s) is per mesh and covers all its steps, so the worst mesh
 costs at most that. The last method (one convex hull, seconds at most) keeps a reserve of
 :func:`hull_reserve` seconds; each coacd-based method may use an equal share of what is left
-before the reserve (the first a third, the second half the rest, the third the remainder), so a
-hanging first method still leaves time for the next. An entry whose chain lost a step to the
-limit is rebuilt when a later import allows more time.
+before the reserve by :data:`WEIGHTS` (35 %, 45 %, 20 % when each uses all of its share; a
+method that ends early leaves its time to the next), so a hanging first method still leaves
+time for the next. Each worker runs coacd on ``cores // jobs`` OpenMP threads (unless
+OMP_NUM_THREADS is set). An entry whose chain lost a step to the limit is rebuilt when a later
+import allows more time.
 """
 
 from __future__ import annotations
@@ -29,11 +31,14 @@ from tqdm import tqdm
 
 from tactofind_envs.objects.asset import ObjectAsset
 from tactofind_envs.objects.cache import CACHE_VERSION, Cache, object_key
-from tactofind_envs.objects.isolate import Call, wait_any
+from tactofind_envs.objects.isolate import Call, wait_any, warm_up
 from tactofind_envs.objects.stages import DEFAULT_DECOMPOSER, FIRST_CHOICE, METHODS, resolve
 
 DEFAULT_TIMEOUT = 120.0
 MIN_STEP = 0.5  # s: a step with less time than this left is skipped
+# Shares of the time before the hull's reserve; a method that ends early leaves its time to
+# the next ones (each gets its weight over the weights still to come of what is left).
+WEIGHTS = {"coacd": 0.35, "coacd-preprocess": 0.45, "voxel-coacd": 0.2}
 
 
 def hull_reserve(timeout: float) -> float:
@@ -105,10 +110,12 @@ class _Job:
         self.prepared: dict = {}
         self.result: dict | None = None
         self.timed_out = False
+        self.threads: int | None = None
 
     def next_call(self) -> Call | None:
         """The worker call of the next step, or None when the job has finished."""
         if self.deadline is None:
+            warm_up()
             self.started = time.monotonic()
             self.deadline = self.started + self.timeout
             self.build = self.cache.new_build_dir(self.report.key)
@@ -119,8 +126,9 @@ class _Job:
             if step == "hull":
                 limit = max(left, MIN_STEP)
             else:
-                share = sum(s not in ("prepare", "hull") for s in self.steps) or 1
-                limit = (left - reserve) if step == "prepare" else (left - reserve) / share
+                weights = sum(WEIGHTS.get(s, 0.0) for s in self.steps)
+                share = 1.0 if step == "prepare" else WEIGHTS[step] / weights
+                limit = (left - reserve) * share
             if limit < MIN_STEP:
                 self.steps.popleft()
                 self.report.attempts.append({"method": step, "outcome": "skipped",
@@ -130,10 +138,12 @@ class _Job:
                 continue
             if step == "prepare":
                 args = ([str(f) for f in self.files], self.rescale, str(self.build))
-                return Call("tactofind_envs.objects.stages:prepare", args, limit, tag=self)
+                return Call("tactofind_envs.objects.stages:prepare", args, limit, tag=self,
+                            threads=self.threads)
             args = (str(self.build), step, self.seed, self.decomposer,
                     bool(self.prepared.get("convex")))
-            return Call("tactofind_envs.objects.stages:decompose", args, limit, tag=self)
+            return Call("tactofind_envs.objects.stages:decompose", args, limit, tag=self,
+                        threads=self.threads)
         return None
 
     @property
@@ -245,6 +255,7 @@ def import_folder(folder, rescale: float | None = None, jobs: int | None = None,
         raise ValueError(f"decomposer={decomposer!r} cannot be imported as 'module:function' "
                          f"({type(err).__name__}: {err})") from err
     cache = cache or Cache()
+    threads = None if "OMP_NUM_THREADS" in os.environ else max(1, default_jobs() // jobs)
     start = time.monotonic()
     objects, refused = scan(Path(folder))
     reports = [ObjectReport(name, [str(f) for f in files]) for name, files in objects]
@@ -285,6 +296,7 @@ def import_folder(folder, rescale: float | None = None, jobs: int | None = None,
                     done(job)
                     continue
                 job.lock = lock
+                job.threads = threads
                 claimed.append(job)
                 ready.append(job)
             while ready and len(running) < jobs:

@@ -10,6 +10,9 @@ The caller gets an :class:`Outcome` whatever happens in the worker:
 ``crashed``  the process died without answering (a signal such as SIGSEGV, or ``os._exit``);
 ``timeout``  it ran past its limit and was killed (SIGKILL).
 
+``threads`` sets OMP_NUM_THREADS in the worker (coacd is OpenMP-parallel: two workers each
+running as many threads as there are cores slow each other down severalfold).
+
 A worker whose caller dies (``kill -9``) notices within a second and exits, so no orphan keeps
 computing. Functions are named ``"module:function"`` and imported in the worker.
 """
@@ -28,7 +31,8 @@ import traceback
 from multiprocessing.connection import wait as mp_wait
 
 STARTUP_GRACE = 60.0  # s a worker may take to start (the first one starts the forkserver)
-PRELOAD = ["numpy", "trimesh", "manifold3d", "coacd", "mujoco", "tactofind_envs.objects.stages"]
+# Not coacd: its OpenMP runtime must load in the worker, after OMP_NUM_THREADS is set there.
+PRELOAD = ["numpy", "trimesh", "manifold3d", "mujoco", "tactofind_envs.objects.stages"]
 _CONTEXT = None
 
 
@@ -61,8 +65,10 @@ def _watch_parent(parent_pid: int) -> None:
             os._exit(3)
 
 
-def _worker(conn, fn_name: str, args: tuple, parent_pid: int) -> None:
+def _worker(conn, fn_name: str, args: tuple, parent_pid: int, threads: int | None) -> None:
     threading.Thread(target=_watch_parent, args=(parent_pid,), daemon=True).start()
+    if threads is not None:  # jobs workers x threads each = the cores, not jobs x cores
+        os.environ["OMP_NUM_THREADS"] = str(threads)
     conn.send(("started", None, ""))  # the time limit runs from here
     from tactofind_envs.objects.process import MeshError
     from tactofind_envs.objects.stages import resolve
@@ -106,11 +112,12 @@ def _main_hidden():
 class Call:
     """One function call running in a worker process."""
 
-    def __init__(self, fn_name: str, args: tuple, limit: float, tag=None):
+    def __init__(self, fn_name: str, args: tuple, limit: float, tag=None,
+                 threads: int | None = None):
         ctx = context()
         self.tag, self.limit = tag, float(limit)
         self._recv, send = ctx.Pipe(duplex=False)
-        self.process = ctx.Process(target=_worker, args=(send, fn_name, args, os.getpid()),
+        self.process = ctx.Process(target=_worker, args=(send, fn_name, args, os.getpid(), threads),
                                    daemon=True)
         self.start = time.monotonic()
         with _main_hidden():
@@ -185,6 +192,22 @@ def wait_any(calls: list[Call], timeout: float) -> list[Call]:
     return [c for c in calls if c.poll() is not None]
 
 
+def _noop() -> None:
+    return None
+
+
+_WARM = False
+
+
+def warm_up() -> None:
+    """Start the forkserver (it preloads the mesh libraries, a few seconds) before any time
+    limit runs, so the first mesh of a process is not charged for it."""
+    global _WARM
+    if not _WARM:
+        run_isolated("tactofind_envs.objects.isolate:_noop", (), STARTUP_GRACE)
+        _WARM = True
+
+
 def run_isolated(fn_name: str, args: tuple, limit: float) -> Outcome:
     """Run one call in a worker and wait for its outcome."""
     call = Call(fn_name, args, limit)
@@ -193,4 +216,4 @@ def run_isolated(fn_name: str, args: tuple, limit: float) -> Outcome:
     return call.outcome
 
 
-__all__ = ["Outcome", "Call", "wait_any", "run_isolated", "context"]
+__all__ = ["Outcome", "Call", "wait_any", "run_isolated", "warm_up", "context"]

@@ -19,7 +19,6 @@ from __future__ import annotations
 import colorsys
 from pathlib import Path
 
-import coacd
 import manifold3d as mf
 import mujoco
 import numpy as np
@@ -106,7 +105,12 @@ def nearly_convex(mesh: trimesh.Trimesh) -> bool:
 def coacd_raw(vertices: np.ndarray, faces: np.ndarray, seed: int,
               preprocess: bool = False) -> list[np.ndarray]:
     """coacd's parts (vertex arrays) with the set's settings; ``preprocess`` turns on coacd's
-    own manifold preprocessing (slower, more forgiving of self-intersections)."""
+    own manifold preprocessing (slower, more forgiving of self-intersections).
+
+    coacd is imported here, not with the module: its OpenMP runtime reads OMP_NUM_THREADS when
+    it loads, which an isolated worker sets first (see tactofind_envs.objects.isolate)."""
+    import coacd
+
     coacd.set_log_level("error")
     options = dict(COACD, preprocess_mode="on" if preprocess else "off")
     raw = coacd.run_coacd(coacd.Mesh(np.asarray(vertices, np.float64),
