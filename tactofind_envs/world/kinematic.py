@@ -38,15 +38,18 @@ PROBE = np.array(C.PROBE_FINGER_POSE, float)
 
 def _inside_triangle(p: np.ndarray, tri: np.ndarray, margin: float) -> bool:
     """Whether (x, y) ``p`` lies inside triangle ``tri`` (3, 2) by at least ``margin``."""
+    def cross(u, v):
+        return u[0] * v[1] - u[1] * v[0]
+
     signed = []
-    area = np.cross(tri[1] - tri[0], tri[2] - tri[0])
+    area = cross(tri[1] - tri[0], tri[2] - tri[0])
     if abs(area) < 1e-9:
         return False
     sign = math.copysign(1.0, area)
     for i in range(3):
         a, b = tri[i], tri[(i + 1) % 3]
         edge = b - a
-        signed.append(sign * np.cross(edge, p - a) / max(np.linalg.norm(edge), 1e-12))
+        signed.append(sign * cross(edge, p - a) / max(np.linalg.norm(edge), 1e-12))
     return min(signed) >= margin
 
 
@@ -189,12 +192,13 @@ class KinematicWorld(PhysicsWorld):
         return float(self.data.site_xpos[self.hand.tip_sites][:, 2].min() - C.TIP_RADIUS)
 
     # -- macro actions ------------------------------------------------------------------------
-    def _guarded_stop(self, frames: dict, travel: float):
+    def _guarded_stop(self, frames: dict, travel: float, parts: bool = True):
         """A guarded straight-down move of at most ``travel`` m for the hand in ``frames``:
         (distance moved, tips touching (3,), force-guard stop). With a force guard
-        (``settings.force_guard``, the ideal world's 2 N) a hand part other than a tip
-        meeting a surface first stops the move; without one it is ignored (it would push)."""
-        guard = self._force_guard is not None
+        (``settings.force_guard``, the ideal world's 2 N) and ``parts``, a hand part other
+        than a tip meeting a surface first stops the move; otherwise such parts are ignored
+        (in physics they push the object aside)."""
+        guard = parts and self._force_guard is not None
         drop = self.rays.descent(frames, include_parts=guard)
         tips_first = float(drop[:C.NUM_FINGERS].min())
         first = min(tips_first, float(drop[C.NUM_FINGERS]))
@@ -306,10 +310,8 @@ class KinematicWorld(PhysicsWorld):
             if z < mount[2] - 0.002:  # a guarded descent
                 frames = self.frames.world(OPEN, np.array([center[0], center[1], mount[2],
                                                            mount[3]]))
-                moved, touching, force_stop = self._guarded_stop(frames, mount[2] - z)
-                if force_stop:  # the arm's guard stopped it: the tap happens there
-                    target[2] = mount[2] - moved
-                elif touching.any():  # an open tip landed on something: blocked
+                moved, touching, _ = self._guarded_stop(frames, mount[2] - z, parts=False)
+                if touching.any():  # an open tip landed on something: blocked
                     tips = frames["tips"]
                     away = tips[touching, :2].mean(axis=0) - center
                     center = center + BLOCKED_SHIFT * away / max(np.linalg.norm(away), 1e-6)
