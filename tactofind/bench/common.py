@@ -37,6 +37,7 @@ from tactofind_policies.base import run_episode  # the one episode loop
 TIMING_FIELDS = ("wall", "cpu")  # fields that may differ between runs of the same seeds
 PACKAGES = ("mujoco", "gymnasium", "numpy", "scipy", "scikit-learn", "torch")
 SAVE_EVERY_S = 5.0
+UNIT_SELECTORS = ("rows",)  # run_table options that choose units without changing records
 
 __all__ = ["TIMING_FIELDS", "commit", "fmt_mean_se", "mean_se", "provenance", "run_episode",
            "run_table", "unit_key", "without_timing"]
@@ -202,7 +203,10 @@ def run_table(table, scenes: int, seed_start: int, pool, out: str | Path, progre
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     units = table.units(scenes, seed_start, **options)
-    config = {"table": table.NAME, **getattr(table, "CONFIG", {}), **options}
+    # What the records depend on; options that only pick units (a subset of rows) are left
+    # out, so a run on more rows reuses the records of a run on fewer.
+    config = {"table": table.NAME, **getattr(table, "CONFIG", {}),
+              **{k: v for k, v in options.items() if k not in UNIT_SELECTORS}}
     store = RecordStore(out / f"{table.NAME}.json", table.NAME, config, fresh=fresh)
     keys = [unit_key(u) for u in units]
     todo = [u for u, k in zip(units, keys, strict=True) if k not in store.records]

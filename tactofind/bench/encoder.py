@@ -77,13 +77,21 @@ def run_unit(unit: dict) -> dict:
               "candidates": [c.object_name for c in cands], "answer": answer,
               "contacts": float(np.mean([len(c.points) for c in [query, *cands]])),
               "displacement": float(np.mean([c.displacement for c in [query, *cands]]))}
+    rollouts = [query, *cands]
+    touched = [i for i, r in enumerate(rollouts) if len(r.points)]
     for name, embedder in _embedders(unit["weights"]).items():
-        z = np.asarray(embedder.embed_batch([(r.points, r.finger, r.tap)
-                                             for r in [query, *cands]]))
-        scores = z[1:] @ z[0]
+        # A rollout without a contact has nothing to embed: it cannot be named (score -inf),
+        # and a query without one names nobody.
+        scores = np.full(CANDIDATES, -np.inf)
+        if 0 in touched:
+            z = np.asarray(embedder.embed_batch([(rollouts[i].points, rollouts[i].finger,
+                                                  rollouts[i].tap) for i in touched]))
+            for row, i in zip(z[1:], touched[1:], strict=True):
+                scores[i - 1] = float(row @ z[0])
         prefix = "" if name == "encoder" else f"{name}_"
-        record[f"{prefix}is_success"] = bool(int(np.argmax(scores)) == answer)
-        record[f"{prefix}is_success_3"] = bool(three[int(np.argmax(scores[three]))] == answer)
+        named, named_3 = int(np.argmax(scores)), three[int(np.argmax(scores[three]))]
+        record[f"{prefix}is_success"] = bool(np.isfinite(scores[named]) and named == answer)
+        record[f"{prefix}is_success_3"] = bool(np.isfinite(scores[named_3]) and named_3 == answer)
     record["wall"] = time.perf_counter() - start
     return record
 
