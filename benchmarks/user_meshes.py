@@ -224,7 +224,11 @@ def main(argv=None) -> int:
 def render(doc: dict, meta: dict) -> str:
     s = doc["summaries"]
     jobs = list(s)
-    methods = sorted({m for v in s.values() for m in v["methods"]})
+    from tactofind_envs.objects.stages import METHODS
+
+    seen = {m for v in s.values() for m in v["methods"]}
+    methods = ["convex", *METHODS, "refused", "failed"]
+    methods += sorted(seen - set(methods))
     lines = [
         "# User meshes: import of a mixed folder (issue 10)", "",
         "Written by `benchmarks/user_meshes.py` from the records in `user_meshes.json`.", "",
@@ -252,7 +256,9 @@ def render(doc: dict, meta: dict) -> str:
             " / ".join(map(str, s[j][key])) if isinstance(s[j][key], list) else str(s[j][key])
             for j in jobs) + " |")
     for m in methods:
-        lines.append(f"| method `{m}` | " + " | ".join(str(s[j]["methods"].get(m, 0))
+        kind = "first choice" if m in ("convex", "coacd") else \
+            "fallback" if m in METHODS else "outcome"
+        lines.append(f"| {kind}: `{m}` | " + " | ".join(str(s[j]["methods"].get(m, 0))
                                                      for j in jobs) + " |")
     if len(jobs) == 2 and s[jobs[1]]["wall_s"] > 0:
         lines += ["", f"Speed-up of jobs={jobs[1]} over jobs={jobs[0]} on the folder: "
