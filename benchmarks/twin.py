@@ -96,7 +96,16 @@ def _tap_agreement(a: dict, b: dict) -> dict:
 
 
 def run_scene(seed: int, scenario: str, object_set) -> dict:
-    """Every task both ways on one seed; the per-scene record."""
+    """Every task both ways on one seed; the per-scene record (``error`` set when an
+    episode raised: the scene is then left out of the table and counted)."""
+    try:
+        return _run_scene(seed, scenario, object_set)
+    except Exception as error:  # noqa: BLE001 - one scene's failure must not end the run
+        return {"seed": seed, "scenario": scenario, "scenario_applied": scenario_supported(),
+                "error": f"{type(error).__name__}: {error}"}
+
+
+def _run_scene(seed: int, scenario: str, object_set) -> dict:
     os.environ.setdefault("MUJOCO_GL", "egl")
     record: dict = {"seed": seed, "scenario": scenario,
                     "scenario_applied": scenario_supported()}
@@ -217,11 +226,16 @@ def main() -> None:
             for future in done:
                 records.append(future.result())
                 r = records[-1]
+                if "error" in r:
+                    print(f"{r['seed']} {r['scenario']}: {r['error']}", flush=True)
+                    continue
                 print(f"{r['seed']} {r['scenario']}: cells {100 * r['cells_agree']:.1f} %, "
                       f"taps {1000 * r['tap_distance_mean']:.2f} mm, "
                       f"{time.perf_counter() - start:.0f} s", flush=True)
             if time.perf_counter() - start >= 60 * args.budget_minutes:
                 queue.clear()
+    failed = [r for r in records if "error" in r]
+    records = [r for r in records if "error" not in r]
     by_seed: dict[int, set] = {}
     for r in records:
         by_seed.setdefault(r["seed"], set()).add(r["scenario"])
@@ -235,10 +249,14 @@ def main() -> None:
                       f"{args.workers} processes (concurrent.futures)")
     out = Path(args.out)
     lines = render(kept, args.scenarios, seeds, prov, args.scenes, applied)
+    if failed:
+        lines.insert(4, f"{len(failed)} scene runs raised and are left out: "
+                     + "; ".join(f"{r['seed']} {r['scenario']}: {r['error'][:120]}"
+                                 for r in failed[:5]) + "\n")
     atomic_write(out.with_suffix(".md"), "\n".join(lines) + "\n")
     atomic_write(out.with_suffix(".json"), json.dumps(plain({
         "command": sys.argv, "scenarios": args.scenarios, "seeds": seeds,
-        "scenario_applied": applied, "records": kept}), indent=1) + "\n")
+        "scenario_applied": applied, "records": kept, "failed": failed}), indent=1) + "\n")
     print("\n".join(lines))
 
 

@@ -53,6 +53,14 @@ def _inside_triangle(p: np.ndarray, tri: np.ndarray, margin: float) -> bool:
     return min(signed) >= margin
 
 
+def _as_slice(indices: np.ndarray):
+    """A slice when ``indices`` are consecutive (faster to write), else the indices."""
+    indices = np.asarray(indices)
+    if np.array_equal(indices, indices[0] + np.arange(len(indices))):
+        return slice(int(indices[0]), int(indices[0]) + len(indices))
+    return indices
+
+
 class KinematicWorld(PhysicsWorld):
     """The kinematic twin: PhysicsWorld's scenes, answered by geometry instead of dynamics.
 
@@ -120,9 +128,15 @@ class KinematicWorld(PhysicsWorld):
         for k, obj in enumerate(self.scene.objects):
             self._geom_object[obj.geoms] = k
         walls = [model.geom(n).id for n in C.BIN_WALL_GEOMS]
-        self.frames = HandFrames(model, self.hand)
+        # the hand is the same in every scene: keep its cached frames and sweep tables
+        if getattr(self, "frames", None) is None:
+            self.frames = HandFrames(model, self.hand)
+        tables = self.sweeper._tables if getattr(self, "sweeper", None) is not None else None
         self.rays = RayCaster(model, self.data, walls)
-        self.sweeper = FingerSweep(model, self.data, self.hand, geoms, self._geom_object)
+        self.sweeper = FingerSweep(model, self.data, self.hand, self.frames, geoms, tables)
+        self._qpos = _as_slice(self.hand.qpos_adr)  # the robot's 13 joints, actuators, dofs
+        self._qvel = _as_slice(self.hand.dof_adr)
+        self._ctrl = _as_slice(self.hand.actuators)
         self._prepared_model = model
 
     def reset(self, rng: np.random.Generator, options: dict | None = None) -> None:
@@ -164,11 +178,10 @@ class KinematicWorld(PhysicsWorld):
         hand, data = self.hand, self.data
         mount = np.clip(np.asarray(mount, float), hand.ctrl_low[:4], hand.ctrl_high[:4])
         fingers = np.broadcast_to(np.asarray(fingers, float), (3, 3))
-        data.qpos[hand.mount_qpos] = mount
-        data.qpos[hand.finger_qpos] = fingers
-        data.qvel[hand.dof_adr] = 0.0
-        data.ctrl[hand.mount_act] = mount
-        data.ctrl[hand.finger_act] = fingers
+        joints = np.concatenate([mount, fingers.reshape(-1)])  # ROBOT_JOINTS order
+        data.qpos[self._qpos] = joints
+        data.qvel[self._qvel] = 0.0
+        data.ctrl[self._ctrl] = joints
         controller = getattr(self, "controller", None)
         if controller is not None:  # keep the setpoints in step (physics code may run next)
             controller.mount_setpoint = mount.copy()
@@ -328,20 +341,10 @@ class KinematicWorld(PhysicsWorld):
         """Sweep every finger from the open pose towards CLOSED_J1 at ``mount``; returns
         contact (3,), tip positions (3, 3) at contact (else closed), J1 angles (3,) and the
         object each tip touched (3,) (-1 none). The robot state is left for the caller."""
-        frames = self.frames.world(OPEN, mount)
         span = float(CLOSED_J1 - OPEN[1])
-        contact = np.zeros(C.NUM_FINGERS, bool)
-        tips = np.empty((C.NUM_FINGERS, 3))
-        angles = np.full(C.NUM_FINGERS, CLOSED_J1)
-        touched = np.full(C.NUM_FINGERS, -1)
-        for f in range(C.NUM_FINGERS):
-            theta, geom = self.sweeper.sweep(f, frames, span)
-            a, u = frames["anchor"][f], frames["axis"][f]
-            tips[f] = a + axis_rotation(u, theta) @ (frames["tips"][f] - a)
-            if geom >= 0:
-                contact[f] = True
-                angles[f] = OPEN[1] + theta
-                touched[f] = self._geom_object[geom]
-        swept = float(np.max(angles - OPEN[1]))
-        self.data.time += swept / TAP_SPEED
+        swept, geoms, tips = self.sweeper.sweep(OPEN, mount, span)
+        contact = geoms >= 0
+        touched = np.where(contact, self._geom_object[geoms], -1)
+        angles = OPEN[1] + swept
+        self.data.time += float(swept.max()) / TAP_SPEED
         return contact, tips, angles, touched

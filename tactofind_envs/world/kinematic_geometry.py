@@ -19,11 +19,10 @@ RAY_GROUP = 5  # the twin's copy of the model puts object collision geoms in thi
 RAY_HEIGHT = 100.0  # m: rays fan out from this far above the probe, so they are near-vertical
 # (a 3 cm footprint offset tilts a ray by 3e-4 rad: 60 um of horizontal error at 0.2 m)
 # Footprint of a fingertip's lower hemisphere: ray offsets (fractions of the tip radius).
-_RINGS = ((0.0, 1), (0.5, 6), (0.85, 8))
-CAPSULE_SPHERES = 5  # spheres along each tip capsule's axis for its footprint (0.4 mm sag)
+_RINGS = ((0.0, 1), (0.55, 6), (0.9, 6))
+CAPSULE_SPHERES = 4  # spheres along each tip capsule's axis for its footprint (0.7 mm sag)
 SWEEP_TOL = 1e-4  # m: a sweeping tip this close to an object surface touches it
-SWEEP_MIN_STEP = 1e-3  # rad: smallest conservative-advancement step (at most ~0.15 mm overlap)
-SWEEP_MAX_ITER = 60
+SWEEP_STEP = 1e-3  # rad between the tabled poses of a closing finger (<= 0.15 mm of tip motion)
 _PART_TYPES = (int(mujoco.mjtGeom.mjGEOM_BOX), int(mujoco.mjtGeom.mjGEOM_CYLINDER))
 
 
@@ -57,6 +56,14 @@ def axis_rotation(axis: np.ndarray, angle: float) -> np.ndarray:
     ])
 
 
+def axis_rotations(axis: np.ndarray, angles: np.ndarray) -> np.ndarray:
+    """(S, 3, 3) rotations of each of ``angles`` about the unit ``axis`` (Rodrigues)."""
+    x, y, z = axis
+    cross = np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
+    c, s = np.cos(angles)[:, None, None], np.sin(angles)[:, None, None]
+    return c * np.eye(3) + s * cross + (1.0 - c) * np.outer(axis, axis)
+
+
 class HandFrames:
     """The hand's geometry in the mount frame (mount at the origin, yaw 0) for a finger pose:
     tip sites, tip geom poses, J1 anchors and axes, and the downward-facing sample points of
@@ -75,7 +82,8 @@ class HandFrames:
                       and self._on_robot(int(model.geom_bodyid[g]), robot)
                       and int(model.geom_type[g]) in _PART_TYPES]
         self.offsets, self.lift = footprint_offsets()
-        self._cache: dict[tuple, dict] = {}
+        self._cache: dict[bytes, dict] = {}
+        self._rotated: dict[tuple, dict] = {}
 
     def _on_robot(self, body: int, robot_bodies: set) -> bool:
         while body > 0:
@@ -85,8 +93,8 @@ class HandFrames:
         return False
 
     def local(self, pose) -> dict:
-        fingers = np.broadcast_to(np.asarray(pose, float), (3, 3))
-        key = tuple(np.round(fingers.reshape(-1), 9))
+        fingers = np.ascontiguousarray(np.broadcast_to(np.asarray(pose, float), (3, 3)))
+        key = fingers.tobytes()
         if key not in self._cache:
             self._cache[key] = self._compute(fingers)
         return self._cache[key]
@@ -127,19 +135,35 @@ class HandFrames:
         return out
 
     def world(self, pose, mount) -> dict:
-        """The local frames of ``pose`` placed at ``mount`` (x, y, z, yaw)."""
-        loc = self.local(pose)
-        rot = rotation_z(float(mount[3]))
+        """The local frames of ``pose`` placed at ``mount`` (x, y, z, yaw); the rotated
+        frames are cached per (pose, yaw), so a call is a few additions."""
+        yaw = float(mount[3])
+        key = (np.asarray(pose, float).tobytes(), yaw)
+        rotated = self._rotated.get(key)
+        if rotated is None:
+            loc = self.local(pose)
+            rot = rotation_z(yaw)
+            tips_only = loc["part"] < C.NUM_FINGERS
+            rotated = {
+                "tips": loc["tips"] @ rot.T,
+                "geom_pos": loc["geom_pos"] @ rot.T,
+                "geom_mat": np.einsum("ij,fjk->fik", rot, loc["geom_mat"]),
+                "anchor": loc["anchor"] @ rot.T,
+                "axis": loc["axis"] @ rot.T,
+                "points": loc["points"] @ rot.T,
+                "tip_points": (loc["points"] @ rot.T)[tips_only],
+            }
+            for prefix, part in (("", loc["part"]), ("tip_", loc["part"][tips_only])):
+                rotated[prefix + "part"] = part  # contiguous runs, one per hand part
+                rotated[prefix + "starts"] = np.flatnonzero(np.r_[True, part[1:] != part[:-1]])
+            if len(self._rotated) > 256:
+                self._rotated.clear()
+            self._rotated[key] = rotated
         shift = np.asarray(mount[:3], float)
-        return {
-            "tips": loc["tips"] @ rot.T + shift,
-            "geom_pos": loc["geom_pos"] @ rot.T + shift,
-            "geom_mat": np.einsum("ij,fjk->fik", rot, loc["geom_mat"]),
-            "anchor": loc["anchor"] @ rot.T + shift,
-            "axis": loc["axis"] @ rot.T,
-            "points": loc["points"] @ rot.T + shift,
-            "part": loc["part"],
-        }
+        out = dict(rotated)
+        for name in ("tips", "geom_pos", "anchor", "points", "tip_points"):
+            out[name] = rotated[name] + shift
+        return out
 
 
 def _lower_surface_points(m: mujoco.MjModel, d: mujoco.MjData, g: int) -> np.ndarray:
@@ -174,14 +198,21 @@ class RayCaster:
             walls.append((pos[0] - size[0], pos[0] + size[0], pos[1] - size[1],
                           pos[1] + size[1], pos[2] + size[2]))
         self.walls = np.array(walls).reshape(-1, 5)
+        # the largest |x| and |y| that no wall covers (the bin's inner faces)
+        self.inner = np.array([min(min(abs(w[0]), abs(w[1])) for w in walls if w[3] - w[2] > w[1] - w[0]),
+                               min(min(abs(w[2]), abs(w[3])) for w in walls if w[1] - w[0] > w[3] - w[2])])
         self._buffers: dict[int, tuple] = {}
 
     def floor(self, xy: np.ndarray) -> np.ndarray:
         """(N,) height of the table or a wall top under each (x, y)."""
-        w = self.walls
-        inside = ((xy[:, None, 0] >= w[:, 0]) & (xy[:, None, 0] <= w[:, 1])
-                  & (xy[:, None, 1] >= w[:, 2]) & (xy[:, None, 1] <= w[:, 3]))
-        return np.where(inside, w[:, 4], 0.0).max(axis=1, initial=0.0)
+        out = np.zeros(len(xy))
+        outside = (np.abs(xy) >= self.inner).any(axis=1)  # inside the walls: the table
+        if outside.any():
+            w, p = self.walls, xy[outside]
+            over = ((p[:, None, 0] >= w[:, 0]) & (p[:, None, 0] <= w[:, 1])
+                    & (p[:, None, 1] >= w[:, 2]) & (p[:, None, 1] <= w[:, 3]))
+            out[outside] = np.where(over, w[:, 4], 0.0).max(axis=1, initial=0.0)
+        return out
 
     def heights(self, xy: np.ndarray) -> np.ndarray:
         """(N,) height of the first surface under each (x, y): object, wall top or table."""
@@ -189,10 +220,9 @@ class RayCaster:
         if n not in self._buffers:
             self._buffers[n] = (np.zeros(3 * n), np.zeros(n, np.int32), np.zeros(n))
         vec, geomid, dist = self._buffers[n]
-        origin = np.array([xy[:, 0].mean(), xy[:, 1].mean(), RAY_HEIGHT])
+        origin = np.array([xy[0, 0], xy[0, 1], RAY_HEIGHT])
         v = vec.reshape(n, 3)
-        v[:, 0] = xy[:, 0] - origin[0]
-        v[:, 1] = xy[:, 1] - origin[1]
+        v[:, :2] = xy - origin[:2]
         v[:, 2] = -RAY_HEIGHT
         mujoco.mj_multiRay(self.model, self.data, origin, vec, self.groups, 1, -1,
                            geomid, dist, None, n, 10 * RAY_HEIGHT)
@@ -202,69 +232,104 @@ class RayCaster:
     def descent(self, frames: dict, include_parts: bool = True) -> np.ndarray:
         """How far the hand in ``frames`` can move straight down before each part touches a
         surface: (4,) m, the three tips then the rest of the hand (inf when not sampled)."""
-        points, part = frames["points"], frames["part"]
-        if not include_parts:
-            keep = part < C.NUM_FINGERS
-            points, part = points[keep], part[keep]
+        key = "" if include_parts else "tip_"
+        points, part, starts = frames[key + "points"], frames[key + "part"], frames[key + "starts"]
         gap = points[:, 2] - self.heights(points[:, :2])
         out = np.full(C.NUM_FINGERS + 1, np.inf)
-        np.minimum.at(out, part, gap)
+        out[part[starts]] = np.minimum.reduceat(gap, starts)
         return out
 
 
 class FingerSweep:
-    """A finger closing about its J1 axis (J0, J2 fixed) until its tip capsule touches an
-    object: conservative advancement on ``mj_geomDistance``. The tip geom's pose is written
-    into ``data`` for each query (no kinematics pass); the caller restores the robot state."""
+    """Fingers closing about their J1 axes (J0, J2 fixed) until each tip capsule touches an
+    object: conservative advancement on ``mj_geomDistance`` over a table of the tip's poses
+    at SWEEP_STEP increments of J1 (rigid rotations about the J1 axis, cached per hand yaw;
+    a pure mount translation only shifts them). The tip geom's pose is written into
+    ``data`` for each query (no kinematics pass); the caller restores the robot state."""
 
-    def __init__(self, model: mujoco.MjModel, data: mujoco.MjData, hand, object_geoms,
-                 geom_object):
-        self.model, self.data, self.hand = model, data, hand
+    def __init__(self, model: mujoco.MjModel, data: mujoco.MjData, hand, frames: HandFrames,
+                 object_geoms, tables: dict | None = None):
+        self.model, self.data, self.hand, self.frames = model, data, hand, frames
         self.object_geoms = np.asarray(object_geoms, int)
-        self.geom_object = geom_object  # geom id -> object index
         self.rbound = model.geom_rbound[self.object_geoms]
         self.half = float(model.geom_size[hand.tip_geoms[0], 1])
         self.radius = float(model.geom_size[hand.tip_geoms[0], 0])
+        # the hand is the same in every scene: a world passes its tables on to the next model
+        self._tables: dict[tuple, dict] = {} if tables is None else tables
 
-    def sweep(self, finger: int, frames: dict, theta_span: float) -> tuple[float, int]:
-        """Rotate finger ``finger`` from its pose in ``frames`` by up to ``theta_span`` rad;
-        returns (angle swept at first contact or the full span, object geom touched or -1)."""
-        a = frames["anchor"][finger]
-        u = frames["axis"][finger]
-        p0 = frames["geom_pos"][finger]
-        m0 = frames["geom_mat"][finger]
-        site0 = frames["tips"][finger]
-        # capsule end points; the farthest capsule point from the axis bounds a tip's speed
-        ends = p0 + np.outer((-self.half, self.half), m0[:, 2])
-        rel = ends - a
-        reach = np.linalg.norm(rel - np.outer(rel @ u, u), axis=1).max() + self.radius
-        end_site = a + axis_rotation(u, theta_span) @ (site0 - a)
-        near = self._near(site0, end_site, reach * (1 - math.cos(theta_span / 2)))
-        if len(near) == 0:
-            return theta_span, -1
-        data, tip = self.data, int(self.hand.tip_geoms[finger])
-        theta, steps = 0.0, 0
-        while True:
-            rot = axis_rotation(u, theta)
-            data.geom_xpos[tip] = a + rot @ (p0 - a)
-            data.geom_xmat[tip] = (rot @ m0).reshape(-1)
-            dist, geom = np.inf, -1
-            for g in near:
-                d = mujoco.mj_geomDistance(self.model, data, tip, int(g), 0.5, None)
-                if d < dist:
-                    dist, geom = d, int(g)
-            if dist <= SWEEP_TOL:
-                return theta, geom
-            steps += 1
-            if theta >= theta_span or steps >= SWEEP_MAX_ITER:
-                return theta_span, -1
-            theta = min(theta + max(dist / reach, SWEEP_MIN_STEP), theta_span)
+    def table(self, pose, yaw: float, span: float) -> dict:
+        """Tip geom positions (3, S, 3), matrices (3, S, 9) and tip sites (3, S, 3) at J1 =
+        pose's + k * SWEEP_STEP (k = 0..S-1, the last one exactly ``span``), mount at the
+        origin; and each finger's speed bound (m of tip motion per rad)."""
+        key = (np.asarray(pose, float).tobytes(), yaw, span)
+        found = self._tables.get(key)
+        if found is not None:
+            return found
+        rot = self.frames.world(pose, (0.0, 0.0, 0.0, yaw))
+        angles = np.append(np.arange(0.0, span, SWEEP_STEP), span)
+        pos, mat, site, reach = [], [], [], []
+        for f in range(C.NUM_FINGERS):
+            a, u = rot["anchor"][f], rot["axis"][f]
+            rots = axis_rotations(u, angles)  # (S, 3, 3)
+            pos.append(a + (rots @ (rot["geom_pos"][f] - a)))
+            mat.append((rots @ rot["geom_mat"][f]).reshape(len(angles), 9))
+            site.append(a + (rots @ (rot["tips"][f] - a)))
+            ends = rot["geom_pos"][f] + np.outer((-self.half, self.half), rot["geom_mat"][f][:, 2])
+            rel = ends - a
+            reach.append(np.linalg.norm(rel - np.outer(rel @ u, u), axis=1).max() + self.radius)
+        found = {"angles": angles, "pos": np.array(pos), "mat": np.array(mat),
+                 "site": np.array(site), "reach": np.array(reach)}
+        if len(self._tables) > 64:
+            self._tables.clear()
+        self._tables[key] = found
+        return found
 
-    def _near(self, start: np.ndarray, end: np.ndarray, sagitta: float) -> np.ndarray:
-        """Object geoms whose bounding sphere comes within reach of the tip's path."""
-        centers = self.data.geom_xpos[self.object_geoms]
-        seg = end - start
-        t = np.clip((centers - start) @ seg / max(seg @ seg, 1e-12), 0.0, 1.0)
-        gap = np.linalg.norm(centers - (start + t[:, None] * seg), axis=1)
-        margin = self.rbound + self.radius + 2 * self.half + sagitta + 0.005
-        return self.object_geoms[gap <= margin]
+    def sweep(self, pose, mount, span: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Close every finger of ``pose`` at ``mount`` by up to ``span`` rad; returns (3,)
+        swept angles (``span`` without contact), (3,) object geom touched (-1 none) and
+        (3, 3) tip-site positions at contact (else at the end of the sweep)."""
+        tab = self.table(pose, float(mount[3]), span)
+        shift = np.asarray(mount[:3], float)
+        last = len(tab["angles"]) - 1
+        swept = np.full(C.NUM_FINGERS, span)
+        touched = np.full(C.NUM_FINGERS, -1)
+        tips = tab["site"][:, last] + shift
+        near_all = self._near(tab["site"][:, 0] + shift, tab["site"][:, last] + shift, span,
+                              tab["reach"])
+        data, model = self.data, self.model
+        for f in range(C.NUM_FINGERS):
+            near = near_all[f]
+            if len(near) == 0:
+                continue
+            tip = int(self.hand.tip_geoms[f])
+            pos, mat = tab["pos"][f], tab["mat"][f]
+            per_step = tab["reach"][f] * SWEEP_STEP  # largest tip motion per table step
+            k = 0
+            while True:
+                data.geom_xpos[tip] = pos[k] + shift
+                data.geom_xmat[tip] = mat[k]
+                dist, geom = np.inf, -1
+                for g in near:
+                    d = mujoco.mj_geomDistance(model, data, tip, g, 0.5, None)
+                    if d < dist:
+                        dist, geom = d, g
+                if dist <= SWEEP_TOL:
+                    swept[f], touched[f] = tab["angles"][k], geom
+                    tips[f] = tab["site"][f, k] + shift
+                    break
+                if k == last:
+                    break
+                k = min(k + max(1, int(dist / per_step)), last)
+        return swept, touched, tips
+
+    def _near(self, start: np.ndarray, end: np.ndarray, span: float, reach: np.ndarray):
+        """Per finger, the object geoms whose bounding sphere comes within reach of its
+        tip's path (the chord from ``start`` to ``end`` plus the arc's sagitta)."""
+        centers = self.data.geom_xpos[self.object_geoms]  # (G, 3)
+        seg = end - start  # (3, 3)
+        rel = centers[None] - start[:, None]  # (3, G, 3)
+        t = np.clip(np.einsum("fgk,fk->fg", rel, seg) / np.maximum((seg * seg).sum(1), 1e-12)[:, None], 0.0, 1.0)
+        gap = np.linalg.norm(rel - t[..., None] * seg[:, None], axis=2)
+        sagitta = reach * (1 - math.cos(span / 2))
+        margin = self.rbound[None] + self.radius + 2 * self.half + sagitta[:, None] + 0.005
+        return [[int(g) for g in self.object_geoms[row]] for row in gap <= margin]
