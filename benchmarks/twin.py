@@ -143,7 +143,8 @@ def _fmt(values, scale=1.0, digits=1) -> str:
     if len(values) == 0:
         return "-"
     se = values.std(ddof=1) / np.sqrt(len(values)) if len(values) > 1 else float("nan")
-    return f"{values.mean():.{digits}f} ± {se:.{digits}f}" if np.isfinite(se) else f"{values.mean():.{digits}f}"
+    mean = f"{values.mean():.{digits}f}"
+    return f"{mean} ± {se:.{digits}f}" if np.isfinite(se) else mean
 
 
 def render(records: list[dict], scenarios, seeds: list[int], provenance: list[str],

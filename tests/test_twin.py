@@ -188,3 +188,26 @@ def test_check_env_kinematic_localize():
     env = _make("TactoFind/Localize-v0", "kinematic")
     gym_check_env(env.unwrapped, skip_render_check=True)
     sb3_check_env(env, warn=True)
+
+
+def test_same_seed_same_trajectory():
+    """Two twins on one seed step identically under the scripted policy (Retrieve: probes,
+    taps, a grasp)."""
+    runs = []
+    for _ in range(2):
+        env = _make("TactoFind/Retrieve-v0", "kinematic")
+        obs, _ = env.reset(seed=21)
+        policy = scripted_policy(env, variant="geometric")  # no torch encoder: quick
+        trace = []
+        while True:
+            action, _ = policy.predict(obs)
+            obs, reward, terminated, truncated, info = env.step(action)
+            trace.append((int(action), float(reward), obs["tip_pos"].copy()))
+            if terminated or truncated:
+                break
+        runs.append((trace, info["is_success"]))
+    (a, success_a), (b, success_b) = runs
+    assert success_a == success_b and len(a) == len(b)
+    for (act_a, rew_a, tip_a), (act_b, rew_b, tip_b) in zip(a, b, strict=True):
+        assert act_a == act_b and rew_a == rew_b
+        np.testing.assert_array_equal(tip_a, tip_b)

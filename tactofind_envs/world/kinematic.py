@@ -14,14 +14,25 @@ import numpy as np
 
 from tactofind_envs import constants as C
 from tactofind_envs import scene
-from tactofind_envs.controllers import MOUNT_SPEED, PROBE_SPEED, TABLE_MARGIN, TAP_SPEED, YAW_SPEED
-from tactofind_envs.controllers import FINGER_SPEED
-from tactofind_envs.grasping import LIFT_HEIGHT, LIFT_SPEED, HOLD_SECONDS, RECENTRE_TRIES
-from tactofind_envs.tapping import (APPROACH_SPEED, BLOCKED_RETRIES, BLOCKED_SHIFT, CLOSED_J1,
-                                    level_mount_z, wall_safe_yaw)
+from tactofind_envs.controllers import (
+    FINGER_SPEED,
+    MOUNT_SPEED,
+    PROBE_SPEED,
+    TABLE_MARGIN,
+    TAP_SPEED,
+    YAW_SPEED,
+)
+from tactofind_envs.grasping import HOLD_SECONDS, LIFT_HEIGHT, LIFT_SPEED, RECENTRE_TRIES
+from tactofind_envs.tapping import (
+    APPROACH_SPEED,
+    BLOCKED_RETRIES,
+    BLOCKED_SHIFT,
+    CLOSED_J1,
+    level_mount_z,
+    wall_safe_yaw,
+)
 from tactofind_envs.world.base import GraspResult, ProbeResult, TapResult
-from tactofind_envs.world.kinematic_geometry import (RAY_GROUP, FingerSweep, HandFrames,
-                                                     RayCaster, axis_rotation)
+from tactofind_envs.world.kinematic_geometry import RAY_GROUP, FingerSweep, HandFrames, RayCaster
 from tactofind_envs.world.physics import PARK_DY, PARK_X, PARK_Y0, PhysicsWorld
 
 # The arm's protective stop before issue 12 made it a setting (settings.force_guard), N.
@@ -74,21 +85,27 @@ class KinematicWorld(PhysicsWorld):
     How each macro action is approximated:
 
     - **probe(xy)**: the hand in PROBE_FINGER_POSE, yaw 0, at the physics probe's safe
-      height; 36 near-vertical rays per fingertip (its lower hemisphere's footprint: center,
-      rings at 0.5 and 0.85 tip radius), all three tips in one ``mj_multiRay`` call against
-      the objects' collision geoms (table and bin walls from their model boxes). Each ray
-      gives the tip-center height at which the tip sphere would touch there; the hand
-      descends until the first tip touches, or until the tips are TABLE_MARGIN above the
-      table. Contact: tips within CONTACT_TOL (1 mm) of the first touch. Tips are reported at
-      that stop; the hand ends lifted back, as in physics.
+      height. Each fingertip capsule is sampled as CAPSULE_SPHERES spheres along its axis,
+      13 near-vertical rays under each (center, rings at 0.55 and 0.9 tip radius): 156 rays,
+      one ``mj_multiRay`` call against the objects' collision geoms (table and bin walls
+      from their model boxes). A ray gives the height at which that bit of tip surface
+      would touch; the hand descends until the first tip touches, or until the tips are
+      TABLE_MARGIN above the table. Contact: tips within CONTACT_TOL (1 mm) of the first
+      touch; tips are reported at that stop and the hand ends lifted back, as in physics.
+      With a force guard (``settings.force_guard`` set, the ideal scenario's 2 N) the rest
+      of the hand (servo boxes, distal links, palm; sample points of their lower halves in
+      the same ray call) stops the descent too when it meets a surface first: a force stop
+      with no tip contact. Without one those parts are ignored.
     - **tap(center, level)**: the approach of Tapper.go_to (lift clear, wall-safe yaw,
       descent to the level with open fingers; an open tip landing on an object blocks it:
-      the same 1 cm lift, BLOCKED_SHIFT re-centering and retries), with the descent answered
-      by the same vertical rays. The closing sweeps each finger's J1 from the open pose
-      towards CLOSED_J1 as a rigid rotation about its J1 axis (forward kinematics), with
-      conservative advancement on ``mj_geomDistance`` between the tip capsule and the
-      object geoms near its path; each finger stops at its own first contact (0.1 mm),
-      its tip position there is reported, and the fingers end open.
+      the same 1 cm lift, BLOCKED_SHIFT re-centering and retries), the descent answered by
+      the same rays under the tips only (in physics a servo that lands on an object pushes
+      it aside or trips the guard once; the twin lets the hand pass). The closing sweeps
+      each finger's J1 from the open pose towards CLOSED_J1 as a rigid rotation about its
+      J1 axis (forward kinematics, tabled every SWEEP_STEP = 1 mrad), with conservative
+      advancement on ``mj_geomDistance`` between the tip capsule and the object geoms near
+      its path; each finger stops at its own first contact (0.1 mm), its tip position there
+      is reported, and the fingers end open.
     - **grasp(center, level)**: the same approach and closing, with the physics grasp's
       re-centering on the contact centroid (RECENTRE_TRIES). Rule: *caged* when all three
       tips touch one object; *lifted* when caged, every tip center is at least
@@ -102,13 +119,15 @@ class KinematicWorld(PhysicsWorld):
       controllers' speeds), so ``reward_time`` and ``sim_time`` stay meaningful.
 
     What it ignores: object motion of every kind (objects never move, tip, slide or fall;
-    displacement is 0); any hand part but the fingertips (a servo or distal link that meets
-    an object first neither stops nor pushes anything); contact latency, stop deceleration
-    and overtravel (stops are geometric); the force guard; contact misses, false contacts
-    and touch-force noise (``sensor_noise``); friction, mass, squeeze force and contact
-    area (areas read NOMINAL_CONTACT_AREA on touching tips, 0 elsewhere); collisions
-    during unguarded moves (lateral moves, lifts, finger opening pass through objects);
-    a guarded approach that also moves sideways is checked at its end point only.
+    displacement 0, nothing tipped), so the paper's problem (touch moves objects) is absent;
+    the hand's parts other than the tips, except as a force-guard stop in a probe; contact
+    latency, stop deceleration and overtravel (stops are geometric, at first contact); the
+    force guard's noise; contact misses, false contacts and touch-force noise
+    (``sensor_noise``, ``contact_miss_rate``, ``false_contact_rate``; the inherited robot
+    readings keep ``tip_position_noise``); friction, mass, squeeze force and contact area
+    (areas read NOMINAL_CONTACT_AREA on touching tips, 0 elsewhere); collisions during
+    unguarded moves (lateral moves, lifts, finger opening pass through objects); a guarded
+    approach that also moves sideways is checked at its end point only.
     ``joint_step`` raises: the twin serves primitive control only.
     """
 

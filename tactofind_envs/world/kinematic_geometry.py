@@ -199,8 +199,10 @@ class RayCaster:
                           pos[1] + size[1], pos[2] + size[2]))
         self.walls = np.array(walls).reshape(-1, 5)
         # the largest |x| and |y| that no wall covers (the bin's inner faces)
-        self.inner = np.array([min(min(abs(w[0]), abs(w[1])) for w in walls if w[3] - w[2] > w[1] - w[0]),
-                               min(min(abs(w[2]), abs(w[3])) for w in walls if w[1] - w[0] > w[3] - w[2])])
+        x_walls = [w for w in walls if w[3] - w[2] > w[1] - w[0]]  # long in y: at +-x
+        y_walls = [w for w in walls if w[1] - w[0] > w[3] - w[2]]
+        self.inner = np.array([min(min(abs(w[0]), abs(w[1])) for w in x_walls),
+                               min(min(abs(w[2]), abs(w[3])) for w in y_walls)])
         self._buffers: dict[int, tuple] = {}
 
     def floor(self, xy: np.ndarray) -> np.ndarray:
@@ -328,7 +330,8 @@ class FingerSweep:
         centers = self.data.geom_xpos[self.object_geoms]  # (G, 3)
         seg = end - start  # (3, 3)
         rel = centers[None] - start[:, None]  # (3, G, 3)
-        t = np.clip(np.einsum("fgk,fk->fg", rel, seg) / np.maximum((seg * seg).sum(1), 1e-12)[:, None], 0.0, 1.0)
+        length2 = np.maximum((seg * seg).sum(1), 1e-12)[:, None]
+        t = np.clip(np.einsum("fgk,fk->fg", rel, seg) / length2, 0.0, 1.0)
         gap = np.linalg.norm(rel - t[..., None] * seg[:, None], axis=2)
         sagitta = reach * (1 - math.cos(span / 2))
         margin = self.rbound[None] + self.radius + 2 * self.half + sagitta[:, None] + 0.005
