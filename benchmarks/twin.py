@@ -72,6 +72,9 @@ def _episode(task: str, fidelity: str, scenario: str, seed: int, object_set) -> 
             break
     out = {"is_success": bool(info.get("is_success", False)), "steps": steps,
            "wall": time.perf_counter() - start}
+    for key in ("identified", "localized", "grasped_index", "target_index", "declared"):
+        if key in info:
+            out[key] = info[key]
     for key in ("occupied", "contact_height", "target_mask", "target_points",
                 "candidate_mask", "candidate_points"):
         if key in obs:
@@ -92,6 +95,7 @@ def _tap_agreement(a: dict, b: dict) -> dict:
     return {"tap_distance_mean": float(np.mean(distances)) if distances else float("nan"),
             "tap_distance_median": float(np.median(distances)) if distances else float("nan"),
             "tap_slots_matched": len(distances), "tap_slots_one_only": filled_one,
+            "tap_slots_within_2mm": int(np.sum(np.asarray(distances) <= 0.002)),
             "tap_slots_any": filled_any}
 
 
@@ -117,6 +121,9 @@ def _run_scene(seed: int, scenario: str, object_set) -> dict:
             record[f"{name}_{fidelity}_success"] = result["is_success"]
             record[f"{name}_{fidelity}_wall"] = result["wall"]
             record[f"{name}_{fidelity}_steps"] = result["steps"]
+            for key in ("identified", "localized", "grasped_index", "target_index", "declared"):
+                if key in result:
+                    record[f"{name}_{fidelity}_{key}"] = result[key]
     occ_p = runs[("localize", "physics")]["occupied"] > 0.5
     occ_k = runs[("localize", "kinematic")]["occupied"] > 0.5
     record["cells_agree"] = float(np.mean(occ_p == occ_k))
@@ -157,21 +164,24 @@ def render(records: list[dict], scenarios, seeds: list[int], provenance: list[st
         lines += ["**The env has no `scenario` keyword at this commit: every row ran with the "
                   "env's defaults.**", ""]
     lines += ["| scenario | scenes | occupancy cells agreeing (%) | scenes ≥ 95 % cells | "
-              "tap contact-point distance, mean (mm) | median (mm) | tap slots in one only (%) |",
-              "|---|---|---|---|---|---|---|"]
+              "tap contact-point distance, mean (mm) | median (mm) | matched slots within 2 mm "
+              "(%) | tap slots in one only (%) |",
+              "|---|---|---|---|---|---|---|---|"]
     for sc in scenarios:
         rows = [r for r in records if r["scenario"] == sc]
         if not rows:
             continue
         cells = [r["cells_agree"] for r in rows]
         one = sum(r["tap_slots_one_only"] for r in rows)
+        close = sum(r["tap_slots_within_2mm"] for r in rows)
+        matched = sum(r["tap_slots_matched"] for r in rows)
         anyslot = sum(r["tap_slots_any"] for r in rows)
         lines.append(
             f"| {sc} | {len(rows)} | {_fmt(cells, 100)} | "
             f"{100 * np.mean(np.array(cells) >= 0.95):.0f} % | "
             f"{_fmt([r['tap_distance_mean'] for r in rows], 1000, 2)} | "
             f"{1000 * np.nanmedian([r['tap_distance_median'] for r in rows]):.2f} | "
-            f"{100 * one / max(anyslot, 1):.1f} |")
+            f"{100 * close / max(matched, 1):.1f} | {100 * one / max(anyslot, 1):.1f} |")
     lines += ["", "Scripted success both ways (% of scenes; *agree*: both succeeded or both failed):",
               "", "| scenario | task | physics | kinematic | agree | physics s/episode | "
               "kinematic s/episode |", "|---|---|---|---|---|---|---|"]
@@ -186,10 +196,25 @@ def render(records: list[dict], scenarios, seeds: list[int], provenance: list[st
             wk = np.median([r[f"{task}_kinematic_wall"] for r in rows])
             lines.append(f"| {sc} | {task} | {100 * p.mean():.1f} | {100 * k.mean():.1f} | "
                          f"{100 * np.mean(p == k):.1f} | {wp:.2f} | {wk:.3f} |")
+    lines += ["", "The grasp rule alone: Retrieve scenes where both fidelities grasped the true "
+              "target's candidate (`identified`), and how often each lifted it:", "",
+              "| scenario | scenes | physics lifted (%) | kinematic lifted (%) | agree (%) |",
+              "|---|---|---|---|---|"]
+    for sc in scenarios:
+        rows = [r for r in records if r["scenario"] == sc
+                and r.get("retrieve_physics_identified") and r.get("retrieve_kinematic_identified")]
+        if rows:
+            p = np.array([r["retrieve_physics_success"] for r in rows])
+            k = np.array([r["retrieve_kinematic_success"] for r in rows])
+            lines.append(f"| {sc} | {len(rows)} | {100 * p.mean():.1f} | {100 * k.mean():.1f} | "
+                         f"{100 * np.mean(p == k):.1f} |")
     lines += ["", "Cells: the occupied bit of every cell of the 9 x 9 grid after probing all of "
               "them. Tap distance: per scene the mean distance between the contact points of the "
               "(level, finger) slots both fidelities filled (target presentation and every "
-              "candidate), then mean ± SE over scenes. Seconds per episode are medians and "
+              "candidate), then mean ± SE over scenes; median: the median over scenes of each "
+              "scene's median; within 2 mm: pooled over every matched slot. Slots in one only: "
+              "filled by one fidelity and not the other (a tap that touched in one world only). "
+              "Seconds per episode are medians and "
               "include the reset. The twin's grasp rule is in "
               "`tactofind_envs.world.kinematic.KinematicWorld`; Retrieve's success both ways "
               "measures it.", "", *provenance]
@@ -206,11 +231,20 @@ def main() -> None:
                         help="stop handing out new seeds after this long")
     parser.add_argument("--object-set", default=None)
     parser.add_argument("--out", default=str(RESULTS / "twin"))
+    parser.add_argument("--render-only", action="store_true",
+                        help="rewrite OUT.md from the records in OUT.json (no runs)")
     args = parser.parse_args()
     sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
     from tactofind.bench.common import plain, provenance
     from tactofind_envs.atomic import atomic_write
 
+    out = Path(args.out)
+    if args.render_only:
+        saved = json.loads(out.with_suffix(".json").read_text())
+        _write_table(out, saved["records"], saved["scenarios"], saved["seeds"],
+                     saved["provenance"], saved["requested"], saved["scenario_applied"],
+                     saved["failed"])
+        return
     start = time.perf_counter()
     jobs = [(args.seed_start + i, sc) for i in range(args.scenes) for sc in args.scenarios]
     records: list[dict] = []
@@ -248,16 +282,22 @@ def main() -> None:
     prov = provenance(f"{seeds[0] if seeds else '-'}..{seeds[-1] if seeds else '-'} "
                       f"({len(seeds)} complete of {args.scenes} requested)", wall,
                       f"{args.workers} processes (concurrent.futures)")
-    out = Path(args.out)
-    lines = render(kept, args.scenarios, seeds, prov, args.scenes, applied)
+    atomic_write(out.with_suffix(".json"), json.dumps(plain({
+        "command": sys.argv, "scenarios": args.scenarios, "seeds": seeds, "requested": args.scenes,
+        "scenario_applied": applied, "provenance": prov, "records": kept, "failed": failed}),
+        indent=1) + "\n")
+    _write_table(out, kept, args.scenarios, seeds, prov, args.scenes, applied, failed)
+
+
+def _write_table(out: Path, kept, scenarios, seeds, prov, requested, applied, failed) -> None:
+    from tactofind_envs.atomic import atomic_write
+
+    lines = render(kept, scenarios, seeds, prov, requested, applied)
     if failed:
         lines.insert(4, f"{len(failed)} scene runs raised and are left out: "
                      + "; ".join(f"{r['seed']} {r['scenario']}: {r['error'][:120]}"
                                  for r in failed[:5]) + "\n")
     atomic_write(out.with_suffix(".md"), "\n".join(lines) + "\n")
-    atomic_write(out.with_suffix(".json"), json.dumps(plain({
-        "command": sys.argv, "scenarios": args.scenarios, "seeds": seeds,
-        "scenario_applied": applied, "records": kept, "failed": failed}), indent=1) + "\n")
     print("\n".join(lines))
 
 

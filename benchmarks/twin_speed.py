@@ -54,11 +54,21 @@ def make(task: str, fidelity: str):
 
 
 def measure(task: str, fidelity: str, steps: int, seed: int, profile: bool = False,
-            without_kmeans: bool = False):
+            without_kmeans: bool = False, cached_threadpools: bool = False):
     env = make(task, fidelity)
     base = env.unwrapped
     if without_kmeans:  # diagnostic: Localize's K-means progress reward off (not the env)
         base._center_loss = lambda: 0.25
+    restore = None
+    if cached_threadpools:  # diagnostic: the proposed metrics.py change (one library scan)
+        from threadpoolctl import ThreadpoolController
+
+        from tactofind_envs import metrics
+
+        controller = ThreadpoolController()
+        restore = metrics.threadpool_limits
+        metrics.threadpool_limits = lambda limits, user_api: controller.limit(
+            limits=limits, user_api=user_api)
     rng = np.random.default_rng(seed)
     env.reset(seed=seed)
     for _ in range(min(50, steps // 10)):  # warm caches (compiled scenes, sweep tables)
@@ -85,6 +95,10 @@ def measure(task: str, fidelity: str, steps: int, seed: int, profile: bool = Fal
             wall_reset += time.perf_counter() - w
             episodes += 1
     env.close()
+    if restore is not None:
+        from tactofind_envs import metrics
+
+        metrics.threadpool_limits = restore
     return {"steps": steps, "episodes": episodes, "cpu_step": cpu_step, "wall_step": wall_step,
             "cpu_reset": cpu_reset, "wall_reset": wall_reset, "profile": profiler}
 
@@ -137,19 +151,27 @@ def main() -> None:
                          f"{with_resets:.0f} ({wall_resets:.0f}) | {reset_ms:.0f} | {target} | {ratio} |")
             print(lines[-1], flush=True)
         if task.endswith("Localize-v0"):
-            r = measure(task, "kinematic", args.twin_steps, args.seed, without_kmeans=True)
-            lines.append(f"| {task} | kinematic, diagnostic: K-means reward off | {r['steps']} | "
-                         f"{r['steps'] / r['cpu_step']:.0f} ({r['steps'] / r['wall_step']:.0f}) | "
-                         f"{r['steps'] / (r['cpu_step'] + r['cpu_reset']):.0f} "
-                         f"({r['steps'] / (r['wall_step'] + r['wall_reset']):.0f}) | "
-                         f"{1000 * r['cpu_reset'] / max(r['episodes'], 1):.0f} | | |")
-            print(lines[-1], flush=True)
+            for label, option in (("diagnostic: K-means with one threadpool scan",
+                                   {"cached_threadpools": True}),
+                                  ("diagnostic: K-means reward off", {"without_kmeans": True})):
+                r = measure(task, "kinematic", args.twin_steps, args.seed, **option)
+                lines.append(
+                    f"| {task} | kinematic, {label} | {r['steps']} | "
+                    f"{r['steps'] / r['cpu_step']:.0f} ({r['steps'] / r['wall_step']:.0f}) | "
+                    f"{r['steps'] / (r['cpu_step'] + r['cpu_reset']):.0f} "
+                    f"({r['steps'] / (r['wall_step'] + r['wall_reset']):.0f}) | "
+                    f"{1000 * r['cpu_reset'] / max(r['episodes'], 1):.0f} | | |")
+                print(lines[-1], flush=True)
         prof = measure(task, "kinematic", args.twin_steps, args.seed + 1, profile=True)
         profiles[task] = (breakdown(prof["profile"], _profiled_total(prof["profile"])),
                           prof["steps"] / prof["cpu_step"])
-    lines += ["", "The diagnostic row replaces Localize's progress reward (a scikit-learn K-means "
-              "of the map after every probe that marks a new cell, `LocalizeEnv._center_loss`) "
-              "by a constant: it is not the env, it shows what the twin and the rest of the "
+    lines += ["", "Diagnostic rows are not the env. Localize's progress reward runs a "
+              "scikit-learn K-means of the map after every probe that marks a new cell "
+              "(`LocalizeEnv._center_loss` -> `metrics.kmeans_centers`), inside "
+              "`threadpoolctl.threadpool_limits`, which scans the loaded libraries on every "
+              "call. *One threadpool scan*: the same K-means under a `ThreadpoolController` "
+              "made once (a proposed change to `tactofind_envs/metrics.py`); *K-means reward "
+              "off*: `_center_loss` replaced by a constant, what the twin and the rest of the "
               "step cost without it.", "",
               "## Where the twin's step time goes (cProfile, share of `env.step` time)", ""]
     for task, (rows, rate) in profiles.items():

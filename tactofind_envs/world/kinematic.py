@@ -196,15 +196,16 @@ class KinematicWorld(PhysicsWorld):
         advance the clock by ``seconds`` of estimated motion."""
         hand, data = self.hand, self.data
         mount = np.clip(np.asarray(mount, float), hand.ctrl_low[:4], hand.ctrl_high[:4])
-        fingers = np.broadcast_to(np.asarray(fingers, float), (3, 3))
-        joints = np.concatenate([mount, fingers.reshape(-1)])  # ROBOT_JOINTS order
+        fingers = np.asarray(fingers, float)
+        per_finger = (fingers,) * 3 if fingers.ndim == 1 else (fingers.reshape(-1),)
+        joints = np.concatenate([mount, *per_finger])  # ROBOT_JOINTS order
         data.qpos[self._qpos] = joints
         data.qvel[self._qvel] = 0.0
         data.ctrl[self._ctrl] = joints
         controller = getattr(self, "controller", None)
         if controller is not None:  # keep the setpoints in step (physics code may run next)
             controller.mount_setpoint = mount.copy()
-            controller.finger_setpoint = fingers.reshape(-1).copy()
+            controller.finger_setpoint = joints[4:].copy()
         data.time += seconds
         mujoco.mj_kinematics(self.model, data)
         if self.substep_callback is not None:
@@ -217,8 +218,8 @@ class KinematicWorld(PhysicsWorld):
                    abs(end[3] - start[3]) / YAW_SPEED)
 
     def _finger_time(self, fingers) -> float:
-        now = self.data.qpos[self.hand.finger_qpos]
-        return float(np.abs(np.broadcast_to(fingers, (3, 3)) - now).max()) / FINGER_SPEED
+        now = self.data.qpos[self._qpos][4:].reshape(3, 3)
+        return float(np.abs(now - fingers).max()) / FINGER_SPEED
 
     def _lowest_tip(self) -> float:
         return float(self.data.site_xpos[self.hand.tip_sites][:, 2].min() - C.TIP_RADIUS)
