@@ -3,6 +3,8 @@ harness runs end to end (MaskablePPO under SubprocVecEnv, same seeds for learned
 
 from __future__ import annotations
 
+import json
+
 import gymnasium as gym
 import numpy as np
 import pytest
@@ -90,4 +92,5 @@ def test_training_seeds_as_job_units_match_the_serial_run(backend):
     serial = train_and_evaluate(cfg)
     with make_pool(backend, 2) as pool:
         mapped = train_and_evaluate(cfg, map_fn=pool.imap_unordered)
-    assert mapped["learned"] == serial["learned"] and mapped["scripted"] == serial["scripted"]
+    same = lambda key: json.dumps(mapped[key], sort_keys=True) == json.dumps(serial[key], sort_keys=True)  # noqa: E731,E501 (NaN-aware)
+    assert same("learned") and same("scripted")
