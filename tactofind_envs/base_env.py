@@ -22,6 +22,9 @@ from tactofind_envs.object_pool import resolve_object_pool
 from tactofind_envs.world import FIDELITIES, make_world
 from tactofind_envs.world.settings import MAX_NUM_OBJECTS, WorldSettings
 
+# The keywords that describe the world (WorldSettings' fields other than the scenario).
+WORLD_KEYWORDS = tuple(f for f in WorldSettings.__dataclass_fields__ if f != "scenario")
+
 CONTROL_MODES = ("primitive", "joint")
 
 
@@ -47,6 +50,13 @@ def describe_object_set(object_set) -> str | None:
     return f"{len(object_set)} assets"
 
 
+def num_objects_space(settings) -> dict[str, spaces.Box]:
+    """The ``num_objects`` observation key (K, given as the paper does), absent when K is hidden."""
+    if not settings.known_num_objects:
+        return {}
+    return {"num_objects": spaces.Box(0.0, float(MAX_NUM_OBJECTS), (1,), np.float32)}
+
+
 class TactoFindEnv(gym.Env, EzPickle):
     """Base of every TactoFind task; not registered itself (see the tasks' docstrings).
 
@@ -56,14 +66,29 @@ class TactoFindEnv(gym.Env, EzPickle):
     other, parks the hand 0.45 m up and lets the objects settle for 0.3 s.
 
     ## Keyword arguments (the same in every task)
-    | name | default | meaning |
+    World keywords left out take the ``scenario``'s value (table below), else the paper's.
+
+    | name | paper default | meaning |
     |---|---|---|
+    | scenario | "paper" | "paper", "ideal", "clutter" or "hard": a set of defaults (below) |
     | num_objects | task's | objects in the bin (1..8; a ValueError when they cannot fit) |
     | object_split | "train" | "train", "val" or "test" of the committed set (val/test: novel) |
     | object_set | None | a folder of your meshes, "primitives", or a sequence of assets |
-    | friction | 0.5 | sliding friction of objects, table and bin (0 < mu <= 5); fingertips are silicone gel at 1.0 and MuJoCo takes the larger of a pair |
+    | friction | 0.5 | sliding friction of every contact pair that involves an object (table, bin, hand and fingertips included; 0 < mu <= 5) |
+    | tip_friction | None | friction of the fingertip gel; None: tip-object pairs follow ``friction``; a value makes grippier tips (a pair takes the larger of the two) |
     | mass_range | None | (low, high) kg: each object's mass drawn uniformly per episode (inertia scaled with it); None keeps the set's masses |
     | sensor_noise | 0.0 | sigma (N) of Gaussian noise on the touch force; detection then needs 0.02 N + 4 sigma |
+    | contact_latency | 0.03 | s from a touch to the controller knowing it; the arm keeps moving meanwhile (0..0.1) |
+    | stop_deceleration | 2.0 | m/s^2 of a guarded move's stop once it is known (math.inf: instant) |
+    | force_guard | None | N: protective stop on a noisy wrist-load estimate; None: stop on fingertip contact or the table only (the paper's rule). Its stops never mark cells occupied |
+    | force_guard_noise | 1.0 | sigma (N) of the wrist-load estimate per reading |
+    | contact_miss_rate | 0.0 | chance per reading (30 Hz frame, per tip) that a real contact goes unreported |
+    | false_contact_rate | 0.0 | chance per reading that a contact is reported that is not there |
+    | tip_position_noise | 0.0 | sigma (m) per axis of reported fingertip positions |
+    | min_gap | 0.01 | m between objects' footprint circles (0: objects may touch) |
+    | clustered | False | objects placed in touching groups |
+    | poses | "stable" | "stable": compact resting poses; "any": every resting pose (lying cylinders, tall slender objects) |
+    | known_num_objects | True | K is given (observation ``num_objects``); False hides it (the answer then names K) |
     | static_objects | False | objects fixed in place (the paper's static-object ablation) |
     | control | "primitive" | "primitive" macro actions or "joint" setpoint deltas |
     | render_mode | None | "rgb_array" or "human" |
@@ -71,6 +96,20 @@ class TactoFindEnv(gym.Env, EzPickle):
     | time_cost | 0.005 | reward per simulated second, subtracted every step |
     | success_reward | 1.0 | reward when the episode ends in success |
     | fidelity | "physics" | "physics" (MuJoCo dynamics) or "kinematic" (the twin for fast training: primitive control of Localize, Identify, Retrieve; see tactofind_envs.world.kinematic) |
+
+    ## Scenarios
+    | setting | paper | ideal | clutter | hard |
+    |---|---|---|---|---|
+    | contact_latency, stop_deceleration | 0.03 s, 2 m/s^2 | 0, instant | as paper | as paper |
+    | force_guard | None | 2 N, exact constraint force | None | None |
+    | tip_friction | None | 1.0 | None | None |
+    | min_gap, clustered, poses | 0.01 m, no, stable | 0.03 m, no, stable | 0, yes, any | 0, yes, any |
+    | known_num_objects, num_objects | yes, task's | yes, task's | no, 6 | no, 6 |
+    | mass_range | None | None | None | 0.02-0.1 kg |
+    | contact_miss_rate, false_contact_rate, tip_position_noise | 0, 0, 0 | 0, 0, 0 | 0, 0, 0 | 0.05, 0.01, 3 mm |
+
+    ``ideal`` is the world of release 0.1 (it reproduces its tables); explicit keywords
+    override a scenario's values.
 
     ``env.unwrapped.config`` is a read-only mapping of every world setting in force.
 
@@ -89,32 +128,32 @@ class TactoFindEnv(gym.Env, EzPickle):
     #: whether the kinematic twin can answer this task's macro actions
     supports_kinematic = False
 
+    default_num_objects = 3  # tasks override
+
     def __init__(
         self,
-        num_objects: int = 3,
-        object_split: str = "train",
+        scenario: str = "paper",
         object_set=None,
-        friction: float = 0.5,
-        mass_range: tuple[float, float] | None = None,
-        sensor_noise: float = 0.0,
-        static_objects: bool = False,
         control: str = "primitive",
         render_mode: str | None = None,
-        frame_skip: int = 20,
         width: int = 480,
         height: int = 480,
         camera: str = "bin_view",
         time_cost: float = 0.005,
         success_reward: float = 1.0,
         fidelity: str = "physics",
+        **world_keywords,
     ):
         EzPickle.__init__(
-            self, num_objects=num_objects, object_split=object_split, object_set=object_set,
-            friction=friction, mass_range=mass_range, sensor_noise=sensor_noise,
-            static_objects=static_objects, control=control, render_mode=render_mode,
-            frame_skip=frame_skip, width=width, height=height, camera=camera,
+            self, scenario=scenario, object_set=object_set, control=control,
+            render_mode=render_mode, width=width, height=height, camera=camera,
             time_cost=time_cost, success_reward=success_reward, fidelity=fidelity,
+            **world_keywords,
         )
+        unknown = sorted(set(world_keywords) - set(WORLD_KEYWORDS))
+        if unknown:
+            raise TypeError(f"{type(self).__name__} got unexpected keyword(s) {unknown}; "
+                            f"world keywords are {sorted(WORLD_KEYWORDS)}")
         if control not in CONTROL_MODES:
             raise ValueError(f"control={control!r} is not one of {CONTROL_MODES}")
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
@@ -128,13 +167,10 @@ class TactoFindEnv(gym.Env, EzPickle):
             )
         if camera not in C.CAMERAS:
             raise ValueError(f"camera={camera!r} is not one of {C.CAMERAS}")
-        self.settings = WorldSettings(
-            num_objects=num_objects, object_split=object_split, friction=friction,
-            mass_range=mass_range, sensor_noise=sensor_noise, static_objects=static_objects,
-            frame_skip=frame_skip,
-        )
+        self.settings = WorldSettings.from_keywords(
+            scenario, world_keywords, {"num_objects": self.default_num_objects})
         self.num_objects = self.settings.num_objects
-        self.object_pool = resolve_object_pool(object_split, object_set)
+        self.object_pool = resolve_object_pool(self.settings.object_split, object_set)
         self.fidelity = fidelity
         self.world = make_world(fidelity, self.settings, self.object_pool)
         self.world.on_model_change = self._close_renderer
@@ -227,6 +263,7 @@ class TactoFindEnv(gym.Env, EzPickle):
         info["reward_time"] = -self.time_cost * (self.world.data.time - t0)
         if end_metrics is not None:
             info.update(end_metrics)
+            info.update(self.world.motion_metrics())
             info["reward_success"] = self.success_reward if info["is_success"] else 0.0
             self._needs_reset = True
         reward = sum(v for k, v in info.items() if k.startswith("reward_"))
@@ -258,6 +295,11 @@ class TactoFindEnv(gym.Env, EzPickle):
     # -- shared pieces of the tasks -----------------------------------------------------------
     def robot_observation(self, contact: np.ndarray, area: np.ndarray | None = None) -> dict:
         return self.world.robot_observation(contact, area)
+
+    def num_objects_observation(self) -> dict[str, np.ndarray]:
+        if not self.settings.known_num_objects:
+            return {}
+        return {"num_objects": np.array([self.num_objects], np.float32)}
 
     def joint_action_space(self) -> spaces.Box:
         return spaces.Box(-1.0, 1.0, (len(C.ROBOT_ACTUATORS),), np.float32)

@@ -61,6 +61,10 @@ TOUCH_HISTORY = 64
 # for static scenery says the same); the sliding value is set per episode from ``friction``.
 OBJECT_FRICTION = (0.5, 0.005, 0.0001)
 
+# Hand collision geoms carry this contype (xml/dclaw.xml); their sliding friction is a floor.
+HAND_CONTYPE = 2
+HAND_FRICTION_FLOOR = 0.01
+
 # Object geoms: collision bits shared with xml/ (world contype 1 / conaffinity 3).
 OBJECT_PREFIX = "obj"
 

@@ -4,8 +4,16 @@ Every move advances physics one substep at a time and reads the fingertip contac
 substep (``mj_step(nstep=n)`` would only leave the last substep's sensor values), so a probe stops
 on the first touch. The mount follows a setpoint that moves at a limited speed, with velocity
 feed-forward (ctrl = setpoint + kv/kp * v) so a PD servo of finite gain tracks it within a
-fraction of a millimetre; fingers follow joint setpoints swept at a limited angular speed, and a
-finger that touches is held where it touched (setpoint = measured angle).
+fraction of a millimetre; fingers follow joint setpoints swept at a limited angular speed.
+
+What stops a guarded move is what the robot senses: the sensing model's contact readings,
+which arrive ``contact_latency`` late (tactofind_envs.world.sensing), and optionally the arm's
+protective stop on a noisy estimate of the load on the wrist (``force_guard``). Once a stop is
+known the setpoint decelerates at ``stop_deceleration`` (m/s^2; fingers at that over
+FINGER_LEVER rad/s^2) and holds where it came to rest; with an infinite deceleration it holds
+where the hand is at that moment. Guarded speeds are capped so that a stop travels at most
+``overtravel_budget`` past first contact (StopRule.capped): the slower, gentler probing a robot
+with a late sensor needs.
 """
 
 from __future__ import annotations
@@ -30,10 +38,7 @@ TABLE_MARGIN = 0.003  # m, a descent stops with the tips this far above the tabl
 POSITION_TOL = 0.001  # m, a free move has arrived when the mount is this close
 ANGLE_TOL = 0.02  # rad
 SETTLE_TIME = 0.25  # s, longest wait for the servos to settle after a setpoint arrives
-# The arm's protective stop: a guarded mount move also stops when the external vertical load on
-# the mount (joint-torque sensing, as a UR5e has) exceeds this. It catches an object met by an
-# unsensed part of the hand (a servo) before the hand pushes it away.
-FORCE_GUARD_N = 2.0
+FINGER_LEVER = 0.1  # m from a finger's J1 axis to its tip: turns m/s^2 into rad/s^2
 PHYSICS_CHECK_EVERY = 40  # substeps between checks for MuJoCo warnings inside a move
 
 
@@ -61,11 +66,42 @@ _WARNINGS = np.array([
 ], dtype=int)
 
 
+@dataclass(frozen=True)
+class StopRule:
+    """How guarded moves stop: the arm's protective stop and the deceleration after a stop.
+
+    ``force_guard`` (N or None): stop when the estimated vertical load on the mount exceeds it;
+    the estimate is the constraint force on the mount's z slide plus Gaussian noise of
+    ``force_guard_noise`` N per reading. ``stop_deceleration`` (m/s^2, ``math.inf`` for an
+    instant stop) once a stop is known.
+    """
+
+    force_guard: float | None = None
+    force_guard_noise: float = 1.0
+    stop_deceleration: float = 2.0
+    contact_latency: float = 0.0
+    overtravel_budget: float | None = None
+
+    def capped(self, speed: float, lever: float = 1.0) -> float:
+        """The largest guarded speed (m/s, or rad/s for a finger of ``lever`` m) whose stop
+        travels at most ``overtravel_budget`` past first contact: v * latency + v^2 / 2a.
+        Without a budget, or with an instant stop and no latency, ``speed`` itself."""
+        budget, latency, decel = self.overtravel_budget, self.contact_latency, self.stop_deceleration
+        if budget is None or (math.isinf(decel) and latency == 0):
+            return speed
+        if math.isinf(decel):
+            v_max = budget / latency
+        else:  # v^2 / 2a + v L - budget = 0
+            v_max = decel * (-latency + math.sqrt(latency**2 + 2 * budget / decel))
+        return min(speed, v_max / lever)
+
+
 class Controller:
     """Runs guarded moves on one model/data pair.
 
-    ``contacts(data) -> (3,) bool`` is the robot's binary contact reading (the env adds sensor
-    noise there); ``on_substep()`` is called after every physics substep (frame capture).
+    ``sensing`` is the robot's touch reading (a tactofind_envs.world.sensing.SensingModel:
+    ``begin()`` at the start of a guarded move, ``read(forces, tips)`` every substep);
+    ``stop`` the StopRule; ``on_substep()`` is called after every physics substep (frames).
     """
 
     def __init__(
@@ -73,11 +109,13 @@ class Controller:
         model: mujoco.MjModel,
         data: mujoco.MjData,
         hand: Hand,
-        contacts: Callable[[mujoco.MjData], np.ndarray],
+        sensing,
+        stop: StopRule,
         on_substep: Callable[[], None] | None = None,
     ):
         self.model, self.data, self.hand = model, data, hand
-        self.contacts = contacts
+        self.sensing = sensing
+        self.stop = stop
         self.on_substep = on_substep
         self.dt = model.opt.timestep
         self.substeps = 0
@@ -129,6 +167,24 @@ class Controller:
         self.check_physics()
 
     # -- mount ------------------------------------------------------------------------------
+    def _sense(self):
+        """(known contact (3,), tip positions of that reading or None) after a substep."""
+        known, tips = self.sensing.read(self.data.sensordata[self.hand.touch_slice],
+                                        lambda: self.hand.tip_positions(self.data))
+        if tips is None and known.any():
+            tips = self.hand.tip_positions(self.data)
+        return known, tips
+
+    def _loaded(self) -> bool:
+        """The arm's protective stop: the noisy wrist-load estimate exceeds the guard."""
+        guard = self.stop.force_guard
+        if guard is None:
+            return False
+        load = abs(self.data.qfrc_constraint[self.hand.dof_adr[2]])
+        if self.stop.force_guard_noise > 0:
+            load += self.sensing.rng.normal(0.0, self.stop.force_guard_noise)
+        return load > guard
+
     def move_mount(
         self,
         xyz=None,
@@ -139,8 +195,9 @@ class Controller:
     ) -> ContactResult:
         """Move the mount in a straight line to (x, y, z) [and yaw] at ``speed`` m/s.
 
-        With ``guard`` the move stops on the first fingertip contact: the setpoint is set to the
-        measured position and the mount holds there.
+        With ``guard`` the move stops when a fingertip contact (or the force guard) becomes
+        known: the setpoint decelerates to rest (StopRule) and the mount holds there. The
+        result's tips are the logged tip positions of the contact reading.
         """
         target = self.mount_setpoint.copy()
         if xyz is not None:
@@ -149,33 +206,47 @@ class Controller:
             target[3] = yaw
         target = np.clip(target, self.hand.ctrl_low[:4], self.hand.ctrl_high[:4])
         yaw_step = YAW_SPEED * self.dt
+        if guard:
+            speed = self.stop.capped(speed)
         tips_at = self.hand.tip_positions(self.data)
         touched = np.zeros(C.NUM_FINGERS, bool)
         settle_steps = 0
         velocity = 0.0  # speed of the setpoint along the line, ramped by MOUNT_ACCEL
+        stopping = False
+        force_stop = False
+        if guard:
+            self.sensing.begin()
         for _ in range(int(timeout / self.dt)):
             delta = target - self.mount_setpoint
             dist = math.sqrt(delta[0] ** 2 + delta[1] ** 2 + delta[2] ** 2)
-            velocity = min(speed, velocity + MOUNT_ACCEL * self.dt,
-                           math.sqrt(2 * MOUNT_ACCEL * dist))
+            if stopping:
+                velocity = max(0.0, velocity - self.stop.stop_deceleration * self.dt)
+            else:
+                velocity = min(speed, velocity + MOUNT_ACCEL * self.dt,
+                               math.sqrt(2 * MOUNT_ACCEL * dist))
             step = velocity * self.dt
             move = delta.copy()
             if dist > step:
                 move[:3] *= step / dist
-            move[3] = min(max(delta[3], -yaw_step), yaw_step)
+            move[3] = 0.0 if stopping else min(max(delta[3], -yaw_step), yaw_step)
             self.mount_setpoint += move
             self._apply(move / self.dt)
             self.substep()
-            if guard:
-                touched = self.contacts(self.data)
-                loaded = abs(self.data.qfrc_constraint[self.hand.dof_adr[2]]) > FORCE_GUARD_N
-                if touched.any() or loaded:
-                    tips_at = self.hand.tip_positions(self.data)
-                    self.mount_setpoint = self.hand.mount_position(self.data)
-                    self._apply()
-                    self.check_physics()
-                    return ContactResult(touched.copy(), tips_at, True, not touched.any(),
-                                         self.hand.contact_area(self.data))
+            if guard and not stopping:
+                known, tips = self._sense()
+                loaded = self._loaded()
+                if known.any() or loaded:
+                    stopping, touched, force_stop = True, known.copy(), not known.any()
+                    tips_at = self.sensing.noisy_tips(tips if tips is not None
+                                                      else self.hand.tip_positions(self.data))
+                    if math.isinf(self.stop.stop_deceleration):
+                        velocity = 0.0
+                        self.mount_setpoint = self.hand.mount_position(self.data)
+            if stopping and velocity == 0.0:
+                self._apply()
+                self.check_physics()
+                return ContactResult(touched, tips_at, True, force_stop,
+                                     self.hand.contact_area(self.data))
             if not move.any():
                 settle_steps += 1
                 err = self.hand.mount_position(self.data) - target
@@ -213,32 +284,41 @@ class Controller:
     def close_fingers(
         self, closed_pose, speed: float = TAP_SPEED, timeout: float = 2.0
     ) -> ContactResult:
-        """Sweep every finger towards ``closed_pose``; each finger stops on its own first contact
-        and is held there. Ends when every finger touched or reached the closed pose."""
+        """Sweep every finger towards ``closed_pose``; each finger stops on its own first
+        contact as it becomes known (decelerating at stop_deceleration / FINGER_LEVER) and is
+        held there. Ends when every finger touched or reached the closed pose."""
         target = np.broadcast_to(np.asarray(closed_pose, float), (3, 3)).reshape(3, 3)
         target = np.clip(target, self.hand.ctrl_low[4:].reshape(3, 3), self.hand.ctrl_high[4:].reshape(3, 3))
         setpoint = self.finger_setpoint.reshape(3, 3)
-        step = speed * self.dt
+        speed = self.stop.capped(speed, FINGER_LEVER)
+        omega = np.full(C.NUM_FINGERS, float(speed))  # each finger's sweep speed, rad/s
+        alpha = self.stop.stop_deceleration / FINGER_LEVER
+        instant = math.isinf(alpha)
         touched = np.zeros(C.NUM_FINGERS, bool)
         tips_at = self.hand.tip_positions(self.data)
         done_since = None
+        self.sensing.begin()
         for i in range(int(timeout / self.dt)):
-            active = ~touched
-            setpoint[active] += np.clip(target[active] - setpoint[active], -step, step)
+            if not instant:
+                omega[touched] = np.maximum(0.0, omega[touched] - alpha * self.dt)
+            moving = omega > 0
+            step = (omega * self.dt)[:, None]
+            setpoint[moving] += np.clip(target[moving] - setpoint[moving], -step[moving], step[moving])
             self._apply()
             self.substep()
-            now = self.contacts(self.data) & active
+            known, tips = self._sense()
+            now = known & ~touched
             if now.any():
-                tips = self.hand.tip_positions(self.data)
-                q = self.hand.finger_joints(self.data)
-                tips_at[now] = tips[now]
-                setpoint[now] = q[now]
+                tips_at[now] = self.sensing.noisy_tips(tips)[now]
                 touched |= now
-                self._apply()
-            if touched.all():
+                if instant:
+                    omega[now] = 0.0
+                    setpoint[now] = self.hand.finger_joints(self.data)[now]
+                    self._apply()
+            if touched.all() and not omega.any():
                 break
             reached = np.all(setpoint[~touched] == target[~touched])
-            if reached:
+            if reached and not omega[touched].any():
                 done_since = i if done_since is None else done_since
                 if (i - done_since) * self.dt > 0.1:
                     break

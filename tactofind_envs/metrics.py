@@ -8,6 +8,7 @@ from sklearn.cluster import KMeans
 from threadpoolctl import threadpool_limits
 
 SUCCESS_RADIUS = 0.075  # m, Table I: every true center within 7.5 cm of a predicted one
+TIGHT_RADIUS = 0.03  # m, the stricter success_3cm
 
 
 def kmeans_centers(points: np.ndarray, k: int, seed: int = 0) -> np.ndarray:
@@ -32,8 +33,21 @@ def match_centers(predicted: np.ndarray, truth: np.ndarray) -> np.ndarray:
 
 
 def localization_metrics(predicted: np.ndarray, truth: np.ndarray) -> dict:
+    """The paper's scores of K predicted centers against the true ones: ``center_error`` (m,
+    mean distance under the best one-to-one matching), ``is_success`` (every true center
+    matched within 7.5 cm) and ``success_3cm`` (within 3 cm). A prediction with a different
+    number of centers than objects (K unknown) never succeeds."""
     errors = match_centers(predicted, truth)
+    same_count = len(predicted) == len(truth)
     return {
         "center_error": float(errors.mean()),
-        "is_success": bool(np.all(errors <= SUCCESS_RADIUS)),
+        "is_success": bool(same_count and np.all(errors <= SUCCESS_RADIUS)),
+        "success_3cm": bool(same_count and np.all(errors <= TIGHT_RADIUS)),
     }
+
+
+def noisy_centers(rng: np.random.Generator, truth: np.ndarray, mean_error: float) -> np.ndarray:
+    """(n, 2) centers with Gaussian noise whose mean distance from ``truth`` is ``mean_error``
+    (sigma per axis = mean_error * sqrt(2 / pi))."""
+    sigma = mean_error * np.sqrt(2.0 / np.pi)
+    return truth[:, :2] + rng.normal(0.0, sigma, (len(truth), 2))

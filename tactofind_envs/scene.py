@@ -21,9 +21,10 @@ from tactofind_envs import constants as C
 from tactofind_envs import paths
 
 WALL_CLEARANCE = 0.015  # m between an object's footprint circle and the inner wall
-OBJECT_GAP = 0.03  # m between two objects' footprint circles (they must not touch)
-MAX_FOOTPRINT = 0.09  # m, resting poses wider than this (long objects lying down) are skipped
-# when the object has a more compact one, so five objects fit in the 0.5 m bin
+MAX_FOOTPRINT = 0.09  # m, with poses="stable", resting poses wider than this (long objects lying
+# down) are skipped when the object has a more compact one, so five objects fit in the 0.5 m bin
+CLUSTER_JOIN = 0.75  # clustered scenes: chance that an object joins an earlier one's group
+CLUSTER_TOUCH = 0.001  # m, clustered neighbours are closed up to this gap, then settle
 DROP_CLEARANCE = 0.001  # m above the resting height, so nothing starts in contact
 
 
@@ -110,14 +111,15 @@ class Placement:
     quat: np.ndarray  # (4,) world orientation (w, x, y, z)
     radius_xy: float
     height: float
+    anchor: int = -1  # clustered scenes: the earlier object this one was placed against
 
 
-def check_fits(assets: Sequence, num_objects: int) -> None:
+def check_fits(assets: Sequence, num_objects: int, gap: float = 0.01) -> None:
     """Raise ValueError when even the num_objects most compact objects, each in its most
     compact resting pose, cannot fit in the bin (an area bound for random placement)."""
     free_side = 2 * (C.BIN_HALF_SIZE - WALL_CLEARANCE)
     radii = sorted(min(p.radius_xy for p in a.stable_poses) for a in assets)
-    needed = sum(math.pi * (r + OBJECT_GAP / 2) ** 2 for r in radii[:num_objects])
+    needed = sum(math.pi * (r + gap / 2) ** 2 for r in radii[:num_objects])
     # Random sequential placement of discs rarely exceeds ~50 % coverage.
     if needed > 0.5 * free_side**2:
         raise ValueError(
@@ -127,34 +129,96 @@ def check_fits(assets: Sequence, num_objects: int) -> None:
         )
 
 
-def sample_placements(
-    rng: np.random.Generator, assets: Sequence, max_tries: int = 2000
-) -> list[Placement]:
-    """Non-overlapping resting poses inside the bin, one per asset, in the assets' order."""
-    placements: list[Placement] = []
-    for asset in assets:
+def _pose_choices(asset, any_pose: bool):
+    """The resting poses a scene may use and their probabilities."""
+    if any_pose:
+        poses = list(asset.stable_poses)
+    else:
         compact = [p for p in asset.stable_poses if p.radius_xy <= MAX_FOOTPRINT]
         poses = compact or [min(asset.stable_poses, key=lambda p: p.radius_xy)]
-        probs = np.array([p.probability for p in poses], float)
+    probs = np.array([p.probability for p in poses], float)
+    return poses, probs / probs.sum()
+
+
+def sample_placements(
+    rng: np.random.Generator, assets: Sequence, gap: float = 0.01, any_pose: bool = False,
+    clustered: bool = False, max_tries: int = 2000,
+) -> list[Placement]:
+    """Resting poses inside the bin, one per asset, in the assets' order, footprint circles at
+    least ``gap`` apart. ``any_pose`` draws from every resting pose (lying cylinders, tall
+    slender ones), not only compact ones. ``clustered`` puts each object after the first, with
+    chance CLUSTER_JOIN, against an earlier one (close_clusters then closes the gap)."""
+    placements: list[Placement] = []
+    for asset in assets:
+        poses, probs = _pose_choices(asset, any_pose)
+        join = clustered and placements and rng.random() < CLUSTER_JOIN
         for _ in range(max_tries):
-            pose = poses[int(rng.choice(len(poses), p=probs / probs.sum()))]
+            pose = poses[int(rng.choice(len(poses), p=probs))]
             limit = C.BIN_HALF_SIZE - WALL_CLEARANCE - pose.radius_xy
             if limit <= 0:
                 raise ValueError(f"object {asset.name!r} is too large for the bin")
-            xy = rng.uniform(-limit, limit, size=2)
+            anchor = -1
+            if join:
+                anchor = int(rng.integers(len(placements)))
+                other = placements[anchor]
+                angle = rng.uniform(-math.pi, math.pi)
+                reach = other.radius_xy + pose.radius_xy + gap + 1e-4
+                xy = other.pos[:2] + reach * np.array([math.cos(angle), math.sin(angle)])
+                if np.abs(xy).max() > limit:
+                    continue
+            else:
+                xy = rng.uniform(-limit, limit, size=2)
             if all(
-                np.hypot(*(xy - p.pos[:2])) > pose.radius_xy + p.radius_xy + OBJECT_GAP
+                np.hypot(*(xy - p.pos[:2])) > pose.radius_xy + p.radius_xy + gap
                 for p in placements
             ):
                 quat = quat_mul(yaw_quat(rng.uniform(-math.pi, math.pi)), pose.quat)
                 pos = np.array([xy[0], xy[1], pose.z + DROP_CLEARANCE])
-                placements.append(Placement(pos, quat, pose.radius_xy, pose.height))
+                placements.append(Placement(pos, quat, pose.radius_xy, pose.height, anchor))
                 break
         else:
             raise ValueError(
                 f"num_objects={len(assets)}: could not place object {asset.name!r} clear of "
                 f"the others after {max_tries} tries; use fewer or smaller objects"
             )
+    return placements
+
+
+def _object_distance(model, data, a: ObjectIndex, b: ObjectIndex, distmax: float = 0.2) -> float:
+    """Smallest signed distance between two objects' collision geoms, m."""
+    return min(mujoco.mj_geomDistance(model, data, int(ga), int(gb), distmax, None)
+               for ga in a.geoms for gb in b.geoms)
+
+
+def close_clusters(scene: CompiledScene, model, data, placements: list[Placement]) -> list[Placement]:
+    """Slide each clustered object towards its anchor until their surfaces are CLUSTER_TOUCH
+    apart (footprint circles are loose bounds, so neighbours would not touch otherwise),
+    never into a third object. Free objects only; returns the updated placements."""
+    if scene.static:
+        return placements
+    placements = list(placements)
+    for k, placement in enumerate(placements):
+        if placement.anchor < 0:
+            continue
+        obj, anchor = scene.objects[k], scene.objects[placement.anchor]
+        for _ in range(4):
+            mujoco.mj_kinematics(model, data)
+            gap = _object_distance(model, data, obj, anchor)
+            if gap <= 2 * CLUSTER_TOUCH:
+                break
+            here = data.qpos[obj.qpos:obj.qpos + 2].copy()
+            toward = data.qpos[anchor.qpos:anchor.qpos + 2] - here
+            shift = (gap - CLUSTER_TOUCH) * toward / max(np.linalg.norm(toward), 1e-9)
+            data.qpos[obj.qpos:obj.qpos + 2] = here + shift
+            mujoco.mj_kinematics(model, data)
+            others = [o for i, o in enumerate(scene.objects) if i not in (k, placement.anchor)]
+            if any(_object_distance(model, data, obj, o) < CLUSTER_TOUCH for o in others):
+                data.qpos[obj.qpos:obj.qpos + 2] = here  # it would run into a third object
+                break
+        pos = placement.pos.copy()
+        pos[:2] = data.qpos[obj.qpos:obj.qpos + 2]
+        placements[k] = Placement(pos, placement.quat, placement.radius_xy, placement.height,
+                                  placement.anchor)
     return placements
 
 
@@ -174,3 +238,8 @@ def apply_placements(scene: CompiledScene, data: mujoco.MjData, placements) -> N
 def object_positions(scene: CompiledScene, data: mujoco.MjData) -> np.ndarray:
     """(K, 3) world positions of the objects' centers of mass (ground truth, for info only)."""
     return np.array([data.xipos[o.body] for o in scene.objects]).reshape(-1, 3)
+
+
+def object_up_axes(scene: CompiledScene, data: mujoco.MjData) -> np.ndarray:
+    """(K, 3) each object's body z axis in the world frame (ground truth, for tipping)."""
+    return np.array([data.xmat[o.body].reshape(3, 3)[:, 2] for o in scene.objects]).reshape(-1, 3)

@@ -39,7 +39,7 @@ def scripted_policy(env, variant: str = "tactofind"):
     relocalize = variant != "no_relocalization"
     layout = base.action_layout
     if isinstance(base, RetrieveEnv):
-        return RetrievePolicy(layout, base.num_objects, matcher, relocalize)
+        return RetrievePolicy(layout, base.taps.num_candidates, matcher, relocalize)
     if isinstance(base, LocalizeEnv):
         if variant == "particle_filter":
             return ParticleFilterPolicy(layout, base.grid.centers, base.num_objects)

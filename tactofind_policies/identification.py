@@ -57,8 +57,9 @@ class TappingIdentifyPolicy(ScriptedPolicy):
         self.last_scores: np.ndarray | None = None
         self.last_choice: int | None = None
 
-    def new_state(self):
-        return {"j": 0, "progress": TapProgress(), "pending": False}
+    def new_state(self, k: int | None = None):
+        """``k``: candidates to tap (default: all the layout has)."""
+        return {"j": 0, "progress": TapProgress(), "pending": False, "k": k or self.k}
 
     def act(self, obs, state) -> int:
         action = self.next_tap(obs, state)
@@ -74,13 +75,14 @@ class TappingIdentifyPolicy(ScriptedPolicy):
                 state.update(j=state["j"] + 1, progress=TapProgress())
             if touched and self.relocalize:
                 return self.layout.encode("relocalize", tapped)
-        if state["j"] >= self.k:
+        if state["j"] >= state["k"]:
             return None
         state["pending"] = True
         return self.layout.encode("tap", state["j"], state["progress"].level)
 
-    def choose(self, obs) -> int:
+    def choose(self, obs, k: int | None = None) -> int:
+        """The candidate (of the first ``k``) whose touch sequence is most like the target's."""
         target = sequence_from_slots(obs["target_points"], obs["target_mask"])
-        candidates = [sequence_from_slots(*candidate_slots(obs, j)) for j in range(self.k)]
+        candidates = [sequence_from_slots(*candidate_slots(obs, j)) for j in range(k or self.k)]
         self.last_choice, self.last_scores = most_similar(self.matcher, target, candidates)
         return self.last_choice

@@ -3,14 +3,34 @@
 from __future__ import annotations
 
 import numpy as np
+from scipy import ndimage
 
 from tactofind_envs.actions import ActionLayout
 from tactofind_envs.metrics import kmeans_centers
 from tactofind_policies.base import ScriptedPolicy
 
 
+def estimate_num_objects(occupied: np.ndarray) -> int:
+    """K from an occupancy map when it is not given: the number of 8-connected groups of
+    occupied cells (touching objects merge into one group, so clutter is undercounted)."""
+    side = int(round(np.sqrt(len(occupied))))
+    _, count = ndimage.label(np.asarray(occupied).reshape(side, side) > 0.5,
+                             structure=np.ones((3, 3), int))
+    return max(1, int(count))
+
+
+def answer_k(layout: ActionLayout, segment: str, obs) -> tuple:
+    """The index tuple of a done/cluster action: () when K is given, else (k - 1,) with k
+    from estimate_num_objects, capped at the layout's range."""
+    if not layout.shapes[segment]:
+        return ()
+    k = min(estimate_num_objects(obs["occupied"]), layout.shapes[segment][0])
+    return (k - 1,)
+
+
 class GridProbePolicy(ScriptedPolicy):
-    """Probe every cell of the grid once, in order, then end (the env clusters with K-means)."""
+    """Probe every cell of the grid once, in order, then end (the env clusters with K-means;
+    with K hidden the answer names estimate_num_objects of the map)."""
 
     def __init__(self, layout: ActionLayout):
         super().__init__()
@@ -20,7 +40,7 @@ class GridProbePolicy(ScriptedPolicy):
         unprobed = np.flatnonzero(obs["probed"] < 0.5)
         if len(unprobed):
             return self.layout.encode("probe", int(unprobed[0]))
-        return self.layout.encode("done")
+        return self.layout.encode("done", *answer_k(self.layout, "done", obs))
 
 
 class ParticleFilterPolicy(ScriptedPolicy):
@@ -70,7 +90,7 @@ class ParticleFilterPolicy(ScriptedPolicy):
             state["p"] = np.clip(particles, -self.half, self.half)
             state["seen"] = probed.copy()
         if probed.sum() >= self.budget or probed.all():
-            return self.layout.encode("done")
+            return self.layout.encode("done", *answer_k(self.layout, "done", obs))
         occ = self._occupancy(state["p"][:500], self.centers).mean(axis=0)
         occ[probed] = np.inf
         return self.layout.encode("probe", int(np.argmin(np.abs(occ - 0.5))))

@@ -7,6 +7,7 @@ import numpy as np
 from tactofind_envs.actions import ActionLayout
 from tactofind_policies.base import ScriptedPolicy
 from tactofind_policies.grasping import grasp_level_from_taps
+from tactofind_policies.localization import answer_k
 from tactofind_policies.identification import (
     TappingIdentifyPolicy,
     candidate_slots,
@@ -18,15 +19,14 @@ class RetrievePolicy(ScriptedPolicy):
     """Grid-probe every cell, cluster, tap every candidate (with relocalization), grasp the
     candidate most similar to the target at a height from its taps."""
 
-    def __init__(self, layout: ActionLayout, num_objects: int, matcher=None,
+    def __init__(self, layout: ActionLayout, num_candidates: int, matcher=None,
                  relocalize: bool = True):
         super().__init__()
         self.layout = layout
-        self.k = num_objects
-        self.identify = TappingIdentifyPolicy(layout, num_objects, matcher, relocalize)
+        self.identify = TappingIdentifyPolicy(layout, num_candidates, matcher, relocalize)
 
     def new_state(self):
-        return {"clustered": False, "tapping": self.identify.new_state()}
+        return {"clustered": False, "tapping": None}
 
     def act(self, obs, state) -> int:
         unprobed = np.flatnonzero(obs["probed"] < 0.5)
@@ -34,10 +34,12 @@ class RetrievePolicy(ScriptedPolicy):
             return self.layout.encode("probe", int(unprobed[0]))
         if not state["clustered"]:
             state["clustered"] = True
-            return self.layout.encode("cluster")
+            k_index = answer_k(self.layout, "cluster", obs)
+            state["tapping"] = self.identify.new_state(k_index[0] + 1 if k_index else None)
+            return self.layout.encode("cluster", *k_index)
         action = self.identify.next_tap(obs, state["tapping"])
         if action is not None:
             return action
-        j = self.identify.choose(obs)
+        j = self.identify.choose(obs, state["tapping"]["k"])
         _, _, levels = sequence_from_slots(*candidate_slots(obs, j))
         return self.layout.encode("grasp", j, grasp_level_from_taps(levels))

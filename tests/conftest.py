@@ -15,17 +15,27 @@ import pytest  # noqa: E402
 
 from tactofind_envs import constants as C  # noqa: E402
 from tactofind_envs import scene  # noqa: E402
-from tactofind_envs.controllers import Controller  # noqa: E402
+from tactofind_envs.controllers import Controller, StopRule  # noqa: E402
 from tactofind_envs.hand import Hand  # noqa: E402
 from tactofind_envs.primitives import PrimitiveAsset  # noqa: E402
 from tactofind_envs.scene import Placement  # noqa: E402
+from tactofind_envs.world.sensing import SensingModel  # noqa: E402
+from tactofind_envs.world.settings import WorldSettings  # noqa: E402
+
+
+def stop_rule(settings: WorldSettings) -> StopRule:
+    return StopRule(settings.force_guard, settings.force_guard_noise, settings.stop_deceleration,
+                    settings.contact_latency, settings.overtravel_budget)
 
 
 class Rig:
-    """A compiled scene with its data, hand indices and a controller, outside any env."""
+    """A compiled scene with its data, hand indices and a controller, outside any env.
+
+    Its sensing and stop rule are those of ``scenario`` (default "ideal": exact, instant
+    touch, so tests of the mechanics measure the mechanics), overridden by ``world``."""
 
     def __init__(self, assets, static: bool, positions=None, fingers=C.PROBE_FINGER_POSE,
-                 mount=C.HOME_MOUNT):
+                 mount=C.HOME_MOUNT, scenario: str = "ideal", seed: int = 0, **world):
         self.scene = scene.compile_scene(assets, static=static)
         self.model = self.scene.model
         self.data = mujoco.MjData(self.model)
@@ -39,7 +49,11 @@ class Rig:
             scene.apply_placements(self.scene, self.data, placements)
         self.hand.set_home(self.data, mount=mount, fingers=fingers)
         mujoco.mj_forward(self.model, self.data)
-        self.controller = Controller(self.model, self.data, self.hand, self.contacts)
+        self.settings = WorldSettings.from_keywords(scenario, world, {"num_objects": len(assets)})
+        self.sensing = SensingModel(self.settings, self.model.opt.timestep)
+        self.sensing.rng = np.random.default_rng(seed)
+        self.controller = Controller(self.model, self.data, self.hand, self.sensing,
+                                     stop_rule(self.settings))
 
     def forces(self) -> np.ndarray:
         return self.hand.touch_forces(self.data)

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import ast
 import os
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -23,16 +24,21 @@ ROOT = Path(__file__).resolve().parents[1]
 FAST = dict(object_set="primitives")
 
 
+def _imported_modules_of(tree):
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Import):
+            yield node, [a.name for a in node.names]
+        elif isinstance(node, ast.ImportFrom) and node.module:
+            yield node, [node.module]
+
+
 def _imported_modules(package: Path):
+    """(file, modules) for every import, and every string naming a policies module."""
     for path in package.rglob("*.py"):
         tree = ast.parse(path.read_text())
-        for node in ast.walk(tree):
-            if isinstance(node, ast.Import):
-                yield path, [a.name for a in node.names]
-            elif isinstance(node, ast.ImportFrom) and node.module:
-                yield path, [node.module]
-            elif isinstance(node, ast.Constant) and isinstance(node.value, str):
-                yield path, [node.value] if node.value.startswith("tactofind_policies") else []
+        for _, modules in _imported_modules_of(tree):
+            yield path, modules
+        yield path, [t for t in _code_strings(tree) if t.startswith("tactofind_policies")]
 
 
 def test_envs_import_nothing_of_policies_or_the_app():
@@ -41,12 +47,27 @@ def test_envs_import_nothing_of_policies_or_the_app():
     assert offenders == []
 
 
+def _code_strings(tree):
+    """String constants of a module that are not docstrings."""
+    docstrings = {id(node.body[0].value) for node in ast.walk(tree)
+                  if isinstance(node, (ast.Module, ast.FunctionDef, ast.ClassDef, ast.AsyncFunctionDef))
+                  and node.body and isinstance(node.body[0], ast.Expr)
+                  and isinstance(node.body[0].value, ast.Constant)}
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Constant) and isinstance(node.value, str) and id(node) not in docstrings:
+            yield node.value
+
+
 def test_libraries_never_load_benchmarks():
+    """No import of benchmarks and no path into it (results folders, as output defaults, aside)."""
     for package in ("tactofind_envs", "tactofind_policies", "tactofind"):
         for path in (ROOT / package).rglob("*.py"):
-            text = path.read_text()
-            assert '"benchmarks"' not in text and "benchmarks/" not in text.replace(
-                "benchmarks/results", ""), path
+            tree = ast.parse(path.read_text())
+            for _, modules in _imported_modules_of(tree):
+                assert not any(m.split(".")[0] == "benchmarks" for m in modules), path
+            for text in _code_strings(tree):
+                if re.search(r"(^|/)benchmarks(/|$)", text):
+                    assert "benchmarks/results" in text, (path, text)
 
 
 def test_tasks_never_touch_data_for_control():

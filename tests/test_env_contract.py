@@ -23,6 +23,8 @@ CONTROLS = ("primitive", "joint")
 MATRIX = [(t, c) for t in TASK_IDS for c in CONTROLS]
 IDS = [f"{t.split('/')[1]}-{c}" for t, c in MATRIX]
 ROBOT_KEYS = ("tip_pos", "contact", "contact_area", "joints")
+# Keys that are constant within an episode by design: K, given as the paper does.
+EPISODE_CONSTANTS = ("num_objects",)
 FAST = dict(object_set="primitives")
 
 
@@ -189,7 +191,7 @@ def test_no_constant_observation_entry_short(task_id, control):
         assert const[key].size == 0, f"{key}: constant entries {const[key]}"
     env_space = _make(task_id, control).observation_space
     for key, idx in const.items():
-        if key in ROBOT_KEYS:
+        if key in ROBOT_KEYS or key in EPISODE_CONSTANTS:
             continue
         size = int(np.prod(env_space[key].shape))
         print(f"{task_id} {control} {key}: {idx.size}/{size} entries constant over the short run")
@@ -200,7 +202,7 @@ def test_no_constant_observation_entry_short(task_id, control):
 @pytest.mark.parametrize("task_id,control", MATRIX, ids=IDS)
 def test_no_constant_observation_entry_long(task_id, control):
     const = _constant_entries(task_id, control, 600 if control == "primitive" else 8000)
-    bad = {k: v.tolist() for k, v in const.items() if v.size}
+    bad = {k: v.tolist() for k, v in const.items() if v.size and k not in EPISODE_CONSTANTS}
     assert not bad, f"entries constant over a long random rollout: {bad}"
 
 

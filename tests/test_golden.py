@@ -1,7 +1,10 @@
 """Golden episodes: behaviour recorded before the World refactor is reproduced after it.
 
-tests/golden/episodes.json was recorded at commit 5defc1a (before the architecture change of
-issue 11). Actions must match exactly; rewards and info values to 1e-9 (sums may reorder).
+tests/golden/episodes.json was first recorded at commit 5defc1a, before the architecture change
+of issue 11, and reproduced after it unchanged. It was re-recorded once, under
+scenario="ideal", when issue 12 made force-guard stops mark no cell occupied (the sole change:
+with the old rule patched back in, the ideal world reproduced the first recording exactly).
+Actions must match exactly; rewards and info values to 1e-9 (sums may reorder).
 """
 
 from __future__ import annotations
@@ -18,7 +21,8 @@ import episodes  # noqa: E402
 
 GOLDEN = json.loads(episodes.GOLDEN_FILE.read_text())
 # Info keys added after the recording, on purpose (documented in the task's Version History).
-ADDED_INFO_KEYS = {"identified", "localized_and_identified"}
+ADDED_INFO_KEYS = {"identified", "localized_and_identified", "max_displacement", "tipped",
+                   "success_3cm", "estimated_num_objects"}
 
 
 def assert_close(got, want, where: str) -> None:

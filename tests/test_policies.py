@@ -35,11 +35,20 @@ class ObservationsOnly(gym.Wrapper):
 
 
 def test_grid_probe_localizes_one_object():
-    env = gym.make("TactoFind/Localize-v0", num_objects=1, object_set=[CYLINDER])
+    """With exact, instant touch (ideal) the probes find the cylinder without pushing it."""
+    env = gym.make("TactoFind/Localize-v0", num_objects=1, object_set=[CYLINDER], scenario="ideal")
     info, steps = run_episode(env, scripted_policy(env), seed=0)
     assert steps == env.unwrapped.grid.num_cells + 1
     assert info["is_success"] and info["center_error"] < 0.03
     assert info["displacement"] < 0.005
+
+
+def test_grid_probe_in_the_paper_world_moves_the_object_but_finds_it():
+    """Late touch (30 ms) pushes: the cylinder moves, as the paper's objects do, yet is found."""
+    env = gym.make("TactoFind/Localize-v0", num_objects=1, object_set=[CYLINDER])
+    info, _ = run_episode(env, scripted_policy(env), seed=0)
+    assert info["is_success"] and info["center_error"] < 0.04
+    assert 0.0005 < info["displacement"] < 0.05, info["displacement"]
 
 
 def test_caging_grasp_lifts_a_cylinder_through_evaluate_policy():

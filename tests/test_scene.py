@@ -25,7 +25,7 @@ def test_placements_never_overlap_and_stay_inside(k):
     for seed in range(200):
         rng = np.random.default_rng(seed)
         assets = [PRIMS[i] for i in rng.permutation(len(PRIMS))[:k]]
-        placements = scene.sample_placements(rng, assets)
+        placements = scene.sample_placements(rng, assets, gap=0.02)
         assert len(placements) == k
         for p in placements:
             assert np.abs(p.pos[:2]).max() + p.radius_xy <= C.BIN_HALF_SIZE - scene.WALL_CLEARANCE + 1e-12
@@ -33,7 +33,7 @@ def test_placements_never_overlap_and_stay_inside(k):
             assert np.linalg.norm(p.quat) == pytest.approx(1.0)
         for a, b in itertools.combinations(placements, 2):
             gap = np.hypot(*(a.pos[:2] - b.pos[:2])) - a.radius_xy - b.radius_xy
-            assert gap > scene.OBJECT_GAP, (seed, gap)
+            assert gap > 0.02, (seed, gap)
 
 
 def _penetration(data) -> float:

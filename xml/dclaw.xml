@@ -24,12 +24,15 @@
         <geom group="2" contype="0" conaffinity="0" density="0"/>
       </default>
       <default class="dclaw_collision">
-        <geom group="3" contype="2" conaffinity="1" condim="3" friction="0.1 0.005 0.0001"
+        <!-- Sliding friction 0.01, a floor: MuJoCo gives a pair the larger friction of its two
+             geoms, so an object's own friction decides every contact with the hand. -->
+        <geom group="3" contype="2" conaffinity="1" condim="3" friction="0.01 0.005 0.0001"
               solref="0.005 1" solimp="0.95 0.99 0.001"/>
         <default class="dclaw_servo">
           <geom type="box" size="0.0175 0.015 0.024" mass="0.093"/>
         </default>
-        <!-- GelSight tips: silicone elastomer grips (friction ~1), unlike the plastic links. -->
+        <!-- GelSight tips: silicone elastomer (friction ~1). The env sets them per episode to
+             tip_friction, or to the floor when tip-object pairs follow the object. -->
         <default class="dclaw_tip">
           <geom friction="1.0 0.005 0.0001"/>
         </default>

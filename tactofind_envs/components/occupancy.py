@@ -72,9 +72,10 @@ class OccupancyMap:
         }
 
     def record_probe(self, cell: int, result: ProbeResult) -> bool:
-        """Enter a probe of ``cell``; True when it marked the cell occupied."""
+        """Enter a probe of ``cell``; True when it marked the cell occupied: a fingertip
+        reported contact above the table band (a force-guard stop alone marks nothing)."""
         self.probed[cell] = True
-        if result.stopped_on_contact and result.stop_height > TABLE_BAND:
+        if result.contact.any() and result.stop_height > TABLE_BAND:
             self.occupied[cell] = True
             self.contact_height[cell] = result.stop_height
             return True

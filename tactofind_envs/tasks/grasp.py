@@ -10,7 +10,7 @@ from tactofind_envs import constants as C
 from tactofind_envs.actions import ActionLayout
 from tactofind_envs.base_env import TactoFindEnv, robot_observation_space
 from tactofind_envs.components import GraspCheck
-from tactofind_envs.world.settings import check_range
+from tactofind_envs.metrics import noisy_centers
 
 GRASP_LEVELS = 10  # grasp heights: fingertips 1.5 .. 10.5 cm above the table
 SHIFT = 0.01  # m, one shift action moves the center estimate this far
@@ -47,7 +47,7 @@ class GraspEnv(TactoFindEnv):
 
     ## Starting State
     Object 0 at a random stable pose; the hand 0.45 m above its localized center (true center
-    plus Gaussian noise of ``localization_noise`` m per axis).
+    plus Gaussian noise whose mean distance is ``candidate_center_noise``).
 
     ## Episode End
     ``terminated`` after a grasp action (primitive) or when the object has been held 10 cm up
@@ -56,11 +56,12 @@ class GraspEnv(TactoFindEnv):
 
     ## Info
     At the end: ``is_success``, ``lift`` (m, object height gain at the end), ``caged``
-    (primitive grasps: all tips touched with enough area), ``displacement`` (m).
+    (primitive grasps: all tips touched with enough area), ``displacement``,
+    ``max_displacement`` (m), ``tipped``.
 
     ## Arguments
-    Those of the base env (``num_objects`` default 1) and ``localization_noise`` (m, default
-    0.01), ``progress_weight`` (10.0).
+    Those of the base env (``num_objects`` default 1; ``candidate_center_noise``, m) and
+    ``progress_weight`` (10.0).
 
     ## Version History
     - v0: initial release. Observation key ``centre`` renamed ``center`` (one spelling in
@@ -69,12 +70,11 @@ class GraspEnv(TactoFindEnv):
 
     time_limits = {"primitive": 20, "joint": 300}
 
-    def __init__(self, num_objects: int = 1, localization_noise: float = 0.01,
-                 progress_weight: float = 10.0, **kwargs):
-        super().__init__(num_objects=num_objects, **kwargs)
-        EzPickle.__init__(self, num_objects=num_objects, localization_noise=localization_noise,
-                          progress_weight=progress_weight, **kwargs)
-        self.localization_noise = check_range("localization_noise", localization_noise, 0.0, 0.05)
+    default_num_objects = 1
+
+    def __init__(self, progress_weight: float = 10.0, **kwargs):
+        super().__init__(**kwargs)
+        EzPickle.__init__(self, progress_weight=progress_weight, **kwargs)
         self.progress_weight = float(progress_weight)
         self.check = GraspCheck(observe_center=True)
         self.observation_space = spaces.Dict({**robot_observation_space(), **self.check.space()})
@@ -87,8 +87,8 @@ class GraspEnv(TactoFindEnv):
             self.action_space = self.joint_action_space()
 
     def _task_reset(self, options: dict) -> dict:
-        truth = self.world.initial_object_positions[0]
-        center = truth[:2] + self.np_random.normal(0.0, self.localization_noise, 2)
+        truth = self.world.initial_object_positions[:1]
+        center = noisy_centers(self.np_random, truth, self.settings.candidate_center_noise)[0]
         self.check.reset(self.world.initial_object_positions[:, 2], center)
         self.world.hover(center)
         self._contact = np.zeros(C.NUM_FINGERS, bool)
@@ -121,7 +121,7 @@ class GraspEnv(TactoFindEnv):
         return info, metrics
 
     def _lift_metrics(self) -> dict:
-        return {"lift": self.lift(), "displacement": float(self.world.object_displacements().mean())}
+        return {"lift": self.lift()}
 
     def _end_metrics(self) -> dict:
         return {"is_success": False, **self._lift_metrics()}

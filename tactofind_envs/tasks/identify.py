@@ -11,8 +11,8 @@ from tactofind_envs.actions import ActionLayout
 from tactofind_envs.base_env import TactoFindEnv, robot_observation_space
 from tactofind_envs.components import TapBuffer, TapMemory
 from tactofind_envs.components.tap_memory import tap_object_up
+from tactofind_envs.metrics import noisy_centers
 from tactofind_envs.tapping import MAX_LEVELS
-from tactofind_envs.world.settings import check_range
 
 
 def present_target(world, index: int) -> TapBuffer:
@@ -34,7 +34,8 @@ class IdentifyEnv(TactoFindEnv):
     known pose (bin center, its most likely resting pose, yaw 0) with the reference tapping
     routine; that touch sequence is the ``target_*`` observation. Then all candidates (the
     target among them) stand at random poses in the bin, and the agent gets their localized
-    centers (true center plus Gaussian noise of ``localization_noise`` m per axis).
+    centers: true centers plus Gaussian noise whose mean distance is
+    ``candidate_center_noise`` (default: the paper world's measured localization error).
 
     ## Action Space
     ``control="primitive"``: ``Discrete(N * 20 + N + N)`` for N candidates;
@@ -85,12 +86,12 @@ class IdentifyEnv(TactoFindEnv):
 
     ## Info
     At the end: ``is_success``, ``declared``, ``target_index``, ``successful_taps`` (contact
-    points recorded on all candidates), ``taps``, ``displacement`` (m, mean horizontal motion
-    of the candidates).
+    points recorded on all candidates), ``taps`` and the bin's motion: ``displacement`` (m,
+    mean horizontal), ``max_displacement`` (m), ``tipped`` (objects turned over > 30 degrees).
 
     ## Arguments
-    Those of the base env (``num_objects`` default 5) and ``localization_noise`` (m, default
-    0.01), ``invalid_action_cost`` (0.01).
+    Those of the base env (``num_objects`` default 5; ``candidate_center_noise``, m) and
+    ``invalid_action_cost`` (0.01).
 
     ## Version History
     - v0: initial release. Observation key ``candidate_centres`` renamed
@@ -101,12 +102,11 @@ class IdentifyEnv(TactoFindEnv):
     supports_kinematic = True
     time_limits = {"primitive": 200, "joint": 600}
 
-    def __init__(self, num_objects: int = 5, localization_noise: float = 0.01,
-                 invalid_action_cost: float = 0.01, **kwargs):
-        super().__init__(num_objects=num_objects, **kwargs)
-        EzPickle.__init__(self, num_objects=num_objects, localization_noise=localization_noise,
-                          invalid_action_cost=invalid_action_cost, **kwargs)
-        self.localization_noise = check_range("localization_noise", localization_noise, 0.0, 0.05)
+    default_num_objects = 5
+
+    def __init__(self, invalid_action_cost: float = 0.01, **kwargs):
+        super().__init__(**kwargs)
+        EzPickle.__init__(self, invalid_action_cost=invalid_action_cost, **kwargs)
         self.invalid_action_cost = float(invalid_action_cost)
         n = self.num_objects
         self.taps = TapMemory(n)
@@ -126,8 +126,9 @@ class IdentifyEnv(TactoFindEnv):
         drawn = int(self.np_random.integers(n))  # drawn even when options name it: one stream
         self.target_index = int(options.get("target_index", drawn))
         target = present_target(self.world, self.target_index)
-        noise = self.np_random.normal(0.0, self.localization_noise, (n, 2))
-        self.taps.reset(self.world.initial_object_positions[:, :2] + noise, target)
+        centers = noisy_centers(self.np_random, self.world.initial_object_positions,
+                                self.settings.candidate_center_noise)
+        self.taps.reset(centers, target)
         self._contact = np.zeros(C.NUM_FINGERS, bool)
         self._area = None
         self._votes = np.zeros(n)
@@ -175,5 +176,4 @@ class IdentifyEnv(TactoFindEnv):
             "declared": int(declared),
             "target_index": self.target_index,
             **self.taps.metrics(),
-            "displacement": float(self.world.object_displacements().mean()),
         }

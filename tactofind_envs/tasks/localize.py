@@ -8,7 +8,7 @@ from gymnasium.utils import EzPickle
 
 from tactofind_envs import constants as C
 from tactofind_envs.actions import ActionLayout
-from tactofind_envs.base_env import TactoFindEnv, robot_observation_space
+from tactofind_envs.base_env import TactoFindEnv, num_objects_space, robot_observation_space
 from tactofind_envs.components import OccupancyMap, ProbeGrid
 from tactofind_envs.metrics import localization_metrics
 
@@ -23,8 +23,8 @@ class LocalizeEnv(TactoFindEnv):
     5 cm: 9 x 9 = 81 cells, 2.5 cm inside the walls). A probe moves the hand above a cell,
     descends until any fingertip touches or the tips reach the table, and lifts. The env keeps
     the occupancy map; when the episode ends it clusters the occupied cells with K-means
-    (K = ``num_objects`` is known, as in the paper) and scores the centers against the true
-    centers of mass.
+    (K = ``num_objects`` is known, as in the paper; with ``known_num_objects=False`` the done
+    action names K) and scores the centers against the true centers of mass.
 
     ## Action Space
     ``control="primitive"``: ``Discrete(N + 1)``, N cells; ``env.unwrapped.action_layout``
@@ -33,7 +33,7 @@ class LocalizeEnv(TactoFindEnv):
     | action | meaning |
     |---|---|
     | 0..N-1 | probe cell i: guarded descent at 0.15 m/s that stops on the first fingertip touch or 2 N of vertical load on the mount, then lift until the tips are 0.23 m up |
-    | N | done: cluster the map and end the episode |
+    | N | done: cluster the map and end the episode (K unknown: N + k - 1 answers k objects, k = 1..8) |
 
     Probing a cell twice is a no-op costing ``invalid_action_cost``; ``action_masks()`` marks
     the valid actions.
@@ -55,6 +55,7 @@ class LocalizeEnv(TactoFindEnv):
     | probed | N | 0/1 | cells probed so far |
     | occupied | N | 0/1 | cells where a probe touched an object |
     | contact_height | N | m | height above the table of the first touch in each cell |
+    | num_objects | 1 | count | K (only with ``known_num_objects=True``) |
 
     ## Rewards
     ``reward_progress``: ``progress_weight`` (10) x decrease of the center error of the current
@@ -74,9 +75,11 @@ class LocalizeEnv(TactoFindEnv):
 
     ## Info
     Every step: reward terms, ``probes``, ``sim_time``. At the end: ``is_success`` (every true
-    center matched one-to-one within 7.5 cm), ``center_error`` (m, mean matched distance),
-    ``displacement`` (m, mean horizontal object motion), ``predicted_centers``,
-    ``true_centers``.
+    center matched one-to-one within 7.5 cm, and as many centers as objects),
+    ``success_3cm`` (within 3 cm), ``center_error`` (m, mean matched distance),
+    ``estimated_num_objects``, ``predicted_centers``, ``true_centers``, and the bin's motion:
+    ``displacement`` (m, mean horizontal), ``max_displacement`` (m), ``tipped`` (objects
+    whose up axis turned more than 30 degrees).
 
     ## Arguments
     Those of the base env (``num_objects`` default 3) and ``grid_size`` (m, default 0.05),
@@ -99,9 +102,11 @@ class LocalizeEnv(TactoFindEnv):
         self.map = OccupancyMap(ProbeGrid(grid_size))
         n = self.map.grid.num_cells
         self.time_limits = {"primitive": n + 20, "joint": 400}
-        self.observation_space = spaces.Dict({**robot_observation_space(), **self.map.space()})
+        self.observation_space = spaces.Dict({
+            **robot_observation_space(), **self.map.space(), **num_objects_space(self.settings)})
         if self.control == "primitive":
-            self.action_layout = ActionLayout([("probe", {"cell": n}), ("done", {})])
+            done = {} if self.settings.known_num_objects else {"k_minus_1": self.max_num_objects}
+            self.action_layout = ActionLayout([("probe", {"cell": n}), ("done", done)])
             self.action_space = self.action_layout.space()
         else:
             self.action_space = self.joint_action_space()
@@ -115,21 +120,28 @@ class LocalizeEnv(TactoFindEnv):
         self._contact = np.zeros(C.NUM_FINGERS, bool)
         self._area = None
         self._loss = LOSS_CAP
+        self._k_answer = 1
         return {"probes": 0, "sim_time": 0.0}
 
     def _task_masks(self):
         return self.action_layout.mask({"probe": ~self.map.probed})
 
     def _task_observation(self):
-        return {**self.robot_observation(self._contact, self._area), **self.map.observation()}
+        return {**self.robot_observation(self._contact, self._area), **self.map.observation(),
+                **self.num_objects_observation()}
 
-    def predicted_centers(self):
-        return self.map.cluster(self.num_objects)
+    def predicted_centers(self, k: int | None = None):
+        """K-means centers of the map: K objects when K is known, else the answer's ``k``
+        (or the estimate of the last answer)."""
+        if self.settings.known_num_objects:
+            k = self.num_objects
+        return self.map.cluster(k if k is not None else self._k_answer)
 
     def _center_loss(self) -> float:
         if not self.map.occupied.any():
             return LOSS_CAP
-        errors = localization_metrics(self.predicted_centers(), self.world.object_positions())
+        k = None if self.settings.known_num_objects else self.num_objects  # shaping knows K
+        errors = localization_metrics(self.predicted_centers(k), self.world.object_positions())
         return min(errors["center_error"], LOSS_CAP)
 
     def _task_step(self, action):
@@ -139,6 +151,8 @@ class LocalizeEnv(TactoFindEnv):
             name, index = self.action_layout.decode(action)
             if name == "done":
                 done = True
+                if index:
+                    self._k_answer = index[0] + 1
             elif self.map.probed[index[0]]:
                 info["reward_invalid"] = -self.invalid_action_cost
             else:
@@ -159,7 +173,7 @@ class LocalizeEnv(TactoFindEnv):
         predicted = self.predicted_centers()
         truth = self.world.object_positions()
         metrics = localization_metrics(predicted, truth)
-        metrics["displacement"] = float(self.world.object_displacements().mean())
+        metrics["estimated_num_objects"] = len(predicted)
         metrics["predicted_centers"] = predicted
         metrics["true_centers"] = truth[:, :2].copy()
         return metrics

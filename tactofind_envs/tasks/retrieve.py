@@ -8,7 +8,7 @@ from gymnasium.utils import EzPickle
 
 from tactofind_envs import constants as C
 from tactofind_envs.actions import ActionLayout
-from tactofind_envs.base_env import TactoFindEnv, robot_observation_space
+from tactofind_envs.base_env import TactoFindEnv, num_objects_space, robot_observation_space
 from tactofind_envs.components import GraspCheck, OccupancyMap, ProbeGrid, TapMemory
 from tactofind_envs.metrics import SUCCESS_RADIUS, localization_metrics
 from tactofind_envs.tapping import MAX_LEVELS
@@ -34,7 +34,7 @@ class RetrieveEnv(TactoFindEnv):
     | action | meaning |
     |---|---|
     | 0..M-1 | probe cell i |
-    | M | cluster: K-means on the occupancy map gives K candidate centers (again: re-cluster) |
+    | M | cluster: K-means on the occupancy map gives K candidate centers (again: re-cluster); K unknown: M + k - 1 clusters into k = 1..8 candidates |
     | M+1 + j*20 + h | tap candidate j at level h |
     | M+1+20K + j | relocalize candidate j |
     | M+1+21K + j*10 + g | caging grasp of candidate j at level g, lift and hold; ends |
@@ -50,7 +50,8 @@ class RetrieveEnv(TactoFindEnv):
     ``Dict`` of flat ``Box``: the robot keys (tip_pos, contact, contact_area, joints), the map
     keys of Localize-v0 (probed, occupied, contact_height), the tap keys of Identify-v0
     (target_points, target_mask, candidate_points, candidate_mask, candidate_centers) and
-    ``clustered`` (1).
+    ``clustered`` (1) and ``num_objects`` (1, only with ``known_num_objects=True``). With K
+    unknown there are 8 candidate slots; those past the last clustering's k stay empty.
 
     ## Rewards
     ``reward_success`` ``success_reward`` (1) when the target is retrieved; ``reward_time``
@@ -68,10 +69,11 @@ class RetrieveEnv(TactoFindEnv):
 
     ## Info
     At the end: ``is_success``, ``localized`` (all centers within 7.5 cm at the last
-    clustering), ``center_error`` (m), ``identified`` (the grasped candidate's center lay
+    clustering), ``success_3cm``, ``center_error`` (m), ``estimated_num_objects``, ``identified`` (the grasped candidate's center lay
     within 7.5 cm of the target when the grasp began), ``localized_and_identified`` (both),
     ``grasped_index`` (true object lifted, -1 if none), ``target_index``,
-    ``successful_taps``, ``probes``, ``displacement`` (m).
+    ``successful_taps``, ``probes``, and the bin's motion: ``displacement``,
+    ``max_displacement`` (m), ``tipped``.
 
     ## Arguments
     Those of the base env (``num_objects`` default 3) and ``grid_size`` (m, default 0.05),
@@ -86,24 +88,28 @@ class RetrieveEnv(TactoFindEnv):
     supports_kinematic = True
     time_limits = {"primitive": 400, "joint": 1200}
 
-    def __init__(self, num_objects: int = 3, grid_size: float = 0.05,
-                 invalid_action_cost: float = 0.01, **kwargs):
-        super().__init__(num_objects=num_objects, **kwargs)
-        EzPickle.__init__(self, num_objects=num_objects, grid_size=grid_size,
-                          invalid_action_cost=invalid_action_cost, **kwargs)
+    default_num_objects = 3
+
+    def __init__(self, grid_size: float = 0.05, invalid_action_cost: float = 0.01, **kwargs):
+        super().__init__(**kwargs)
+        EzPickle.__init__(self, grid_size=grid_size, invalid_action_cost=invalid_action_cost,
+                          **kwargs)
         self.invalid_action_cost = float(invalid_action_cost)
-        k = self.num_objects
+        known = self.settings.known_num_objects
+        # candidate slots: K when K is known, else as many as a bin can hold
+        k = self.num_objects if known else self.max_num_objects
         self.map = OccupancyMap(ProbeGrid(grid_size))
         self.taps = TapMemory(k)
         self.check = GraspCheck()
         self.observation_space = spaces.Dict({
             **robot_observation_space(), **self.map.space(), **self.taps.space(),
             "clustered": spaces.Box(0.0, 1.0, (1,), np.float32),
+            **num_objects_space(self.settings),
         })
         if self.control == "primitive":
             self.action_layout = ActionLayout([
                 ("probe", {"cell": self.map.grid.num_cells}),
-                ("cluster", {}),
+                ("cluster", {} if known else {"k_minus_1": k}),
                 ("tap", {"candidate": k, "level": MAX_LEVELS}),
                 ("relocalize", {"candidate": k}),
                 ("grasp", {"candidate": k, "level": GRASP_LEVELS}),
@@ -117,39 +123,46 @@ class RetrieveEnv(TactoFindEnv):
         return self.map.grid
 
     def _task_reset(self, options: dict) -> dict:
-        k = self.num_objects
-        drawn = int(self.np_random.integers(k))  # drawn even when options name it: one stream
+        drawn = int(self.np_random.integers(self.num_objects))  # drawn even when options name it
         self.target_index = int(options.get("target_index", drawn))
         target = present_target(self.world, self.target_index)
         self.map.reset()
-        self.taps.reset(np.zeros((k, 2)), target)
+        self.taps.reset(np.zeros((self.taps.num_candidates, 2)), target)
+        self.num_candidates = 0  # candidates of the last clustering
         self.check.reset(self.world.initial_object_positions[:, 2])
         self.clustered = False
-        self.cluster_metrics = {"center_error": float("nan"), "localized": False}
+        self.cluster_metrics = {"center_error": float("nan"), "localized": False,
+                                "success_3cm": False, "estimated_num_objects": 0}
         self._contact = np.zeros(C.NUM_FINGERS, bool)
         self._area = None
         return {}
 
     def _task_masks(self):
-        clustered = self.clustered
+        live = np.arange(self.taps.num_candidates) < self.num_candidates  # False until clustered
         return self.action_layout.mask({
-            "probe": ~self.map.probed, "tap": clustered, "grasp": clustered,
-            "relocalize": clustered & self.taps.can_relocalize(),
+            "probe": ~self.map.probed, "tap": live[:, None], "grasp": live[:, None],
+            "relocalize": live & self.taps.can_relocalize(),
         })
 
     def _task_observation(self):
         return {
             **self.robot_observation(self._contact, self._area), **self.map.observation(),
             **self.taps.observation(), "clustered": np.array([float(self.clustered)], np.float32),
+            **self.num_objects_observation(),
         }
 
-    def _cluster(self) -> None:
-        centers = self.map.cluster(self.num_objects)
-        self.taps.reset(centers)
+    def _cluster(self, k: int) -> None:
+        centers = self.map.cluster(k)
+        slots = np.zeros((self.taps.num_candidates, 2))
+        slots[:k] = centers
+        self.taps.reset(slots)
+        self.num_candidates = k
         self.clustered = True
         metrics = localization_metrics(centers, self.world.object_positions())
         self.cluster_metrics = {"center_error": metrics["center_error"],
-                                "localized": metrics["is_success"]}
+                                "localized": metrics["is_success"],
+                                "success_3cm": metrics["success_3cm"],
+                                "estimated_num_objects": k}
 
     def _task_step(self, action):
         info = {"reward_invalid": 0.0, "reward_success": 0.0}
@@ -164,7 +177,7 @@ class RetrieveEnv(TactoFindEnv):
             self._contact, self._area = result.contact, result.area
             self.map.record_probe(index[0], result)
         elif name == "cluster":
-            self._cluster()
+            self._cluster(index[0] + 1 if index else self.num_objects)
         elif name == "tap":
             buffer, level = self.taps.buffers[index[0]], index[1]
             result = self.world.tap(buffer.center, level)
@@ -190,7 +203,8 @@ class RetrieveEnv(TactoFindEnv):
         self._contact, self._area = self.world.joint_step(action), None
         if self.map.mark_contacts(self._contact, self.world.tip_positions()):
             # the candidates follow the map: centers from K-means, their points are kept
-            self.taps.move_centers(self.map.cluster(self.num_objects))
+            self.taps.move_centers(self.map.cluster(self.taps.num_candidates))
+            self.num_candidates = self.taps.num_candidates
             self.clustered = True
         if self.clustered:
             self.taps.record_joint_contacts(self._contact, self.world.tip_positions())
@@ -210,5 +224,4 @@ class RetrieveEnv(TactoFindEnv):
             "localized_and_identified": bool(self.cluster_metrics["localized"] and identified),
             "successful_taps": self.taps.metrics()["successful_taps"],
             "probes": int(self.map.probed.sum()),
-            "displacement": float(self.world.object_displacements().mean()),
         }

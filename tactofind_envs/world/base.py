@@ -17,6 +17,9 @@ from dataclasses import dataclass
 import numpy as np
 
 
+TIPPED_DEGREES = 30.0  # an object whose up axis turned more than this has tipped over
+
+
 @dataclass
 class ProbeResult:
     """A guarded vertical probe: which tips touched and where the lowest tip stopped."""
@@ -112,11 +115,28 @@ class World(abc.ABC):
     def object_positions(self) -> np.ndarray:
         """(K, 3) object centers of mass, m."""
 
+    @abc.abstractmethod
+    def object_up_axes(self) -> np.ndarray:
+        """(K, 3) unit vectors: each object's body z axis in the world frame."""
+
     def object_displacements(self) -> np.ndarray:
         """(K,) horizontal distance each object moved since ``mark_start()``, m."""
         delta = self.object_positions() - self.initial_object_positions
         return np.linalg.norm(delta[:, :2], axis=1)
 
     def mark_start(self) -> None:
-        """The episode's reference object positions (displacements count from here)."""
+        """The episode's reference object poses (displacements and tipping count from here)."""
         self.initial_object_positions = self.object_positions()
+        self.initial_up_axes = self.object_up_axes()
+
+    def motion_metrics(self) -> dict:
+        """How much the episode disturbed the bin: ``displacement`` (m, mean horizontal
+        motion), ``max_displacement`` (m), ``tipped`` (objects whose up axis turned more than
+        TIPPED_DEGREES)."""
+        moved = self.object_displacements()
+        cos = np.clip(np.sum(self.object_up_axes() * self.initial_up_axes, axis=1), -1.0, 1.0)
+        return {
+            "displacement": float(moved.mean()),
+            "max_displacement": float(moved.max()),
+            "tipped": int(np.sum(np.degrees(np.arccos(cos)) > TIPPED_DEGREES)),
+        }

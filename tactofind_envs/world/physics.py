@@ -13,7 +13,7 @@ import numpy as np
 
 from tactofind_envs import constants as C
 from tactofind_envs import scene
-from tactofind_envs.controllers import Controller
+from tactofind_envs.controllers import Controller, StopRule
 from tactofind_envs.grasping import cage_and_lift, hold_lifted
 from tactofind_envs.hand import Hand
 from tactofind_envs.tapping import Tapper
@@ -39,13 +39,16 @@ class PhysicsWorld(World):
             raise ValueError(
                 f"num_objects={settings.num_objects} exceeds the {len(pool)} objects available"
             )
-        scene.check_fits(pool, settings.num_objects)
+        scene.check_fits(pool, settings.num_objects, settings.min_gap)
         self.frame_skip = settings.frame_skip
-        self.sensing = SensingModel(settings.sensor_noise)
+        self.stop_rule = StopRule(settings.force_guard, settings.force_guard_noise,
+                                  settings.stop_deceleration, settings.contact_latency,
+                                  settings.overtravel_budget)
         self.substep_callback = None  # called after every substep of a macro action (video)
         self._scene_assets: tuple | None = None
         self.on_model_change = None  # called with no arguments when a new model is loaded
         self._load_scene(pool[: settings.num_objects])
+        self.sensing = SensingModel(settings, self.model.opt.timestep)
 
     # -- scene ------------------------------------------------------------------------------
     def _load_scene(self, assets: tuple) -> None:
@@ -64,6 +67,7 @@ class PhysicsWorld(World):
         self._world_geoms = np.array(
             [self.model.geom(n).id for n in (C.TABLE_GEOM, *C.BIN_WALL_GEOMS)]
         )
+        self._hand_geoms = np.flatnonzero(self.model.geom_contype == C.HAND_CONTYPE)
         if self.on_model_change is not None:
             self.on_model_change()
 
@@ -86,10 +90,17 @@ class PhysicsWorld(World):
         return tuple(by_name[n] for n in names)
 
     def _randomise_physics(self, rng: np.random.Generator) -> None:
+        """Friction: objects, table and bin at ``friction``; the hand at a floor, so that the
+        larger-of-two rule gives every object contact the object's friction; the tips at
+        ``tip_friction`` when set (a tip-object pair then takes the larger of the two)."""
         model = self.model
         object_geoms = np.concatenate([o.geoms for o in self.scene.objects])
         model.geom_friction[object_geoms, 0] = self.settings.friction
         model.geom_friction[self._world_geoms, 0] = self.settings.friction
+        model.geom_friction[self._hand_geoms, 0] = C.HAND_FRICTION_FLOOR
+        tip_friction = self.settings.tip_friction
+        model.geom_friction[self.hand.tip_geoms, 0] = (
+            C.HAND_FRICTION_FLOOR if tip_friction is None else tip_friction)
         if self.settings.mass_range is not None:
             bodies = [o.body for o in self.scene.objects]
             masses = rng.uniform(*self.settings.mass_range, size=len(bodies))
@@ -103,7 +114,9 @@ class PhysicsWorld(World):
         assets = self._assets_by_name(names) if names is not None else self._draw_assets(rng)
         for attempt in range(PLACEMENT_REDRAWS):
             try:
-                placements = scene.sample_placements(rng, assets)
+                placements = scene.sample_placements(
+                    rng, assets, gap=self.settings.min_gap, any_pose=self.settings.poses == "any",
+                    clustered=self.settings.clustered)
                 break
             except ValueError:
                 if names is not None or attempt == PLACEMENT_REDRAWS - 1:
@@ -115,10 +128,13 @@ class PhysicsWorld(World):
         self._randomise_physics(rng)
         self.placements = placements
         scene.apply_placements(self.scene, self.data, self.placements)
+        if self.settings.clustered:
+            self.placements = scene.close_clusters(self.scene, self.model, self.data,
+                                                   self.placements)
         self.hand.set_home(self.data)
         mujoco.mj_forward(self.model, self.data)
         self.controller = Controller(
-            self.model, self.data, self.hand, self.read_contacts, self.substep_callback
+            self.model, self.data, self.hand, self.sensing, self.stop_rule, self.substep_callback
         )
         self.tapper = Tapper(self.controller)
         self.controller.hold(SETTLE_SECONDS)
@@ -146,7 +162,7 @@ class PhysicsWorld(World):
 
     # -- sensing ------------------------------------------------------------------------------
     def read_contacts(self, data: mujoco.MjData) -> np.ndarray:
-        """Binary contact per fingertip, read every physics substep (sensing model applied)."""
+        """Binary contact per fingertip now (threshold and force noise; no latency)."""
         return self.sensing.classify(data.sensordata[self.hand.touch_slice])
 
     # -- macro actions ------------------------------------------------------------------------
@@ -192,15 +208,19 @@ class PhysicsWorld(World):
     def robot_observation(self, contact: np.ndarray, area: np.ndarray | None = None) -> dict:
         area = self.hand.contact_area(self.data) if area is None else area
         data, hand = self.data, self.hand
+        tips = self.sensing.noisy_tips(data.site_xpos[hand.tip_sites])
         return {
-            "tip_pos": data.site_xpos[hand.tip_sites].astype(np.float32).reshape(-1),
+            "tip_pos": tips.astype(np.float32).reshape(-1),
             "contact": contact.astype(np.float32),
             "contact_area": np.minimum(area, C.MAX_CONTACT_AREA).astype(np.float32),
             "joints": data.qpos[hand.qpos_slice].astype(np.float32),
         }
 
     def tip_positions(self) -> np.ndarray:
-        return self.hand.tip_positions(self.data)
+        return self.sensing.noisy_tips(self.hand.tip_positions(self.data))
 
     def object_positions(self) -> np.ndarray:
         return scene.object_positions(self.scene, self.data)
+
+    def object_up_axes(self) -> np.ndarray:
+        return scene.object_up_axes(self.scene, self.data)

@@ -14,6 +14,7 @@ from types import MappingProxyType
 import numpy as np
 
 from tactofind_envs import constants as C
+from tactofind_envs.world.scenarios import resolve
 
 MAX_NUM_OBJECTS = 8
 
@@ -42,9 +43,20 @@ def _check_mass_range(mass_range):
     return (low, high)
 
 
+POSES = ("stable", "any")
+
+
+def _check_optional(name: str, value, low: float, high: float | None = None):
+    return None if value is None else check_range(name, value, low, high)
+
+
+def _check_rate(name: str, value) -> float:
+    return check_range(name, value, 0.0, 1.0)
+
+
 @dataclass(frozen=True)
 class WorldSettings:
-    """The world's settings (see TactoFindEnv's keyword table for their meaning)."""
+    """The world's settings (see TactoFindEnv's keyword table and world/scenarios.py)."""
 
     num_objects: int = 3
     object_split: str = "train"
@@ -53,6 +65,21 @@ class WorldSettings:
     sensor_noise: float = 0.0
     static_objects: bool = False
     frame_skip: int = 20
+    scenario: str = "paper"
+    contact_latency: float = 0.03
+    stop_deceleration: float = 2.0
+    force_guard: float | None = None
+    force_guard_noise: float = 1.0
+    contact_miss_rate: float = 0.0
+    false_contact_rate: float = 0.0
+    tip_position_noise: float = 0.0
+    tip_friction: float | None = None
+    min_gap: float = 0.01
+    clustered: bool = False
+    poses: str = "stable"
+    known_num_objects: bool = True
+    candidate_center_noise: float = 0.0125
+    overtravel_budget: float | None = 0.002
 
     def __post_init__(self):
         n = self.num_objects
@@ -71,6 +98,32 @@ class WorldSettings:
         set_field(self, "sensor_noise", check_range("sensor_noise", self.sensor_noise, 0.0, 10.0))
         set_field(self, "static_objects", bool(self.static_objects))
         set_field(self, "frame_skip", int(skip))
+        set_field(self, "contact_latency", check_range("contact_latency", self.contact_latency, 0.0, 0.1))
+        set_field(self, "stop_deceleration",
+                  check_range("stop_deceleration", self.stop_deceleration, 0.1, math.inf))
+        set_field(self, "force_guard", _check_optional("force_guard", self.force_guard, 0.1, 100.0))
+        set_field(self, "force_guard_noise",
+                  check_range("force_guard_noise", self.force_guard_noise, 0.0, 10.0))
+        set_field(self, "contact_miss_rate", _check_rate("contact_miss_rate", self.contact_miss_rate))
+        set_field(self, "false_contact_rate", _check_rate("false_contact_rate", self.false_contact_rate))
+        set_field(self, "tip_position_noise",
+                  check_range("tip_position_noise", self.tip_position_noise, 0.0, 0.02))
+        set_field(self, "tip_friction", _check_optional("tip_friction", self.tip_friction, 0.01, 5.0))
+        set_field(self, "min_gap", check_range("min_gap", self.min_gap, 0.0, 0.1))
+        if self.poses not in POSES:
+            raise ValueError(f"poses={self.poses!r} is not one of {POSES}")
+        set_field(self, "clustered", bool(self.clustered))
+        set_field(self, "known_num_objects", bool(self.known_num_objects))
+        set_field(self, "overtravel_budget",
+                  _check_optional("overtravel_budget", self.overtravel_budget, 0.0001, 0.05))
+        set_field(self, "candidate_center_noise",
+                  check_range("candidate_center_noise", self.candidate_center_noise, 0.0, 0.05))
+
+    @classmethod
+    def from_keywords(cls, scenario: str, explicit: dict, task_defaults: dict) -> WorldSettings:
+        """Settings from a scenario's defaults overridden by the explicit keywords."""
+        values = resolve(scenario, explicit, task_defaults)
+        return cls(scenario=scenario, **{k: values[k] for k in cls.__dataclass_fields__ if k != "scenario"})
 
     def as_config(self, **extra) -> MappingProxyType:
         """Read-only mapping of every setting (plus ``extra``, e.g. the object set's name)."""

@@ -21,6 +21,8 @@ SEEDS = (0, 1, 2)
 TASKS = ("Localize-v0", "Identify-v0", "Grasp-v0", "Retrieve-v0")
 JOINT_STEPS = 30
 ROBOT_KEYS = ("tip_pos", "contact", "contact_area", "joints")
+# The recording predates scenarios; its world is what scenario="ideal" reproduces.
+SCENARIO = {"scenario": "ideal"}
 
 
 def plain(value):
@@ -39,7 +41,7 @@ def plain(value):
 def scripted_episode(task: str, seed: int) -> dict:
     from tactofind_policies import scripted_policy
 
-    env = gym.make(f"TactoFind/{task}")
+    env = gym.make(f"TactoFind/{task}", **SCENARIO)
     policy = scripted_policy(env)
     obs, _ = env.reset(seed=seed)
     actions, rewards = [], []
@@ -56,7 +58,7 @@ def scripted_episode(task: str, seed: int) -> dict:
 
 
 def joint_episode(task: str, seed: int) -> dict:
-    env = gym.make(f"TactoFind/{task}", control="joint")
+    env = gym.make(f"TactoFind/{task}", control="joint", **SCENARIO)
     obs, _ = env.reset(seed=seed)
     rng = np.random.default_rng(seed)
     rewards = []
