@@ -133,3 +133,12 @@ def test_ray_matches_local_and_retries_a_killed_worker(tmp_path):
     assert (tmp_path / "b" / "marker").exists()  # the worker died, Ray re-ran its unit
     assert [without_timing(r) for r in local["records"]] == \
         [without_timing(r) for r in remote["records"]]
+
+
+def test_encoder_data_gets_the_application_pools():
+    from tactofind.cli import build_parser
+
+    args = build_parser().parse_args(["encoder", "data", "--out", "x", "--backend", "ray",
+                                      "--address", "auto", "--jobs", "4"])
+    assert args.make_pool is make_pool and (args.backend, args.address, args.jobs) == \
+        ("ray", "auto", 4)

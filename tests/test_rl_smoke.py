@@ -94,3 +94,16 @@ def test_training_seeds_as_job_units_match_the_serial_run(backend):
         mapped = train_and_evaluate(cfg, map_fn=pool.imap_unordered)
     same = lambda key: json.dumps(mapped[key], sort_keys=True) == json.dumps(serial[key], sort_keys=True)  # noqa: E731,E501 (NaN-aware)
     assert same("learned") and same("scripted")
+
+
+def test_bench_rl_command_writes_its_report(tmp_path):
+    from tactofind.cli import main
+
+    code = main(["bench", "rl", "--task", "Localize-v0", "--algo", "maskable_ppo", "--steps", "16",
+                 "--seeds", "1", "--eval-episodes", "1", "--n-envs", "1", "--curve-points", "0",
+                 "--object-set", "primitives", "--max-episode-steps", "3", "--num-objects", "1",
+                 "--out", str(tmp_path), "--log-dir", "", "--no-progress"])
+    assert code == 0
+    text = (tmp_path / "rl_localize_primitive_maskable_ppo.md").read_text()
+    assert "- run: `tactofind bench rl" in text and "- workers: local process pool, 1 worker" in text
+    assert (tmp_path / "rl_localize_primitive_maskable_ppo.json").is_file()

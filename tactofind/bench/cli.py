@@ -110,8 +110,7 @@ def run_tables(args) -> int:
 
 
 def run_rl(args) -> int:
-    from tactofind_policies.rl.report import write_report
-
+    from tactofind.bench.rl import write_report
     from tactofind_policies.rl.harness import RLConfig, summarize, train_and_evaluate
     from tactofind_policies.rl.plots import plot_learning_curve
 
