@@ -1,0 +1,235 @@
+"""The paper's world: late, fallible touch; decelerating stops; the force guard; pair friction;
+touching scenes; hidden K; and a scripted episode of every task in every scenario."""
+
+from __future__ import annotations
+
+import itertools
+
+import gymnasium as gym
+import mujoco
+import numpy as np
+import pytest
+from conftest import PRESS_BOX, Rig
+
+import tactofind_envs
+from tactofind_envs import constants as C
+from tactofind_envs.world.scenarios import SCENARIOS
+from tactofind_envs.world.sensing import SensingModel
+from tactofind_envs.world.settings import WorldSettings
+from tactofind_policies import scripted_policy
+from tactofind_policies.base import run_episode
+
+FAST = dict(object_set="primitives")
+
+
+def _overtravel(latency: float, decel: float, speed: float = 0.1) -> float:
+    """Setpoint travel from the first real touch to rest, descending onto a fixed box."""
+    rig = Rig([PRESS_BOX], static=True, positions=[(0.0, 0.0)], scenario="paper",
+              contact_latency=latency, stop_deceleration=decel, overtravel_budget=None)
+    first = {}
+
+    def watch():
+        if "z" not in first and rig.contacts(rig.data).any():
+            first["z"] = rig.controller.mount_setpoint[2]
+
+    rig.controller.on_substep = watch
+    result = rig.controller.descend(speed=speed)
+    assert result.stopped_on_contact and result.contact.any()
+    return first["z"] - rig.controller.mount_setpoint[2]
+
+
+@pytest.mark.parametrize("latency,decel", [(0.03, 2.0), (0.05, 4.0), (0.0, 2.0)])
+def test_latency_delays_the_stop_as_set(latency, decel):
+    v = 0.1
+    expected = v * latency + v * v / (2 * decel)
+    assert _overtravel(latency, decel, v) == pytest.approx(expected, abs=5e-4)
+
+
+def test_instant_stop_without_latency_holds_where_it_touched():
+    assert abs(_overtravel(0.0, float("inf"))) < 3e-4
+
+
+def test_overtravel_budget_caps_guarded_speeds():
+    settings = WorldSettings.from_keywords("paper", {}, {"num_objects": 1})
+    rig = Rig([PRESS_BOX], static=True, positions=[(0.0, 0.0)], scenario="paper")
+    v = rig.controller.stop.capped(0.15)
+    assert v < 0.15
+    assert v * settings.contact_latency + v * v / (2 * settings.stop_deceleration) == pytest.approx(
+        settings.overtravel_budget)
+
+
+def _palm_on_box(force_guard):
+    """Open fingers over a thin, tall fixed box: the palm, not a fingertip, meets it."""
+    small = PRESS_BOX.__class__("tall_box", "box", (0.015, 0.015, 0.12))  # 24 cm: the palm meets it
+    rig = Rig([small], static=True, positions=[(0.0, 0.0)], fingers=C.OPEN_FINGER_POSE,
+              scenario="paper", force_guard=force_guard, force_guard_noise=0.0)
+    return rig.controller.descend(speed=0.05)
+
+
+def test_no_force_guard_never_stops_on_load():
+    result = _palm_on_box(None)
+    assert not result.contact.any() and not result.force_stop and not result.stopped_on_contact
+
+
+def test_force_guard_stops_on_load_and_reports_no_touch():
+    result = _palm_on_box(2.0)
+    assert result.force_stop and not result.contact.any()
+
+
+def _sensing(**world):
+    settings = WorldSettings.from_keywords("paper", {"contact_latency": 0.0, **world},
+                                           {"num_objects": 1})
+    model = SensingModel(settings, 0.0025)
+    model.rng = np.random.default_rng(0)
+    return model
+
+
+def _reported_fraction(model, force: float, substeps: int = 60000) -> float:
+    model.begin()
+    forces = np.full(3, force)
+    return float(np.mean([model.read(forces, lambda: None)[0] for _ in range(substeps)]))
+
+
+def test_misses_occur_at_their_rate():
+    rate = 0.2
+    got = _reported_fraction(_sensing(contact_miss_rate=rate), force=1.0)
+    readings = 60000 * 3 / _sensing().frame
+    assert 1 - got == pytest.approx(rate, abs=4 * np.sqrt(rate * (1 - rate) / readings))
+
+
+def test_false_contacts_occur_at_their_rate():
+    rate = 0.05
+    got = _reported_fraction(_sensing(false_contact_rate=rate), force=0.0)
+    readings = 60000 * 3 / _sensing().frame
+    assert got == pytest.approx(rate, abs=4 * np.sqrt(rate * (1 - rate) / readings))
+
+
+def test_readings_change_once_per_camera_frame():
+    model = _sensing(false_contact_rate=0.5)
+    model.begin()
+    stream = np.array([model.read(np.zeros(3), lambda: None)[0] for _ in range(10 * model.frame)])
+    frames = stream.reshape(10, model.frame, 3)
+    assert (frames == frames[:, :1]).all()  # constant within each frame
+
+
+def _object_contact_frictions(env, steps: int = 6) -> tuple[list, list]:
+    """Sliding friction of every contact with an object, and of those with a fingertip."""
+    base = env.unwrapped
+    objects = set(np.concatenate([o.geoms for o in base.world.scene.objects]).tolist())
+    tips = set(base.world.hand.tip_geoms.tolist())
+    seen, tip_pairs = [], []
+
+    def watch():
+        d = base.data
+        for i in range(d.ncon):
+            g = set(d.contact.geom[i].tolist())
+            if g & objects:
+                seen.append(d.contact.friction[i, 0])
+                if g & tips:
+                    tip_pairs.append(d.contact.friction[i, 0])
+
+    base.substep_callback = watch  # the controller made at reset calls it every substep
+    layout = base.action_layout
+    env.reset(seed=0)
+    occupied = np.flatnonzero(np.linalg.norm(
+        base.grid.centers[:, None] - base.world.object_positions()[None, :, :2], axis=2).min(1) < 0.03)
+    for cell in occupied[:steps]:
+        env.step(layout.encode("probe", int(cell)))
+    return seen, tip_pairs
+
+
+def test_friction_reaches_every_object_contact_fingertips_included():
+    env = gym.make("TactoFind/Localize-v0", num_objects=2, friction=0.1, **FAST)
+    seen, tip_pairs = _object_contact_frictions(env)
+    assert seen and tip_pairs
+    np.testing.assert_allclose(seen, 0.1)
+
+
+def test_tip_friction_makes_grippier_tips():
+    env = gym.make("TactoFind/Localize-v0", num_objects=2, friction=0.1, tip_friction=1.0, **FAST)
+    _, tip_pairs = _object_contact_frictions(env)
+    assert tip_pairs
+    np.testing.assert_allclose(tip_pairs, 1.0)
+
+
+def _closest_pair_gap(env) -> float:
+    base = env.unwrapped
+    model, data, objects = base.model, base.data, base.world.scene.objects
+    mujoco.mj_forward(model, data)
+    return min(
+        mujoco.mj_geomDistance(model, data, int(ga), int(gb), 0.2, None)
+        for a, b in itertools.combinations(objects, 2) for ga in a.geoms for gb in b.geoms
+    )
+
+
+def test_clustered_scenes_have_touching_objects():
+    env = gym.make("TactoFind/Localize-v0", num_objects=3, min_gap=0.0, clustered=True, **FAST)
+    gaps = []
+    for seed in range(6):
+        env.reset(seed=seed)
+        gaps.append(_closest_pair_gap(env))
+    assert sum(g < 0.003 for g in gaps) >= 5, gaps
+
+
+def test_default_scenes_keep_objects_apart():
+    env = gym.make("TactoFind/Localize-v0", num_objects=3, **FAST)
+    for seed in range(4):
+        env.reset(seed=seed)
+        assert _closest_pair_gap(env) > 0.005
+
+
+def test_hidden_k_removes_it_from_observations_and_the_answer_names_it():
+    shown = gym.make("TactoFind/Localize-v0", **FAST)
+    hidden = gym.make("TactoFind/Localize-v0", known_num_objects=False, **FAST)
+    assert "num_objects" in shown.observation_space.spaces
+    assert "num_objects" not in hidden.observation_space.spaces
+    assert hidden.unwrapped.action_layout.shapes["done"] == (8,)
+    obs, _ = hidden.reset(seed=0)
+    assert "num_objects" not in obs
+
+
+def test_config_shows_the_scenario_and_explicit_keywords_override_it():
+    env = gym.make("TactoFind/Localize-v0", scenario="hard", num_objects=3, **FAST)
+    config = env.unwrapped.config
+    assert config["scenario"] == "hard" and config["num_objects"] == 3
+    assert config["contact_miss_rate"] == 0.05 and config["clustered"] is True
+    ideal = gym.make("TactoFind/Localize-v0", scenario="ideal", **FAST).unwrapped.config
+    assert ideal["contact_latency"] == 0.0 and ideal["force_guard"] == 2.0
+
+
+@pytest.mark.parametrize("kwargs,words", [
+    ({"scenario": "easy"}, ["scenario", "paper", "ideal"]),
+    ({"contact_latency": -0.01}, ["contact_latency", "0.1"]),
+    ({"contact_miss_rate": 1.5}, ["contact_miss_rate", "1"]),
+    ({"poses": "lying"}, ["poses", "stable", "any"]),
+    ({"force_guard": 0.0}, ["force_guard"]),
+    ({"min_gap": 0.5}, ["min_gap"]),
+    ({"stop_deceleration": 0.0}, ["stop_deceleration"]),
+])
+def test_bad_world_keywords_name_the_parameter(kwargs, words):
+    with pytest.raises(ValueError) as info:
+        gym.make("TactoFind/Localize-v0", **FAST, **kwargs)
+    for word in words:
+        assert word in str(info.value)
+
+
+FAST_TASKS = {  # small, quick configurations of each task
+    "TactoFind/Localize-v0": dict(grid_size=0.1),
+    "TactoFind/Identify-v0": dict(num_objects=2),
+    "TactoFind/Grasp-v0": dict(),
+    "TactoFind/Retrieve-v0": dict(grid_size=0.1, num_objects=2),
+}
+
+
+@pytest.mark.parametrize("scenario", tuple(SCENARIOS))
+@pytest.mark.parametrize("task_id", tactofind_envs.TASK_IDS)
+def test_every_scenario_runs_a_scripted_episode(task_id, scenario):
+    kwargs = {**FAST, **FAST_TASKS[task_id]}
+    kwargs.setdefault("num_objects", 3 if scenario in ("clutter", "hard") else None)
+    kwargs = {k: v for k, v in kwargs.items() if v is not None}
+    env = gym.make(task_id, scenario=scenario, **kwargs)
+    info, steps = run_episode(env, scripted_policy(env), seed=0)
+    assert steps >= 1 and "is_success" in info and "physics_error" not in info
+    for key in ("displacement", "max_displacement", "tipped"):
+        assert key in info
+    env.close()
