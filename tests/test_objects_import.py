@@ -262,3 +262,15 @@ def test_unit_guess_and_rescale():
     factor, note = unit_scale(1e7, None)
     assert np.isclose(factor * 1e7, 0.12) and "no unit" in note
     assert unit_scale(120.0, 0.1) == (0.1 / 120.0, None)
+
+
+def test_punched_holes_are_filled_and_reported():
+    from tactofind_envs.objects.repair import repair
+
+    mesh = manifold_to_trimesh(generate("bottle", 5, "train")[0])
+    volume = mesh.volume
+    mesh.update_faces(np.random.default_rng(0).uniform(size=len(mesh.faces)) > 0.02)
+    assert not mesh.is_watertight
+    solid, notes = repair(mesh, "holes.ply")
+    assert any("filled small holes" in n for n in notes)
+    assert abs(solid.volume() - volume) < 0.01 * volume

@@ -211,7 +211,10 @@ def repair(mesh: trimesh.Trimesh, name: str) -> tuple[mf.Manifold, list[str]]:
     if not mesh.is_winding_consistent:
         notes.append("fixed inconsistent winding")
     if not mesh.is_watertight:
+        before = len(mesh.faces)
         trimesh.repair.fill_holes(mesh)
+        if len(mesh.faces) > before:
+            notes.append(f"filled small holes with {len(mesh.faces) - before} faces")
         mesh, capped = cap_holes(mesh)
         if capped:
             notes.append(f"closed {capped} open boundary loop(s)")
