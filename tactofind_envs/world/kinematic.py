@@ -99,8 +99,11 @@ class KinematicWorld(PhysicsWorld):
     - **tap(center, level)**: the approach of Tapper.go_to (lift clear, wall-safe yaw,
       descent to the level with open fingers; an open tip landing on an object blocks it:
       the same 1 cm lift, BLOCKED_SHIFT re-centering and retries), the descent answered by
-      the same rays under the tips only (in physics a servo that lands on an object pushes
-      it aside or trips the guard once; the twin lets the hand pass). The closing sweeps
+      the same rays. With a force guard, the first descent onto a center (coming from a
+      lift) also stops where another hand part meets a surface (a force stop: the tap
+      happens at that height, as in physics); later descents at the same center check the
+      tips only (in physics the object, pressed by a servo, has given way by then; without
+      a guard it is always pushed aside, and the twin lets the hand pass). The closing sweeps
       each finger's J1 from the open pose towards CLOSED_J1 as a rigid rotation about its
       J1 axis (forward kinematics, tabled every SWEEP_STEP = 1 mrad), with conservative
       advancement on ``mj_geomDistance`` between the tip capsule and the object geoms near
@@ -332,7 +335,8 @@ class KinematicWorld(PhysicsWorld):
         z = level_mount_z(level)
         center = np.asarray(center, float)[:2].copy()
         mount = self._mount()
-        if self._level is None or np.linalg.norm(mount[:2] - center) > 0.03:
+        fresh = self._level is None or np.linalg.norm(mount[:2] - center) > 0.03
+        if fresh:
             self.lift_clear()
             here = self._mount()
             over = np.array([center[0], center[1], here[2], wall_safe_yaw(center)])
@@ -343,8 +347,15 @@ class KinematicWorld(PhysicsWorld):
             if z < mount[2] - 0.002:  # a guarded descent
                 frames = self.frames.world(OPEN, np.array([center[0], center[1], mount[2],
                                                            mount[3]]))
-                moved, touching, _ = self._guarded_stop(frames, mount[2] - z, parts=False)
-                if touching.any():  # an open tip landed on something: blocked
+                # the first descent onto a candidate meets it with the force guard on (a
+                # servo landing on a wide top stops it there); after that the object has
+                # given way (physics pushes it down and aside): later descents pass
+                moved, touching, force_stop = self._guarded_stop(frames, mount[2] - z,
+                                                                 parts=fresh)
+                fresh = False
+                if force_stop:
+                    target[2] = mount[2] - moved
+                elif touching.any():  # an open tip landed on something: blocked
                     tips = frames["tips"]
                     away = tips[touching, :2].mean(axis=0) - center
                     center = center + BLOCKED_SHIFT * away / max(np.linalg.norm(away), 1e-6)
