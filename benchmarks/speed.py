@@ -34,6 +34,7 @@ import numpy as np
 
 import tactofind_envs  # noqa: F401
 from tactofind.bench.common import provenance, run_episode
+from tactofind_envs import constants as C
 from tactofind_envs import scene
 from tactofind_envs.atomic import atomic_write
 from tactofind_envs.world.physics import SETTLE_SECONDS
@@ -54,8 +55,14 @@ def _zero(env) -> np.ndarray:
     return np.zeros(env.action_space.shape, np.float32)
 
 
+def _touching(env) -> np.ndarray:
+    """Ground truth for the benchmark's own setup: tips whose touch force exceeds the threshold."""
+    world = env.unwrapped.world
+    return world.hand.touch_forces(world.data) > C.CONTACT_THRESHOLD_N
+
+
 def press_on_object(env, obs) -> int:
-    """Joint-control actions only: hand over object 0, down until a tip reports contact, 1 mm
+    """Joint-control actions only: hand over object 0, down until a tip touches it, 1 mm
     further; returns the env steps it took. The setpoints then hold the press."""
     target = env.unwrapped.world.object_positions()[0]  # ground truth, to aim the benchmark
     steps = 0
@@ -69,12 +76,12 @@ def press_on_object(env, obs) -> int:
         steps += 1
     for _ in range(300):
         action = _zero(env)
-        action[2] = -0.5
+        action[2] = -0.3
         obs = env.step(action)[0]
         steps += 1
-        if obs["contact"].any():
+        if _touching(env).any():
             break
-    for _ in range(3):
+    for _ in range(2):
         action = _zero(env)
         action[2] = -0.1
         obs = env.step(action)[0]
@@ -82,7 +89,7 @@ def press_on_object(env, obs) -> int:
     for _ in range(20):  # let the press settle under the held setpoints
         obs = env.step(_zero(env))[0]
         steps += 1
-    if not obs["contact"].any():
+    if not _touching(env).any():
         raise RuntimeError("the press setup reached no object")
     return steps
 
@@ -129,7 +136,7 @@ def raw_vs_env(object_set, case: str, blocks: int, steps: int) -> dict:
     # The state the timed steps ran in: contacts and tips in touch, after a fresh preparation.
     _prepare(env, case)
     _time_layer(env, "env", steps)
-    tips = int(base.world.read_contacts(base.data).sum())
+    tips = int(_touching(env).sum())
     ncon = int(base.data.ncon)
     n, t = 20000, time.perf_counter()
     for _ in range(n):
@@ -223,7 +230,8 @@ def hardware() -> str:
 
 def overhead_section(sets, q: bool) -> tuple[list[str], dict]:
     lines = ["## 1. Wrapper overhead: raw `mj_step` vs `env.step` (joint control)", "",
-             f"| objects | case | contacts (tips / MuJoCo contacts) | raw `mj_step(nstep)` ms | "
+             f"| objects | case | tips touching (> {C.CONTACT_THRESHOLD_N} N) / MuJoCo contacts | "
+             "raw `mj_step(nstep)` ms | "
              f"raw 1-step loop ms | `env.step` ms | env / raw (target ≤ {OVERHEAD_TARGET}) | "
              "env / 1-step loop | env steps/s |",
              "|---|---|---|---|---|---|---|---|---|"]
