@@ -114,6 +114,10 @@ class TactoFindEnv(gym.Env, EzPickle):
     ``env.unwrapped.config`` is a read-only mapping of every world setting in force.
 
     ## Episode end
+    At the end of every episode ``info`` also carries the bin's motion (``displacement``,
+    ``max_displacement``, ``tipped``) and the ground truth ``objects`` and ``families`` (names,
+    in object order) for per-family tables.
+
     ``terminated`` when the task ends itself (an answer, a lift). Each control mode has its
     own time limit (``max_episode_steps``, in the task's table); reaching it ends the episode
     with ``truncated=True`` and the task's end-of-episode metrics in ``info`` as they stand.
@@ -264,6 +268,8 @@ class TactoFindEnv(gym.Env, EzPickle):
         if end_metrics is not None:
             info.update(end_metrics)
             info.update(self.world.motion_metrics())
+            info["objects"] = [a.name for a in self.world.objects]  # ground truth, for tables
+            info["families"] = [a.family for a in self.world.objects]
             info["reward_success"] = self.success_reward if info["is_success"] else 0.0
             self._needs_reset = True
         reward = sum(v for k, v in info.items() if k.startswith("reward_"))

@@ -23,14 +23,19 @@ PAPER = {  # Tables I and V of the paper (simulation): success, error, displacem
     "ours, 3 objects, mu 0.25": "82.6 ± 1.8 % | - | -",
     "ours, 3 objects, mu 0.1": "17.3 ± 1.7 % | - | -",
 }
-ROWS = {  # name -> (num_objects, friction, policy variant)
-    "ours, 1 object": (1, 0.5, "tactofind"),
-    "ours, 3 objects (mu 0.5)": (3, 0.5, "tactofind"),
-    "particle filter, 1 object": (1, 0.5, "particle_filter"),
-    "particle filter, 3 objects": (3, 0.5, "particle_filter"),
-    "ours, 3 objects, mu 0.25": (3, 0.25, "tactofind"),
-    "ours, 3 objects, mu 0.1": (3, 0.1, "tactofind"),
+ROWS = {  # name -> (num_objects, friction, policy variant, other env keywords)
+    "ours, 1 object": (1, 0.5, "tactofind", {}),
+    "ours, 3 objects (mu 0.5)": (3, 0.5, "tactofind", {}),
+    "particle filter, 1 object": (1, 0.5, "particle_filter", {}),
+    "particle filter, 3 objects": (3, 0.5, "particle_filter", {}),
+    "ours, 3 objects, mu 0.25": (3, 0.25, "tactofind", {}),
+    "ours, 3 objects, mu 0.1": (3, 0.1, "tactofind", {}),
+    "ours, 3 objects, static": (3, 0.5, "tactofind", {"static_objects": True}),
+    "ours, 3 objects, ideal": (3, 0.5, "tactofind", {"scenario": "ideal"}),
+    "ours, clutter (6, K unknown)": (6, 0.5, "tactofind", {"scenario": "clutter"}),
+    "ours, hard (6, K unknown)": (6, 0.5, "tactofind", {"scenario": "hard"}),
 }
+MAIN_ROW = "ours, 3 objects (mu 0.5)"  # the per-family breakdown is of this row
 
 
 def units(scenes: int, seed_start: int, rows: tuple | None = None) -> list[dict]:
@@ -50,9 +55,9 @@ def run_unit(unit: dict) -> dict:
     from tactofind_envs.metrics import localization_metrics
     from tactofind_policies import scripted_policy
 
-    num_objects, friction, variant = ROWS[unit["row"]]
+    num_objects, friction, variant, extra = ROWS[unit["row"]]
     env = gym.make(CONFIG["env"], num_objects=num_objects, friction=friction,
-                   object_split=CONFIG["object_split"])
+                   object_split=CONFIG["object_split"], **extra)
     try:
         policy = scripted_policy(env, variant)
         start = time.perf_counter()
@@ -63,27 +68,68 @@ def run_unit(unit: dict) -> dict:
             info = {**info, **localization_metrics(policy.estimate(), truth)}
     finally:
         env.close()
+    truth = np.asarray(info["true_centers"])
+    predicted = np.asarray(info["predicted_centers"]) if variant != "particle_filter" else policy.estimate()
+    per_object = object_errors(predicted, truth)
     return {"row": unit["row"], "seed": unit["seed"], "is_success": bool(info["is_success"]),
+            "success_3cm": bool(info["success_3cm"]),
             "center_error": float(info["center_error"]),
-            "displacement": float(info["displacement"]), "probes": int(info["probes"]),
-            "steps": int(steps), "wall": wall}
+            "displacement": float(info["displacement"]),
+            "max_displacement": float(info["max_displacement"]), "tipped": int(info["tipped"]),
+            "probes": int(info["probes"]), "families": list(info["families"]),
+            "object_errors": per_object, "steps": int(steps), "wall": wall}
+
+
+def object_errors(predicted: np.ndarray, truth: np.ndarray) -> list[float]:
+    """Each true object's distance to its matched prediction (inf when left unmatched), m."""
+    from scipy.optimize import linear_sum_assignment
+
+    cost = np.linalg.norm(truth[:, None, :2] - predicted[None, :, :2], axis=2)
+    rows, cols = linear_sum_assignment(cost)
+    errors = np.full(len(truth), np.inf)
+    errors[rows] = cost[rows, cols]
+    return [float(e) for e in errors]
 
 
 def render(records: list[dict], units_: list[dict]) -> list[str]:
     lines = ["# Localization (paper Tables I and V), Localize-v0, novel `test` objects", "",
-             "| method | success | center error | displacement | probes | scenes | wall s/scene "
-             "| paper (success, error, displacement) |", "|---|---|---|---|---|---|---|---|"]
+             "Scenario `paper` unless the row names another.", "",
+             "| method | success | success 3 cm | center error | displacement | max displacement "
+             "| tipped / scene | probes | scenes | wall s/scene | paper (success, error, displacement) |",
+             "|---|---|---|---|---|---|---|---|---|---|---|"]
     for row in ROWS:
         got = [r for r in records if r["row"] == row]
         if not got:
             continue
         col = lambda key, got=got: [r[key] for r in got]  # noqa: E731
         lines.append(f"| {row} | {fmt_mean_se(col('is_success'), 100, 1, '%')} "
+                     f"| {fmt_mean_se(col('success_3cm'), 100, 1, '%')} "
                      f"| {fmt_mean_se(col('center_error'), 100, 1, 'cm')} "
                      f"| {fmt_mean_se(col('displacement'), 100, 2, 'cm')} "
+                     f"| {fmt_mean_se(col('max_displacement'), 100, 2, 'cm')} "
+                     f"| {fmt_mean_se(col('tipped'), 1, 2)} "
                      f"| {fmt_mean_se(col('probes'), 1, 1)} | {len(got)} "
-                     f"| {np.mean(col('wall')):.1f} | {PAPER[row]} |")
+                     f"| {np.mean(col('wall')):.1f} | {PAPER.get(row, '-')} |")
     lines += ["", "Mean ± standard error over scenes. Success: every true center matched "
               "one-to-one within 7.5 cm (`tactofind_envs.metrics.SUCCESS_RADIUS`). "
-              "Displacement: mean horizontal motion of the objects."]
+              "Displacement: mean horizontal motion of the objects; tipped: objects whose up "
+              "axis turned more than 30 degrees."]
+    lines += family_table([r for r in records if r["row"] == MAIN_ROW], MAIN_ROW)
+    return lines
+
+
+def family_table(records: list[dict], row: str) -> list[str]:
+    """Per object family: the share of its objects whose center was found within 7.5 cm."""
+    from tactofind_envs.metrics import SUCCESS_RADIUS
+
+    found: dict[str, list[bool]] = {}
+    for record in records:
+        for family, error in zip(record["families"], record["object_errors"], strict=True):
+            found.setdefault(family, []).append(error <= SUCCESS_RADIUS)
+    if not found:
+        return []
+    lines = ["", f"Per object family, row \"{row}\": objects found within 7.5 cm.", "",
+             "| family | found | objects |", "|---|---|---|"]
+    for family in sorted(found):
+        lines.append(f"| {family} | {fmt_mean_se(found[family], 100, 1, '%')} | {len(found[family])} |")
     return lines

@@ -31,7 +31,9 @@ from __future__ import annotations
 
 import math
 
-PAPER_LOCALIZATION_ERROR = 0.0125  # m, mean 3-object center error, scenario "paper"
+# m, mean 3-object center error of scripted localization under "paper", measured on
+# development seeds 100..111 (train split): 1.6 cm. Identify-v0 and Grasp-v0 start from it.
+PAPER_LOCALIZATION_ERROR = 0.016
 
 PAPER = {
     "object_split": "train",

@@ -78,7 +78,7 @@ class WorldSettings:
     clustered: bool = False
     poses: str = "stable"
     known_num_objects: bool = True
-    candidate_center_noise: float = 0.0125
+    candidate_center_noise: float = 0.016
     overtravel_budget: float | None = 0.002
 
     def __post_init__(self):
