@@ -41,27 +41,14 @@ CONTACT_TOL = 0.001  # m: tips this close to the first one's contact touch in th
 # cm^2: contact-area reading of a touching tip (no penetration to derive it from); physics
 # reads 0.05-0.5 cm^2 at a guarded stop (hand.contact_area at 0.1-0.7 mm of penetration)
 NOMINAL_CONTACT_AREA = 0.2
-GRASP_TOP_MARGIN = C.TIP_RADIUS  # m: a lifting grasp's tip centers are this far below the top
-GRASP_COM_MARGIN = 0.003  # m: the center of mass lies this far inside the contact triangle
+# A caging grasp lifts when no tip sits on a surface tilted upwards by more than friction
+# allows, less this margin (the squeeze of a position-servoed finger is weak): fitted on 84
+# grasps against physics (seeds 3000..3013, both scenarios; benchmarks/results/twin.md
+# measures it on the evaluation seeds): vertical and overhanging contacts hold at mu 0.5,
+# up to ~17 deg of upward tilt at mu 1.0.
+GRASP_TILT_OFFSET = 0.4
 OPEN = np.array(C.OPEN_FINGER_POSE, float)
 PROBE = np.array(C.PROBE_FINGER_POSE, float)
-
-
-def _inside_triangle(p: np.ndarray, tri: np.ndarray, margin: float) -> bool:
-    """Whether (x, y) ``p`` lies inside triangle ``tri`` (3, 2) by at least ``margin``."""
-    def cross(u, v):
-        return u[0] * v[1] - u[1] * v[0]
-
-    signed = []
-    area = cross(tri[1] - tri[0], tri[2] - tri[0])
-    if abs(area) < 1e-9:
-        return False
-    sign = math.copysign(1.0, area)
-    for i in range(3):
-        a, b = tri[i], tri[(i + 1) % 3]
-        edge = b - a
-        signed.append(sign * cross(edge, p - a) / max(np.linalg.norm(edge), 1e-12))
-    return min(signed) >= margin
 
 
 def _as_slice(indices: np.ndarray):
@@ -111,10 +98,12 @@ class KinematicWorld(PhysicsWorld):
       is reported, and the fingers end open.
     - **grasp(center, level)**: the same approach and closing, with the physics grasp's
       re-centering on the contact centroid (RECENTRE_TRIES). Rule: *caged* when all three
-      tips touch one object; *lifted* when caged, every tip center is at least
-      GRASP_TOP_MARGIN (one tip radius) below that object's top (its placement height),
-      and its center of mass lies inside the triangle of the three contacts by
-      GRASP_COM_MARGIN (3 mm). The object is not moved; the hand ends LIFT_HEIGHT up.
+      tips touch one object; *lifted* when caged and no contact's surface faces upwards
+      more than friction allows: the z component of the object's outward normal at every
+      contact (``mj_geomDistance``'s nearest-point segment) at most sin(atan(mu)) - 0.4
+      (``grasp_tilt_limit``; mu the tip-object friction). A cone gripped low slips out, a
+      cylinder's side or an overhang holds. The object is not moved; the hand ends
+      LIFT_HEIGHT up with the fingers where they touched.
     - **present_alone / restore_placements**: the poses are written exactly (resting height,
       no drop, no settle); restore writes back the settled poses of reset.
     - **hover, lift_clear**: the end pose of the physics move, written directly.
@@ -282,7 +271,7 @@ class KinematicWorld(PhysicsWorld):
         nothing moves, so the rule decides which object would have been held."""
         self._go_to(center, level)
         mount = self._mount()
-        contact, tips, angles, touched = self._close(mount)
+        contact, tips, angles, touched, normals = self._close(mount, normals=True)
         for _ in range(RECENTRE_TRIES):
             if not contact.all():
                 break
@@ -291,15 +280,11 @@ class KinematicWorld(PhysicsWorld):
                 break
             mount = np.array([centroid[0], centroid[1], mount[2], mount[3]])
             self._set_hand(mount, OPEN, self._travel(self._mount(), mount))
-            contact, tips, angles, touched = self._close(mount)
+            contact, tips, angles, touched, normals = self._close(mount, normals=True)
         caged = bool(contact.all() and touched[0] >= 0 and np.all(touched == touched[0]))
         lifted = np.zeros(len(self.scene.objects), bool)
         if caged:
-            k = int(touched[0])
-            top = float(self.placements[k].height)
-            com = self.object_positions()[k, :2]
-            lifted[k] = bool(np.all(tips[:, 2] <= top - GRASP_TOP_MARGIN)
-                             and _inside_triangle(com, tips[:, :2], GRASP_COM_MARGIN))
+            lifted[int(touched[0])] = bool(normals[:, 2].max() <= self.grasp_tilt_limit())
         fingers = np.tile(OPEN, (3, 1))
         fingers[:, 1] = angles
         up = mount + np.array([0.0, 0.0, LIFT_HEIGHT, 0.0])
@@ -309,6 +294,16 @@ class KinematicWorld(PhysicsWorld):
         held = contact & lifted.any()
         return GraspResult(caged=caged, contact=held,
                            area=np.where(contact, NOMINAL_CONTACT_AREA, 0.0), lifted=lifted)
+
+    def grasp_tilt_limit(self) -> float:
+        """Largest upward tilt of the surface under a caging tip (the z component of the
+        object's outward normal there) that still lifts: sin(atan(mu)) - GRASP_TILT_OFFSET
+        for the tip-object friction mu (the larger of tip and object friction, as MuJoCo
+        pairs them; the object's when tips follow it)."""
+        friction = float(self.settings.friction)
+        tip = getattr(self.settings, "tip_friction", 1.0)  # 1.0 before issue 12
+        mu = friction if tip is None else max(float(tip), friction)
+        return math.sin(math.atan(mu)) - GRASP_TILT_OFFSET
 
     def joint_step(self, action: np.ndarray) -> np.ndarray:
         raise RuntimeError(
@@ -368,14 +363,15 @@ class KinematicWorld(PhysicsWorld):
         self.tapper.level = level
         return center
 
-    def _close(self, mount: np.ndarray):
+    def _close(self, mount: np.ndarray, normals: bool = False):
         """Sweep every finger from the open pose towards CLOSED_J1 at ``mount``; returns
         contact (3,), tip positions (3, 3) at contact (else closed), J1 angles (3,) and the
-        object each tip touched (3,) (-1 none). The robot state is left for the caller."""
+        object each tip touched (3,) (-1 none); with ``normals`` also the object's surface
+        normal at each contact (3, 3). The robot state is left for the caller."""
         span = float(CLOSED_J1 - OPEN[1])
-        swept, geoms, tips = self.sweeper.sweep(OPEN, mount, span)
+        swept, geoms, tips, *rest = self.sweeper.sweep(OPEN, mount, span, normals)
         contact = geoms >= 0
         touched = np.where(contact, self._geom_object[geoms], -1)
         angles = OPEN[1] + swept
         self.data.time += float(swept.max()) / TAP_SPEED
-        return contact, tips, angles, touched
+        return (contact, tips, angles, touched, *rest)

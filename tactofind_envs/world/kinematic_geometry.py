@@ -286,10 +286,11 @@ class FingerSweep:
         self._tables[key] = found
         return found
 
-    def sweep(self, pose, mount, span: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def sweep(self, pose, mount, span: float, normals: bool = False):
         """Close every finger of ``pose`` at ``mount`` by up to ``span`` rad; returns (3,)
-        swept angles (``span`` without contact), (3,) object geom touched (-1 none) and
-        (3, 3) tip-site positions at contact (else at the end of the sweep)."""
+        swept angles (``span`` without contact), (3,) object geom touched (-1 none),
+        (3, 3) tip-site positions at contact (else at the end of the sweep) and, with
+        ``normals``, (3, 3) the object's surface normal at each contact (zeros without)."""
         tab = self.table(pose, float(mount[3]), span)
         shift = np.asarray(mount[:3], float)
         last = len(tab["angles"]) - 1
@@ -299,6 +300,7 @@ class FingerSweep:
         near_all = self._near(tab["site"][:, 0] + shift, tab["site"][:, last] + shift, span,
                               tab["reach"])
         data, model = self.data, self.model
+        surface = np.zeros((C.NUM_FINGERS, 3))
         for f in range(C.NUM_FINGERS):
             near = near_all[f]
             if len(near) == 0:
@@ -318,11 +320,25 @@ class FingerSweep:
                 if dist <= SWEEP_TOL:
                     swept[f], touched[f] = tab["angles"][k], geom
                     tips[f] = tab["site"][f, k] + shift
+                    if normals:
+                        surface[f] = self._normal(tip, geom, pos[max(k - 3, 0)] + shift,
+                                                  mat[max(k - 3, 0)])
                     break
                 if k == last:
                     break
                 k = min(k + max(1, int(dist / per_step)), last)
-        return swept, touched, tips
+        return (swept, touched, tips, surface) if normals else (swept, touched, tips)
+
+    def _normal(self, tip: int, geom: int, pos: np.ndarray, mat: np.ndarray) -> np.ndarray:
+        """The object's outward surface normal where the tip (at ``pos``, ``mat``, a few
+        table steps before contact) is nearest to it: ``mj_geomDistance``'s segment."""
+        self.data.geom_xpos[tip] = pos
+        self.data.geom_xmat[tip] = mat
+        fromto = np.zeros(6)
+        dist = mujoco.mj_geomDistance(self.model, self.data, tip, geom, 0.5, fromto)
+        v = fromto[:3] - fromto[3:]  # object point -> tip point: outward when apart
+        length = float(np.linalg.norm(v))
+        return v / length * (1.0 if dist >= 0 else -1.0) if length > 1e-12 else np.zeros(3)
 
     def _near(self, start: np.ndarray, end: np.ndarray, span: float, reach: np.ndarray):
         """Per finger, the object geoms whose bounding sphere comes within reach of its
