@@ -15,6 +15,7 @@ and writes ``<out>/rl_<task>_<control>_<algo>.md`` (table), ``.png`` (learning c
 from __future__ import annotations
 
 import argparse
+import inspect
 import shlex
 import sys
 from pathlib import Path
@@ -47,7 +48,7 @@ def add_subcommand(subparsers) -> None:
                         help="first seed (default 1,000,000: published tables; tune below it)")
     tables.add_argument("--out", default="benchmarks/results", help="folder for NAME.md/NAME.json")
     tables.add_argument("--rows", nargs="+", default=None,
-                        help="localization only: a subset of its rows")
+                        help="a subset of the table's rows (localization, interaction, retrieval)")
     tables.add_argument("--weights", action="append", default=[], metavar="NAME=PATH",
                         help="encoder only: extra encoder weights scored beside the shipped ones")
     tables.add_argument("--fresh", action="store_true", help="ignore records already written")
@@ -98,7 +99,7 @@ def run_tables(args) -> int:
     with pool_from_args(args) as pool:
         for name in args.only:
             options = {}
-            if name == "localization" and args.rows:
+            if args.rows and "rows" in inspect.signature(table_module(name).units).parameters:
                 options["rows"] = tuple(args.rows)
             if name == "encoder" and weights:
                 options["weights"] = weights

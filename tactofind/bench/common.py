@@ -65,6 +65,34 @@ def fmt_mean_se(values, scale: float = 1.0, digits: int = 1, unit: str = "") -> 
 
 
 # -- provenance ----------------------------------------------------------------------------
+def target_family(info: dict) -> str:
+    """The target's object family from an episode's final info ("unknown" after a physics
+    error, whose info carries no ground truth)."""
+    if "families" not in info or "target_index" not in info:
+        return "unknown"
+    return info["families"][info["target_index"]]
+
+
+def family_rates(records: list[dict], key: str = "is_success", family_key: str = "family") -> list[str]:
+    """Markdown rows ``| family | rate | n |`` of ``key`` per ``record[family_key]``."""
+    groups: dict[str, list] = {}
+    for record in records:
+        groups.setdefault(record[family_key], []).append(record[key])
+    return [f"| {family} | {fmt_mean_se(groups[family], 100, 1, '%')} | {len(groups[family])} |"
+            for family in sorted(groups)]
+
+
+def select_rows(all_rows, rows) -> tuple:
+    """The table's rows among ``rows`` (default: all of them); a ValueError when ``rows``
+    names none of them (``--rows`` may list rows of several tables)."""
+    if not rows:
+        return tuple(all_rows)
+    chosen = tuple(row for row in all_rows if row in rows)
+    if not chosen:
+        raise ValueError(f"none of the rows {sorted(rows)} is in this table; rows: {list(all_rows)}")
+    return chosen
+
+
 def commit() -> str:
     """The checked-out commit (with ``+dirty`` when tracked files differ), or 'unknown'."""
     root = Path(__file__).resolve().parents[2]

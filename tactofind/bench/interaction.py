@@ -12,7 +12,7 @@ import time
 
 import numpy as np
 
-from tactofind.bench.common import fmt_mean_se, run_episode
+from tactofind.bench.common import family_rates, fmt_mean_se, run_episode, select_rows, target_family
 
 NAME = "interaction"
 NOISY_SIGMA = 1.0  # N, sensor_noise of the noisy-sensors row
@@ -22,6 +22,11 @@ ROWS = {  # name -> (policy variant, env kwargs)
     "no relocalization": ("no_relocalization", {}),
     "noisy sensors": ("tactofind", {"sensor_noise": NOISY_SIGMA}),
     "ours (static objects)": ("tactofind", {"static_objects": True}),
+    "ours, mu 0.25": ("tactofind", {"friction": 0.25}),
+    "ours, mu 0.1": ("tactofind", {"friction": 0.1}),
+    "ours, ideal": ("tactofind", {"scenario": "ideal"}),
+    "ours, clutter (6, touching)": ("tactofind", {"scenario": "clutter"}),
+    "ours, hard (6, touching)": ("tactofind", {"scenario": "hard"}),
 }
 PAPER = {  # accuracy (5 objects, val), successful taps
     "ours (moving objects)": "69.8 ± 1.2 % | 228.4 ± 0.7",
@@ -31,9 +36,12 @@ PAPER = {  # accuracy (5 objects, val), successful taps
 }
 
 
-def units(scenes: int, seed_start: int) -> list[dict]:
+MAIN_ROW = "ours (moving objects)"  # the per-family breakdown is of this row
+
+
+def units(scenes: int, seed_start: int, rows: tuple | None = None) -> list[dict]:
     return [{"row": row, "seed": seed} for seed in range(seed_start, seed_start + scenes)
-            for row in ROWS]
+            for row in select_rows(ROWS, rows)]
 
 
 def run_unit(unit: dict) -> dict:
@@ -53,7 +61,9 @@ def run_unit(unit: dict) -> dict:
         env.close()
     return {"row": unit["row"], "seed": unit["seed"], "is_success": bool(info["is_success"]),
             "successful_taps": int(info["successful_taps"]),
-            "displacement": float(info["displacement"]), "steps": int(steps),
+            "displacement": float(info["displacement"]),
+            "max_displacement": float(info["max_displacement"]), "tipped": int(info["tipped"]),
+            "family": target_family(info), "steps": int(steps),
             "matcher": type(policy.matcher).__name__, "wall": wall}
 
 
@@ -63,8 +73,10 @@ def render(records: list[dict], units_: list[dict]) -> list[str]:
              f"`{CONFIG['object_split']}` split", "",
              f"Identification by `{', '.join(matchers)}`; 5 candidates per episode; "
              f"noisy sensors: sensor_noise={NOISY_SIGMA} N.", "",
-             "| method | accuracy | successful taps | displacement | episodes | wall s/episode "
-             "| paper (accuracy, taps) |", "|---|---|---|---|---|---|---|"]
+             "Scenario `paper` unless the row names another.", "",
+             "| method | accuracy | successful taps | displacement | max displacement | tipped "
+             "| episodes | wall s/episode | paper (accuracy, taps) |",
+             "|---|---|---|---|---|---|---|---|---|"]
     for row in ROWS:
         got = [r for r in records if r["row"] == row]
         if not got:
@@ -72,8 +84,14 @@ def render(records: list[dict], units_: list[dict]) -> list[str]:
         col = lambda key, got=got: [r[key] for r in got]  # noqa: E731
         lines.append(f"| {row} | {fmt_mean_se(col('is_success'), 100, 1, '%')} "
                      f"| {fmt_mean_se(col('successful_taps'), 1, 1)} "
-                     f"| {fmt_mean_se(col('displacement'), 100, 2, 'cm')} | {len(got)} "
-                     f"| {np.mean(col('wall')):.1f} | {PAPER[row]} |")
+                     f"| {fmt_mean_se(col('displacement'), 100, 2, 'cm')} "
+                     f"| {fmt_mean_se(col('max_displacement'), 100, 2, 'cm')} "
+                     f"| {fmt_mean_se(col('tipped'), 1, 2)} | {len(got)} "
+                     f"| {np.mean(col('wall')):.1f} | {PAPER.get(row, '-')} |")
     lines += ["", "Mean ± standard error over episodes. Successful taps: fingertip contacts "
-              "recorded on the five candidates."]
+              "recorded on the candidates."]
+    main = [r for r in records if r["row"] == MAIN_ROW]
+    if main:
+        lines += ["", f"Accuracy per target family, row \"{MAIN_ROW}\":", "",
+                  "| family | accuracy | episodes |", "|---|---|---|", *family_rates(main)]
     return lines

@@ -11,7 +11,7 @@ import time
 
 import numpy as np
 
-from tactofind.bench.common import fmt_mean_se, run_episode
+from tactofind.bench.common import fmt_mean_se, run_episode, select_rows
 
 NAME = "localization"
 CONFIG = {"env": "TactoFind/Localize-v0", "object_split": "test"}
@@ -40,12 +40,8 @@ MAIN_ROW = "ours, 3 objects (mu 0.5)"  # the per-family breakdown is of this row
 
 def units(scenes: int, seed_start: int, rows: tuple | None = None) -> list[dict]:
     """Rows interleaved seed by seed, so a partial run covers every row."""
-    rows = tuple(rows or ROWS)
-    unknown = set(rows) - set(ROWS)
-    if unknown:
-        raise ValueError(f"unknown localization rows {sorted(unknown)}; rows: {list(ROWS)}")
     return [{"row": row, "seed": seed} for seed in range(seed_start, seed_start + scenes)
-            for row in rows]
+            for row in select_rows(ROWS, rows)]
 
 
 def run_unit(unit: dict) -> dict:

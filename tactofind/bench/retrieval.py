@@ -11,19 +11,34 @@ from __future__ import annotations
 
 import time
 
-from tactofind.bench.common import fmt_mean_se, run_episode, single_threaded
+from tactofind.bench.common import (
+    family_rates,
+    fmt_mean_se,
+    run_episode,
+    select_rows,
+    single_threaded,
+    target_family,
+)
 
 NAME = "retrieval"
 CONFIG = {"env": "TactoFind/Retrieve-v0", "object_split": "val"}
-ROW = "ours"
+ROWS = {  # name -> env keywords
+    "ours": {},
+    "ours, ideal": {"scenario": "ideal"},
+    "ours, clutter (6, K unknown)": {"scenario": "clutter"},
+    "ours, hard (6, K unknown)": {"scenario": "hard"},
+}
+MAIN_ROW = "ours"
 METRICS = {"is_success": bool, "localized": bool, "center_error": float, "identified": bool,
            "localized_and_identified": bool, "grasped_index": int, "target_index": int,
-           "successful_taps": int, "probes": int, "displacement": float}
+           "successful_taps": int, "probes": int, "displacement": float,
+           "max_displacement": float, "tipped": int}
 DEFAULTS = {bool: False, int: None, float: None}  # None: null in the JSON, NaN in means
 
 
-def units(scenes: int, seed_start: int) -> list[dict]:
-    return [{"row": ROW, "seed": seed} for seed in range(seed_start, seed_start + scenes)]
+def units(scenes: int, seed_start: int, rows: tuple | None = None) -> list[dict]:
+    return [{"row": row, "seed": seed} for seed in range(seed_start, seed_start + scenes)
+            for row in select_rows(ROWS, rows)]
 
 
 def run_unit(unit: dict) -> dict:
@@ -33,7 +48,7 @@ def run_unit(unit: dict) -> dict:
     from tactofind_policies import scripted_policy
 
     single_threaded()
-    env = gym.make(CONFIG["env"], object_split=CONFIG["object_split"])
+    env = gym.make(CONFIG["env"], object_split=CONFIG["object_split"], **ROWS[unit["row"]])
     try:
         policy = scripted_policy(env)
         start = time.perf_counter()
@@ -41,32 +56,48 @@ def run_unit(unit: dict) -> dict:
         wall = time.perf_counter() - start
     finally:
         env.close()
-    record = {"row": ROW, "seed": unit["seed"], "steps": int(steps), "wall": wall}
+    record = {"row": unit["row"], "seed": unit["seed"], "steps": int(steps), "wall": wall,
+              "family": target_family(info)}
     for key, kind in METRICS.items():  # an episode cut by the time limit lacks them
         record[key] = kind(info[key]) if key in info else DEFAULTS[kind]
     return record
 
 
 def render(records: list[dict], units_: list[dict]) -> list[str]:
-    col = lambda key, rs=records: [r[key] for r in rs]  # noqa: E731
     pct = lambda values: fmt_mean_se(values, 100, 1, "%")  # noqa: E731
-    identified = [r for r in records if r["identified"]]
-    return [
-        f"# Full retrieval (paper Table VI, simulation), Retrieve-v0, 3 "
-        f"`{CONFIG['object_split']}` objects", "",
-        "| metric | ours | paper (sim) |", "|---|---|---|",
-        f"| overall: target lifted 10 cm for 1 s | {pct(col('is_success'))} | - |",
-        f"| localized and identified (paper's overall) | {pct(col('localized_and_identified'))} "
-        "| 76.8 ± 2.3 % |",
-        f"| localization | {pct(col('localized'))} | 91.3 ± 1.7 % |",
-        f"| center error | {fmt_mean_se(col('center_error'), 100, 1, 'cm')} | - |",
-        f"| identified (grasped candidate within 7.5 cm of the target) "
-        f"| {pct(col('identified'))} | - |",
-        f"| grasp success when identified | {pct(col('is_success', identified))} | - |",
-        f"| successful taps | {fmt_mean_se(col('successful_taps'), 1, 1)} | - |",
-        f"| probes | {fmt_mean_se(col('probes'), 1, 1)} | - |",
-        f"| mean displacement | {fmt_mean_se(col('displacement'), 100, 2, 'cm')} | - |",
-        f"| wall time per retrieval | {fmt_mean_se(col('wall'), 1, 1, 's')} | - |",
-        f"| episodes | {len(records)} | |", "",
+    rows = [row for row in ROWS if any(r["row"] == row for r in records)]
+    by_row = {row: [r for r in records if r["row"] == row] for row in rows}
+
+    def line(label, key, fmt, paper="-", subset=None):
+        cells = []
+        for row in rows:
+            got = by_row[row] if subset is None else [r for r in by_row[row] if r[subset]]
+            cells.append(fmt([r[key] for r in got]) if got else "-")
+        return f"| {label} | {' | '.join(cells)} | {paper} |"
+
+    cm = lambda values: fmt_mean_se(values, 100, 1, "cm")  # noqa: E731
+    lines = [
+        f"# Full retrieval (paper Table VI, simulation), Retrieve-v0, `{CONFIG['object_split']}` "
+        "objects", "",
+        "Rows are scenarios: `ours` is the paper's world (3 objects); the others name theirs.", "",
+        f"| metric | {' | '.join(rows)} | paper (sim) |", "|---|" + "---|" * (len(rows) + 1),
+        line("overall: target lifted 10 cm for 1 s", "is_success", pct),
+        line("localized and identified (paper's overall)", "localized_and_identified", pct,
+             "76.8 ± 2.3 %"),
+        line("localization", "localized", pct, "91.3 ± 1.7 %"),
+        line("center error", "center_error", cm),
+        line("identified (grasped candidate within 7.5 cm of the target)", "identified", pct),
+        line("grasp success when identified", "is_success", pct, subset="identified"),
+        line("successful taps", "successful_taps", lambda v: fmt_mean_se(v, 1, 1)),
+        line("probes", "probes", lambda v: fmt_mean_se(v, 1, 1)),
+        line("mean displacement", "displacement", lambda v: fmt_mean_se(v, 100, 2, "cm")),
+        line("max displacement", "max_displacement", lambda v: fmt_mean_se(v, 100, 2, "cm")),
+        line("objects tipped per episode", "tipped", lambda v: fmt_mean_se(v, 1, 2)),
+        line("wall time per retrieval", "wall", lambda v: fmt_mean_se(v, 1, 1, "s")),
+        f"| episodes | {' | '.join(str(len(by_row[row])) for row in rows)} | |", "",
         "Mean ± standard error over episodes; the metrics are Retrieve-v0's final `info`.",
     ]
+    if MAIN_ROW in by_row:
+        lines += ["", f"Success (target lifted and held) per target family, row \"{MAIN_ROW}\":",
+                  "", "| family | success | episodes |", "|---|---|---|", *family_rates(by_row[MAIN_ROW])]
+    return lines
