@@ -21,6 +21,7 @@ from tactofind_policies import scripted_policy
 TWIN_TASKS = ("TactoFind/Localize-v0", "TactoFind/Identify-v0", "TactoFind/Retrieve-v0")
 BOX = PrimitiveAsset("twin_box", "box", (0.04, 0.03, 0.035))
 CYLINDER = PrimitiveAsset("twin_cylinder", "cylinder", (0.045, 0.05))
+BALL = PrimitiveAsset("twin_ball", "sphere", (0.05,))
 
 
 def _make(task, fidelity, **kwargs):
@@ -153,9 +154,22 @@ def test_grasp_rule_lifts_a_caged_cylinder():
     world = env.unwrapped.world
     axis = world.object_positions()[0, :2]
     result = world.grasp(axis, 3)
-    assert result.caged and result.lifted.tolist() == [True]
+    assert result.caged and result.lifted.tolist() == [True]  # vertical sides hold
+    assert result.contact.all()
     too_high = world.grasp(axis, 12)
     assert not too_high.caged and not too_high.lifted.any()
+
+
+def test_grasp_rule_follows_the_surface_tilt():
+    """A ball held below its equator (surfaces facing down) lifts; gripped on its upper
+    half (surfaces facing up, beyond what friction 0.5 allows) it slips out."""
+    env = _single(BALL)
+    world = env.unwrapped.world
+    center = world.object_positions()[0, :2]
+    below = world.grasp(center, 1)
+    above = world.grasp(center, 5)
+    assert below.caged and below.lifted.tolist() == [True]
+    assert above.caged and above.lifted.tolist() == [False]
 
 
 def test_refuses_joint_control_and_grasp_task():
