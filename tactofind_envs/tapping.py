@@ -9,6 +9,7 @@ the level-by-level rule live in tactofind_envs.components.tap_memory.
 from __future__ import annotations
 
 import functools
+
 import mujoco
 import numpy as np
 

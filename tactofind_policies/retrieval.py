@@ -7,12 +7,12 @@ import numpy as np
 from tactofind_envs.actions import ActionLayout
 from tactofind_policies.base import ScriptedPolicy
 from tactofind_policies.grasping import grasp_level_from_taps
-from tactofind_policies.localization import answer_k
 from tactofind_policies.identification import (
     TappingIdentifyPolicy,
     candidate_slots,
     sequence_from_slots,
 )
+from tactofind_policies.localization import answer_k
 
 
 class RetrievePolicy(ScriptedPolicy):

@@ -130,12 +130,12 @@ def test_joint_time_limit_truncates_with_metrics():
     env = gym.make("TactoFind/Localize-v0", control="joint", num_objects=1, **FAST)
     env.reset(seed=0)
     zero = np.zeros(env.action_space.shape, np.float32)
-    for step in range(1, 401):
+    steps, truncated = 0, False
+    while not truncated and steps < 401:
         _, _, terminated, truncated, info = env.step(zero)
+        steps += 1
         assert not terminated
-        if truncated:
-            break
-    assert step == 400 == env.unwrapped.max_episode_steps
+    assert steps == 400 == env.unwrapped.max_episode_steps
     assert "center_error" in info and info["is_success"] in (True, False)
     env.close()
 

@@ -11,12 +11,8 @@ jointless body.
 
 from __future__ import annotations
 
-import os
-
-os.environ.setdefault("MUJOCO_GL", "egl")  # before mujoco is imported, for offscreen rendering
-
-from tactofind_envs.objects.asset import ObjectAsset, StablePose  # noqa: E402
-from tactofind_envs.objects.catalog import SPLITS, committed_assets  # noqa: E402
+from tactofind_envs.objects.asset import ObjectAsset, StablePose
+from tactofind_envs.objects.catalog import SPLITS, committed_assets
 
 
 def load_object_set(split: str = "train", object_set: str | None = None,

@@ -2,26 +2,23 @@
 
 Each tile shows one object's visual mesh resting in its most probable stable pose on the table,
 framed by its own size, with its name written underneath. Headless machines need
-``MUJOCO_GL=egl`` set before mujoco is first imported; this module sets it when unset, which
-only helps if nothing imported mujoco earlier (the ``tactofind`` command sets it first thing).
+``MUJOCO_GL=egl`` set before mujoco is first imported (the ``tactofind`` command sets it when
+unset, before it imports anything of the simulator).
 """
 
 from __future__ import annotations
 
 import io
 import math
-import os
 from pathlib import Path
 
-os.environ.setdefault("MUJOCO_GL", "egl")
+import mujoco
+import numpy as np
+from PIL import Image, ImageDraw
 
-import mujoco  # noqa: E402
-import numpy as np  # noqa: E402
-from PIL import Image, ImageDraw  # noqa: E402
-
-from tactofind_envs.atomic import atomic_write  # noqa: E402
-from tactofind_envs.objects.asset import ObjectAsset  # noqa: E402
-from tactofind_envs.objects.physics import table_scene  # noqa: E402
+from tactofind_envs.atomic import atomic_write
+from tactofind_envs.objects.asset import ObjectAsset
+from tactofind_envs.objects.physics import table_scene
 
 LABEL_H = 14
 

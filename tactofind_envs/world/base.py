@@ -16,7 +16,6 @@ from dataclasses import dataclass
 
 import numpy as np
 
-
 TIPPED_DEGREES = 30.0  # an object whose up axis turned more than this has tipped over
 
 

@@ -1,0 +1,94 @@
+"""Write README.md's results table from the records in benchmarks/results/ (never typed).
+
+    python benchmarks/readme_results.py [--results benchmarks/results] [--readme README.md]
+
+Replaces the lines between ``<!-- results:start -->`` and ``<!-- results:end -->`` with a
+table computed from the per-scene records of the localization, interaction and retrieval
+tables (and the twin and user-mesh reports' files, linked). Each figure names its row, its
+scene count and the commit the records were measured at.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import re
+from pathlib import Path
+
+from tactofind.bench.common import fmt_mean_se
+from tactofind_envs.atomic import atomic_write
+
+START, END = "<!-- results:start -->", "<!-- results:end -->"
+# (label, table, row, metrics as (record key, scale, digits, unit), paper's figure)
+LINES = [
+    ("localization, 1 object: success / center error / displacement", "localization",
+     "ours, 1 object", (("is_success", 100, 1, "%"), ("center_error", 100, 1, "cm"),
+                        ("displacement", 100, 2, "cm")), "99.2 % / 3.2 cm / 1.8 cm"),
+    ("localization, 3 objects", "localization", "ours, 3 objects (mu 0.5)",
+     (("is_success", 100, 1, "%"), ("center_error", 100, 1, "cm"),
+      ("displacement", 100, 2, "cm")), "91.3 % / 3.6 cm / 1.7 cm"),
+    ("localization, 3 objects, friction 0.25 / 0.1: success", "localization",
+     ("ours, 3 objects, mu 0.25", "ours, 3 objects, mu 0.1"), (("is_success", 100, 1, "%"),),
+     "82.6 % / 17.3 %"),
+    ("localization in clutter (6 touching objects, K unknown): success", "localization",
+     "ours, clutter (6, K unknown)", (("is_success", 100, 1, "%"),), "-"),
+    ("identification, 1 of 5 novel objects (moving / static)", "interaction",
+     ("ours (moving objects)", "ours (static objects)"), (("is_success", 100, 1, "%"),),
+     "69.8 % / 86.2 %"),
+    ("full retrieval: localized and identified / target lifted and held", "retrieval", "ours",
+     (("localized_and_identified", 100, 1, "%"), ("is_success", 100, 1, "%")), "76.8 % / -"),
+]
+
+
+def load(results: Path, table: str) -> tuple[dict, str]:
+    path = results / f"{table}.json"
+    if not path.exists():
+        return {}, ""
+    data = json.loads(path.read_text())
+    md = results / f"{table}.md"
+    commit = ""
+    if md.exists():
+        match = re.search(r"- commit: (\S+)", md.read_text())
+        commit = match.group(1) if match else ""
+    return data["records"], commit
+
+
+def cell(records: dict, row: str, metrics) -> tuple[str, int]:
+    got = [r for r in records.values() if r["row"] == row]
+    if not got:
+        return "not run", 0
+    parts = [fmt_mean_se([r[key] for r in got if r.get(key) is not None], scale, digits, unit)
+             for key, scale, digits, unit in metrics]
+    return " / ".join(parts), len(got)
+
+
+def table_lines(results: Path) -> list[str]:
+    lines = ["| what | ours (scenes) | paper (sim) | file |", "|---|---|---|---|"]
+    for label, table, rows, metrics, paper in LINES:
+        records, commit = load(results, table)
+        rows = (rows,) if isinstance(rows, str) else rows
+        cells = [cell(records, row, metrics) for row in rows]
+        ours = " / ".join(text for text, _ in cells)
+        counts = ", ".join(str(n) for _, n in cells)
+        link = f"[{table}.md](benchmarks/results/{table}.md)" + (f" at {commit}" if commit else "")
+        lines.append(f"| {label} | {ours} ({counts}) | {paper} | {link} |")
+    return lines
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--results", type=Path, default=Path("benchmarks/results"))
+    parser.add_argument("--readme", type=Path, default=Path("README.md"))
+    args = parser.parse_args()
+    text = args.readme.read_text()
+    if START not in text or END not in text:
+        raise SystemExit(f"{args.readme} lacks the markers {START} ... {END}")
+    head, rest = text.split(START, 1)
+    _, tail = rest.split(END, 1)
+    body = "\n".join(["", *table_lines(args.results), ""])
+    atomic_write(args.readme, head + START + body + END + tail)
+    print(f"wrote the results table of {args.readme}")
+
+
+if __name__ == "__main__":
+    main()
