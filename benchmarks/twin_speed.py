@@ -57,8 +57,8 @@ def measure(task: str, fidelity: str, steps: int, seed: int, profile: bool = Fal
             without_kmeans: bool = False, cached_threadpools: bool = False):
     env = make(task, fidelity)
     base = env.unwrapped
-    if without_kmeans:  # diagnostic: Localize's K-means progress reward off (not the env)
-        base._center_loss = lambda: 0.25
+    if without_kmeans:  # diagnostic: Localize's K-means (reward and answer) off: not the env
+        base.map.cluster = lambda k: np.zeros((k, 2))
     restore = None
     if cached_threadpools:  # diagnostic: the proposed metrics.py change (one library scan)
         from threadpoolctl import ThreadpoolController
@@ -101,6 +101,31 @@ def measure(task: str, fidelity: str, steps: int, seed: int, profile: bool = Fal
         metrics.threadpool_limits = restore
     return {"steps": steps, "episodes": episodes, "cpu_step": cpu_step, "wall_step": wall_step,
             "cpu_reset": cpu_reset, "wall_reset": wall_reset, "profile": profiler}
+
+
+def macro_rate(task: str, calls: int, seed: int) -> float:
+    """Macro actions per CPU second of the twin's world alone (no env step around it):
+    probes of random cells (Localize) or taps of random candidates at random levels
+    (Identify), on one reset scene."""
+    env = make(task, "kinematic")
+    base = env.unwrapped
+    env.reset(seed=seed)
+    world, rng = base.world, np.random.default_rng(seed)
+    if task.endswith("Localize-v0"):
+        cells = base.grid.centers[rng.integers(len(base.grid.centers), size=calls)]
+        start = time.process_time()
+        for xy in cells:
+            world.probe(xy)
+    else:
+        picks = rng.integers(base.num_objects, size=calls)
+        levels = rng.integers(0, 12, size=calls)
+        centers = [b.center.copy() for b in base.taps.buffers]
+        start = time.process_time()
+        for j, level in zip(picks, levels, strict=True):
+            world.tap(centers[j], int(level))
+    rate = calls / (time.process_time() - start)
+    env.close()
+    return rate
 
 
 def breakdown(profiler, total: float) -> list[tuple[str, float]]:
@@ -153,7 +178,7 @@ def main() -> None:
         if task.endswith("Localize-v0"):
             for label, option in (("diagnostic: K-means with one threadpool scan",
                                    {"cached_threadpools": True}),
-                                  ("diagnostic: K-means reward off", {"without_kmeans": True})):
+                                  ("diagnostic: K-means off", {"without_kmeans": True})):
                 r = measure(task, "kinematic", args.twin_steps, args.seed, **option)
                 lines.append(
                     f"| {task} | kinematic, {label} | {r['steps']} | "
@@ -162,6 +187,11 @@ def main() -> None:
                     f"({r['steps'] / (r['wall_step'] + r['wall_reset']):.0f}) | "
                     f"{1000 * r['cpu_reset'] / max(r['episodes'], 1):.0f} | | |")
                 print(lines[-1], flush=True)
+        rate = macro_rate(task, args.twin_steps, args.seed)
+        what = "probes" if task.endswith("Localize-v0") else "taps"
+        lines.append(f"| {task} | kinematic world alone: {what} (no env step) | {args.twin_steps} | "
+                     f"{rate:.0f} {what}/s | | | | |")
+        print(lines[-1], flush=True)
         prof = measure(task, "kinematic", args.twin_steps, args.seed + 1, profile=True)
         profiles[task] = (breakdown(prof["profile"], _profiled_total(prof["profile"])),
                           prof["steps"] / prof["cpu_step"])
@@ -170,9 +200,10 @@ def main() -> None:
               "(`LocalizeEnv._center_loss` -> `metrics.kmeans_centers`), inside "
               "`threadpoolctl.threadpool_limits`, which scans the loaded libraries on every "
               "call. *One threadpool scan*: the same K-means under a `ThreadpoolController` "
-              "made once (a proposed change to `tactofind_envs/metrics.py`); *K-means reward "
-              "off*: `_center_loss` replaced by a constant, what the twin and the rest of the "
-              "step cost without it.", "",
+              "made once (a proposed change to `tactofind_envs/metrics.py`); *K-means off*: "
+              "`OccupancyMap.cluster` (the progress reward's and the episode answer's K-means) "
+              "replaced by zeros, what the twin and the rest of the step cost without it. *World alone*: `KinematicWorld.probe` / `.tap` called "
+              "directly on one scene (random cells; random candidates and levels 0-11).", "",
               "## Where the twin's step time goes (cProfile, share of `env.step` time)", ""]
     for task, (rows, rate) in profiles.items():
         lines += [f"{task} (profiled run: {rate:.0f} steps/s under the profiler's overhead):", "",
