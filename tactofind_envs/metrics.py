@@ -5,10 +5,21 @@ from __future__ import annotations
 import numpy as np
 from scipy.optimize import linear_sum_assignment
 from sklearn.cluster import KMeans
-from threadpoolctl import threadpool_limits
+from threadpoolctl import ThreadpoolController
 
 SUCCESS_RADIUS = 0.075  # m, Table I: every true center within 7.5 cm of a predicted one
 TIGHT_RADIUS = 0.03  # m, the stricter success_3cm
+
+
+_THREADPOOLS: ThreadpoolController | None = None
+
+
+def _threadpools() -> ThreadpoolController:
+    """The loaded thread pools, scanned once per process (a scan costs more than the K-means)."""
+    global _THREADPOOLS
+    if _THREADPOOLS is None:
+        _THREADPOOLS = ThreadpoolController()
+    return _THREADPOOLS
 
 
 def kmeans_centers(points: np.ndarray, k: int, seed: int = 0) -> np.ndarray:
@@ -21,7 +32,7 @@ def kmeans_centers(points: np.ndarray, k: int, seed: int = 0) -> np.ndarray:
         return np.resize(uniq, (k, 2)) if len(uniq) < k else uniq
     # One OpenMP thread: the maps are tiny, and OpenMP's thread pool deadlocks in processes
     # forked after it started (AsyncVectorEnv and SubprocVecEnv fork on Linux).
-    with threadpool_limits(limits=1, user_api="openmp"):
+    with _threadpools().limit(limits=1, user_api="openmp"):
         return KMeans(n_clusters=k, n_init=4, random_state=seed).fit(points).cluster_centers_
 
 
