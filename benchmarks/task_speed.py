@@ -11,6 +11,7 @@ simulated seconds per wall second and physics substeps/s (simulated time / times
 from __future__ import annotations
 
 import argparse
+import os
 import time
 from pathlib import Path
 
@@ -54,7 +55,10 @@ def main() -> None:
     parser.add_argument("--out", default=str(RESULTS))
     args = parser.parse_args()
     start = time.perf_counter()
+    load0 = os.getloadavg()[0]
     lines = ["# Env steps per second, one core, random actions, mesh `train` set", "",
+             f"Load average at start {load0:.1f} on {os.cpu_count()} cores (the cores may be shared "
+             "with other jobs: the rates are lower bounds).", "",
              "| task | control | env steps/s | simulated s per wall s | physics substeps/s |",
              "|---|---|---|---|---|"]
     for task_id in tactofind_envs.TASK_IDS:
@@ -65,6 +69,7 @@ def main() -> None:
     lines += ["", "A primitive step is one whole macro action (a probe, a tap, a grasp with its "
               "lift and hold), a joint step one control period. Resets (a compile when the object "
               "set is new, settling, a task's target presentation) count in the wall time.", "",
+              f"Load average at end: {os.getloadavg()[0]:.1f}.", "",
               *provenance(f"0 (actions from numpy default_rng(0)), {args.steps} steps per row",
                           time.perf_counter() - start, "1 (the main process)")]
     atomic_write(Path(args.out), "\n".join(lines) + "\n")
