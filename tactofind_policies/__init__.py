@@ -51,4 +51,11 @@ def scripted_policy(env, variant: str = "tactofind"):
     raise ValueError(f"no scripted policy for {type(base).__name__}")
 
 
-__all__ = ["VARIANTS", "scripted_policy"]
+def learned_policy(task_id: str, control: str = "primitive"):
+    """The shipped learned agent for ``task_id`` (see tactofind_policies.learned)."""
+    from tactofind_policies.learned import learned_policy as load
+
+    return load(task_id, control)
+
+
+__all__ = ["VARIANTS", "learned_policy", "scripted_policy"]

@@ -72,6 +72,10 @@ def add_subcommand(subparsers) -> None:
     rl.add_argument("--object-split", default=None, choices=("train", "val", "test"))
     rl.add_argument("--num-objects", type=int, default=None)
     rl.add_argument("--max-episode-steps", type=int, default=None)
+    rl.add_argument("--fidelity", default="physics", choices=("physics", "kinematic"),
+                    help="the world agents train in (kinematic: the fast twin)")
+    rl.add_argument("--eval-fidelity", default="physics", choices=("physics", "kinematic"),
+                    help="the world learned and scripted policies are evaluated in")
     rl.add_argument("--out", default="benchmarks/results")
     rl.add_argument("--log-dir", default="runs", help="TensorBoard log folder ('' for none)")
     rl.add_argument("--no-progress", action="store_true")
@@ -129,6 +133,7 @@ def run_rl(args) -> int:
                        n_envs=args.n_envs, curve_points=args.curve_points,
                        curve_episodes=args.curve_episodes, object_set=args.object_set,
                        max_episode_steps=args.max_episode_steps, env_kwargs=env_kwargs,
+                       fidelity=args.fidelity, eval_fidelity=args.eval_fidelity,
                        log_dir=args.log_dir or None, progress=not args.no_progress)
     except ValueError as error:
         print(f"tactofind bench rl: {error}", file=sys.stderr)

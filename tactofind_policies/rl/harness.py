@@ -51,6 +51,8 @@ class RLConfig:
     object_set: str | None = None
     max_episode_steps: int | None = None
     env_kwargs: dict = field(default_factory=dict)
+    fidelity: str = "physics"  # the world agents train in ("kinematic": the fast twin)
+    eval_fidelity: str = "physics"  # the world every evaluation runs in
     hyperparams: dict = field(default_factory=dict)  # override the algorithm's defaults
     log_dir: str | None = "runs"
     verbose: int = 0
@@ -69,6 +71,9 @@ class RLConfig:
             raise ValueError("algo='maskable_ppo' needs control='primitive' (action masks)")
         if self.algo == "sac" and self.control != "joint":
             raise ValueError("algo='sac' needs control='joint' (continuous Box actions)")
+        for name in ("fidelity", "eval_fidelity"):
+            if getattr(self, name) not in ("physics", "kinematic"):
+                raise ValueError(f"{name}={getattr(self, name)!r} is not one of ('physics', 'kinematic')")
         if self.steps < 1 or self.n_envs < 1 or self.eval_episodes < 1:
             raise ValueError("steps, n_envs and eval_episodes must be positive")
         self.seeds = tuple(int(s) for s in self.seeds)
@@ -106,12 +111,16 @@ class _EnvFactory:
         return make_env(*self.args, **self.kwargs)
 
 
-def make_vec(cfg: RLConfig, control: str | None = None, n_envs: int | None = None):
+def make_vec(cfg: RLConfig, control: str | None = None, n_envs: int | None = None,
+             fidelity: str = "physics"):
     from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecMonitor
 
     n = cfg.n_envs if n_envs is None else n_envs
+    kwargs = dict(cfg.env_kwargs)
+    if fidelity != "physics":
+        kwargs["fidelity"] = fidelity
     factory = _EnvFactory(cfg.env_id, control or cfg.control, cfg.object_set,
-                          cfg.max_episode_steps, cfg.env_kwargs)
+                          cfg.max_episode_steps, kwargs)
     if n == 1:
         return VecMonitor(DummyVecEnv([factory]))
     # The forkserver imports the heavy modules once; each worker forks from it ready to run.
@@ -240,7 +249,8 @@ def train_seed(job: tuple) -> dict:
     cfg, seed = job
     torch.set_num_threads(1)  # the SubprocVecEnv workers use the other cores
     t0 = time.perf_counter()
-    env, eval_env = make_vec(cfg), make_vec(cfg)
+    env = make_vec(cfg, fidelity=cfg.fidelity)
+    eval_env = make_vec(cfg, fidelity=cfg.eval_fidelity)
     try:
         model = make_agent(cfg, env, seed)
         curve: list = []

@@ -1,0 +1,56 @@
+"""Training on the kinematic twin, evaluating under physics; shipped agents load and act."""
+
+from __future__ import annotations
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import tactofind_envs  # noqa: F401
+from tactofind_policies import learned_policy
+from tactofind_policies.learned import observation_mask, shipped_agents
+from tactofind_policies.rl.harness import RLConfig, train_and_evaluate
+
+
+def test_two_thousand_kinematic_steps_train_and_evaluate_under_physics():
+    cfg = RLConfig(task="Localize-v0", algo="maskable_ppo", steps=2048, seeds=(0,),
+                   eval_episodes=1, n_envs=1, curve_points=0, object_set="primitives",
+                   env_kwargs={"num_objects": 1, "grid_size": 0.1}, fidelity="kinematic",
+                   eval_fidelity="physics", log_dir=None, progress=False)
+    results = train_and_evaluate(cfg)
+    (episode,) = results["learned"][0]
+    assert "is_success" in episode and "center_error" in episode
+    assert len(results["scripted"]) == 1
+
+
+def test_bad_fidelity_is_named():
+    with pytest.raises(ValueError, match="eval_fidelity"):
+        RLConfig(task="Localize-v0", eval_fidelity="fast")
+
+
+def test_observation_mask_forbids_probed_cells():
+    obs = {"probed": np.array([1.0, 0.0, 1.0])}
+    assert observation_mask(obs, 4).tolist() == [False, True, False, True]
+    assert observation_mask({"contact": np.zeros(3)}, 5) is None
+
+
+def test_missing_agent_is_named():
+    with pytest.raises(FileNotFoundError, match="Grasp-v0"):
+        learned_policy("TactoFind/Grasp-v0", control="joint")
+
+
+@pytest.mark.parametrize("name", shipped_agents())
+def test_shipped_agents_load_act_and_fit_the_action_space(name):
+    task, control = name.split("_")
+    task_id = f"TactoFind/{task.capitalize()}-v0"
+    policy = learned_policy(task_id, control)
+    kwargs = dict(policy.info.get("env_kwargs", {}))
+    env = gym.make(task_id, control=control, **kwargs)
+    obs, _ = env.reset(seed=1_000_000)
+    for _ in range(3):
+        action, _ = policy.predict(obs, deterministic=True)
+        assert env.action_space.contains(np.asarray(action).astype(env.action_space.dtype))
+        obs, _, terminated, truncated, _ = env.step(action)
+        if terminated or truncated:
+            break
+    env.close()
