@@ -108,8 +108,11 @@ class TactoFindEnv(gym.Env, EzPickle):
     | mass_range | None | None | None | 0.02-0.1 kg |
     | contact_miss_rate, false_contact_rate, tip_position_noise | 0, 0, 0 | 0, 0, 0 | 0, 0, 0 | 0.05, 0.01, 3 mm |
 
-    ``ideal`` is the world of release 0.1 (it reproduces its tables); explicit keywords
-    override a scenario's values.
+    ``ideal`` is the world of release 0.1 (it reproduces its tables, except that force-guard
+    stops no longer mark cells occupied); explicit keywords override a scenario's values.
+    Release 0.2 made ``paper`` the default of every task (ids stay ``-v0``; see the tasks'
+    Version History) and added ``max_displacement``, ``tipped``, ``objects`` and ``families``
+    to every final ``info``.
 
     ``env.unwrapped.config`` is a read-only mapping of every world setting in force.
 

@@ -66,10 +66,7 @@ class GraspEnv(TactoFindEnv):
     ## Version History
     - v0: initial release. Observation key ``centre`` renamed ``center`` (one spelling in
       every public name).
-    - v0, 0.2 (unreleased): the default world is ``scenario="paper"`` (late, fallible touch,
-      decelerating stops, no force guard, pair friction from the object); ``scenario="ideal"``
-      gives release 0.1's world, except that force-guard stops mark no cell occupied. Final
-      ``info`` adds ``max_displacement``, ``tipped``, ``objects``, ``families``.
+    - v0, 0.2 (unreleased): the paper's world by default (TactoFindEnv, "Scenarios").
     """
 
     time_limits = {"primitive": 20, "joint": 300}

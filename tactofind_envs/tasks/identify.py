@@ -97,10 +97,7 @@ class IdentifyEnv(TactoFindEnv):
     - v0: initial release. Observation key ``candidate_centres`` renamed
       ``candidate_centers`` (one spelling, ``center``, in every public name); joint control's
       600-step limit now truncates (it terminated before; same answer and metrics).
-    - v0, 0.2 (unreleased): the default world is ``scenario="paper"`` (late, fallible touch,
-      decelerating stops, no force guard, pair friction from the object); ``scenario="ideal"``
-      gives release 0.1's world, except that force-guard stops mark no cell occupied. Final
-      ``info`` adds ``max_displacement``, ``tipped``, ``objects``, ``families``.
+    - v0, 0.2 (unreleased): the paper's world by default (TactoFindEnv, "Scenarios").
     """
 
     supports_kinematic = True

@@ -88,10 +88,7 @@ class LocalizeEnv(TactoFindEnv):
     ## Version History
     - v0: initial release. Joint control's 400-step limit now truncates (it terminated
       before the World refactor; same step count and metrics).
-    - v0, 0.2 (unreleased): the default world is ``scenario="paper"`` (late, fallible touch,
-      decelerating stops, no force guard, pair friction from the object); ``scenario="ideal"``
-      gives release 0.1's world, except that force-guard stops mark no cell occupied. Final
-      ``info`` adds ``max_displacement``, ``tipped``, ``objects``, ``families``.
+    - v0, 0.2 (unreleased): the paper's world by default (TactoFindEnv, "Scenarios").
     """
 
     supports_kinematic = True

@@ -83,10 +83,7 @@ class RetrieveEnv(TactoFindEnv):
     - v0: initial release. ``candidate_centres`` renamed ``candidate_centers``; info gains
       ``identified`` and ``localized_and_identified``; joint control's 1200-step limit now
       truncates (it terminated before).
-    - v0, 0.2 (unreleased): the default world is ``scenario="paper"`` (late, fallible touch,
-      decelerating stops, no force guard, pair friction from the object); ``scenario="ideal"``
-      gives release 0.1's world, except that force-guard stops mark no cell occupied. Final
-      ``info`` adds ``max_displacement``, ``tipped``, ``objects``, ``families``.
+    - v0, 0.2 (unreleased): the paper's world by default (TactoFindEnv, "Scenarios").
     """
 
     supports_kinematic = True
