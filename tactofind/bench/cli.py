@@ -52,6 +52,11 @@ def add_subcommand(subparsers) -> None:
     tables.add_argument("--weights", action="append", default=[], metavar="NAME=PATH",
                         help="encoder only: extra encoder weights scored beside the shipped ones")
     tables.add_argument("--fresh", action="store_true", help="ignore records already written")
+    tables.add_argument("--render-only", nargs="*", default=None, metavar="DIR",
+                        help="run nothing: write NAME.md from the records in --out (and in "
+                             "these other output folders)")
+    tables.add_argument("--measured-at", default=None, metavar="COMMIT",
+                        help="with --render-only: the commit the records were measured at")
     tables.add_argument("--no-progress", action="store_true")
     add_backend_arguments(tables)
     tables.set_defaults(func=run_tables)
@@ -100,6 +105,15 @@ def run_tables(args) -> int:
         print("--scenes must be at least 1", file=sys.stderr)
         return 2
     weights = dict(item.partition("=")[::2] for item in args.weights)
+    if args.render_only is not None:
+        from tactofind.bench.common import render_table
+
+        for name in args.only:
+            options = {"weights": weights} if name == "encoder" and weights else {}
+            path = render_table(table_module(name), args.out, tuple(args.render_only),
+                                args.measured_at, **options)
+            print(f"{name}: -> {path}")
+        return 0
     with pool_from_args(args) as pool:
         for name in args.only:
             options = {}

@@ -223,6 +223,35 @@ class RecordStore:
         self.journal.unlink(missing_ok=True)
 
 
+def render_table(table, out: str | Path, sources: tuple = (), measured_at: str | None = None,
+                 **options) -> Path:
+    """Write ``out/NAME.md`` (and a complete ``NAME.json``) from every record already written
+    for the table there and in ``sources`` (other output folders of runs of the same table),
+    whatever their row and seed counts: for runs that were stopped, or split over processes."""
+    out = Path(out)
+    config = {"table": table.NAME, **getattr(table, "CONFIG", {}),
+              **{k: v for k, v in options.items() if k not in UNIT_SELECTORS}}
+    store = RecordStore(out / f"{table.NAME}.json", table.NAME, config)
+    for folder in sources:
+        store.records.update(RecordStore(Path(folder) / f"{table.NAME}.json", table.NAME,
+                                         config).records)
+    keys = sorted(store.records, key=lambda k: (store.records[k]["row"], store.records[k]["seed"]))
+    store.finish(keys)
+    records = [store.records[k] for k in keys]
+    counts: dict[str, list[int]] = {}
+    for record in records:
+        counts.setdefault(record["row"], []).append(record["seed"])
+    seeds = "; ".join(f"{row}: {len(s)} scenes, seeds {min(s)}..{max(s)}" for row, s in counts.items())
+    wall = sum(r.get("wall", 0.0) for r in records)
+    lines = table.render(records, []) + ["", *provenance(
+        seeds, wall, "rendered from the records of earlier runs (wall time: their sum)",
+        getattr(table, "EXTRA_PACKAGES", ()))]
+    if measured_at:
+        lines = [f"{line}; the records were measured at {measured_at}" if line.startswith("- commit:")
+                 else line for line in lines]
+    return atomic_write(out / f"{table.NAME}.md", "\n".join(lines) + "\n")
+
+
 def run_table(table, scenes: int, seed_start: int, pool, out: str | Path, progress: bool = True,
               fresh: bool = False, **options) -> dict:
     """Run (or resume) one table; returns ``{"markdown", "json", "records", "ran", "wall"}``."""
