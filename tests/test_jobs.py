@@ -142,3 +142,15 @@ def test_encoder_data_gets_the_application_pools():
                                       "--address", "auto", "--jobs", "4"])
     assert args.make_pool is make_pool and (args.backend, args.address, args.jobs) == \
         ("ray", "auto", 4)
+
+
+def test_render_only_merges_the_records_of_split_runs(tmp_path):
+    from tactofind.bench.common import render_table
+
+    table = fake_table(tmp_path)
+    with make_pool("local", workers=1) as pool:
+        run_table(table, 3, 0, pool, tmp_path / "a", progress=False)
+        run_table(table, 2, 10, pool, tmp_path / "b", progress=False)
+    md = render_table(table, tmp_path / "a", (tmp_path / "b",), measured_at="abc1234").read_text()
+    assert md.startswith("# fake: 5 records")
+    assert "r: 5 scenes, seeds 0..11" in md and "measured at abc1234" in md
