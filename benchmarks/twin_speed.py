@@ -39,7 +39,7 @@ PARTS = (
     ("  of which mj_kinematics (state writes)", "<built-in method mujoco._functions.mj_kinematics>", ""),
     ("Localize: K-means answer after a new occupied cell (_center_loss)", "_center_loss",
      "tasks/localize.py"),
-    ("  of which threadpoolctl limits (library scan per call)", "__init__", "threadpoolctl.py"),
+    ("  of which scikit-learn KMeans.fit", "fit", "sklearn/cluster/_kmeans.py"),
     ("task observation (_task_observation)", "_task_observation", ""),
     ("action validation", "validate_action", "base_env.py"),
 )
@@ -54,21 +54,11 @@ def make(task: str, fidelity: str):
 
 
 def measure(task: str, fidelity: str, steps: int, seed: int, profile: bool = False,
-            without_kmeans: bool = False, cached_threadpools: bool = False):
+            without_kmeans: bool = False):
     env = make(task, fidelity)
     base = env.unwrapped
     if without_kmeans:  # diagnostic: Localize's K-means (reward and answer) off: not the env
         base.map.cluster = lambda k: np.zeros((k, 2))
-    restore = None
-    if cached_threadpools:  # diagnostic: the proposed metrics.py change (one library scan)
-        from threadpoolctl import ThreadpoolController
-
-        from tactofind_envs import metrics
-
-        controller = ThreadpoolController()
-        restore = metrics.threadpool_limits
-        metrics.threadpool_limits = lambda limits, user_api: controller.limit(
-            limits=limits, user_api=user_api)
     rng = np.random.default_rng(seed)
     env.reset(seed=seed)
     for _ in range(min(50, steps // 10)):  # warm caches (compiled scenes, sweep tables)
@@ -95,10 +85,6 @@ def measure(task: str, fidelity: str, steps: int, seed: int, profile: bool = Fal
             wall_reset += time.perf_counter() - w
             episodes += 1
     env.close()
-    if restore is not None:
-        from tactofind_envs import metrics
-
-        metrics.threadpool_limits = restore
     return {"steps": steps, "episodes": episodes, "cpu_step": cpu_step, "wall_step": wall_step,
             "cpu_reset": cpu_reset, "wall_reset": wall_reset, "profile": profiler}
 
@@ -176,9 +162,7 @@ def main() -> None:
                          f"{with_resets:.0f} ({wall_resets:.0f}) | {reset_ms:.0f} | {target} | {ratio} |")
             print(lines[-1], flush=True)
         if task.endswith("Localize-v0"):
-            for label, option in (("diagnostic: K-means with one threadpool scan",
-                                   {"cached_threadpools": True}),
-                                  ("diagnostic: K-means off", {"without_kmeans": True})):
+            for label, option in (("diagnostic: K-means off", {"without_kmeans": True}),):
                 r = measure(task, "kinematic", args.twin_steps, args.seed, **option)
                 lines.append(
                     f"| {task} | kinematic, {label} | {r['steps']} | "
@@ -197,13 +181,12 @@ def main() -> None:
                           prof["steps"] / prof["cpu_step"])
     lines += ["", "Diagnostic rows are not the env. Localize's progress reward runs a "
               "scikit-learn K-means of the map after every probe that marks a new cell "
-              "(`LocalizeEnv._center_loss` -> `metrics.kmeans_centers`), inside "
-              "`threadpoolctl.threadpool_limits`, which scans the loaded libraries on every "
-              "call. *One threadpool scan*: the same K-means under a `ThreadpoolController` "
-              "made once (a proposed change to `tactofind_envs/metrics.py`); *K-means off*: "
+              "(`LocalizeEnv._center_loss` -> `metrics.kmeans_centers`), and the episode's "
+              "answer another. *K-means off*: "
               "`OccupancyMap.cluster` (the progress reward's and the episode answer's K-means) "
-              "replaced by zeros, what the twin and the rest of the step cost without it. *World alone*: `KinematicWorld.probe` / `.tap` called "
-              "directly on one scene (random cells; random candidates and levels 0-11).", "",
+              "replaced by zeros, what the twin and the rest of the step cost without it. "
+              "*World alone*: `KinematicWorld.probe` / `.tap` called directly on one scene "
+              "(random cells; random candidates and levels 0-11).", "",
               "## Where the twin's step time goes (cProfile, share of `env.step` time)", ""]
     for task, (rows, rate) in profiles.items():
         lines += [f"{task} (profiled run: {rate:.0f} steps/s under the profiler's overhead):", "",
