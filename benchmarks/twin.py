@@ -251,7 +251,7 @@ def main() -> None:
     with ProcessPoolExecutor(args.workers, initializer=_init_worker) as pool:
         pending, queue = set(), list(jobs)
         while queue or pending:
-            while queue and len(pending) < 2 * args.workers and \
+            while queue and len(pending) < args.workers and \
                     time.perf_counter() - start < 60 * args.budget_minutes:
                 seed, sc = queue.pop(0)
                 pending.add(pool.submit(run_scene, seed, sc, args.object_set))
