@@ -37,6 +37,9 @@ from tactofind_envs.world.physics import PARK_DY, PARK_X, PARK_Y0, PhysicsWorld
 
 # The arm's protective stop before issue 12 made it a setting (settings.force_guard), N.
 FORCE_GUARD_N = 2.0
+# m the hand travels after another part's contact before the guard trips (the load builds up);
+# 2 mm: occupancy agreement under "ideal" 98.6 -> 98.9 % on dev seeds 6000..6007
+GUARD_SLACK = 0.002
 CONTACT_TOL = 0.001  # m: tips this close to the first one's contact touch in the same stop
 # cm^2: contact-area reading of a touching tip (no penetration to derive it from); physics
 # reads 0.05-0.5 cm^2 at a guarded stop (hand.contact_area at 0.1-0.7 mm of penetration)
@@ -81,8 +84,9 @@ class KinematicWorld(PhysicsWorld):
       touch; tips are reported at that stop and the hand ends lifted back, as in physics.
       With a force guard (``settings.force_guard`` set, the ideal scenario's 2 N) the rest
       of the hand (servo boxes, distal links, palm; sample points of their lower halves in
-      the same ray call) stops the descent too when it meets a surface first: a force stop
-      with no tip contact. Without one those parts are ignored.
+      the same ray call) stops the descent too when it meets a surface first (GUARD_SLACK,
+      2 mm, after it: the load builds up): a force stop with no tip contact. Without a
+      guard those parts are ignored.
     - **tap(center, level)**: the approach of Tapper.go_to (lift clear, wall-safe yaw,
       descent to the level with open fingers; an open tip landing on an object blocks it:
       the same 1 cm lift, BLOCKED_SHIFT re-centering and retries), the descent answered by
@@ -226,7 +230,9 @@ class KinematicWorld(PhysicsWorld):
         guard = parts and self._force_guard is not None
         drop = self.rays.descent(frames, include_parts=guard)
         tips_first = float(drop[:C.NUM_FINGERS].min())
-        first = min(tips_first, float(drop[C.NUM_FINGERS]))
+        # the guard trips once the load has built up: a tip touching within GUARD_SLACK of
+        # the part's contact still wins
+        first = min(tips_first, float(drop[C.NUM_FINGERS]) + GUARD_SLACK)
         if first >= travel:
             return travel, np.zeros(C.NUM_FINGERS, bool), False
         first = max(first, 0.0)
