@@ -48,7 +48,8 @@ def load(results: Path, table: str) -> tuple[dict, str]:
     md = results / f"{table}.md"
     commit = ""
     if md.exists():
-        match = re.search(r"- commit: (\S+)", md.read_text())
+        text = md.read_text()  # the commit the records were measured at, else the one run at
+        match = re.search(r"measured at (\w+)", text) or re.search(r"- commit: (\w+)", text)
         commit = match.group(1) if match else ""
     return data["records"], commit
 
@@ -70,7 +71,7 @@ def table_lines(results: Path) -> list[str]:
         cells = [cell(records, row, metrics) for row in rows]
         ours = " / ".join(text for text, _ in cells)
         counts = ", ".join(str(n) for _, n in cells)
-        link = f"[{table}.md](benchmarks/results/{table}.md)" + (f" at {commit}" if commit else "")
+        link = f"[{table}.md](benchmarks/results/{table}.md)" + (f", measured at {commit}" if commit else "")
         lines.append(f"| {label} | {ours} ({counts}) | {paper} | {link} |")
     return lines
 
