@@ -43,12 +43,16 @@ def test_grid_probe_localizes_one_object():
     assert info["displacement"] < 0.005
 
 
-def test_grid_probe_in_the_paper_world_moves_the_object_but_finds_it():
-    """Late touch (30 ms) pushes: the cylinder moves, as the paper's objects do, yet is found."""
-    env = gym.make("TactoFind/Localize-v0", num_objects=1, object_set=[CYLINDER])
-    info, _ = run_episode(env, scripted_policy(env), seed=0)
-    assert info["is_success"] and info["center_error"] < 0.04
-    assert 0.0005 < info["displacement"] < 0.05, info["displacement"]
+def test_grid_probe_in_the_paper_world_moves_the_object():
+    """The paper's problem: with late touch and no force guard the same probes that leave the
+    cylinder in place in the ideal world push it (here the servos knock it over)."""
+    moved = {}
+    for scenario in ("ideal", "paper"):
+        env = gym.make("TactoFind/Localize-v0", num_objects=1, object_set=[CYLINDER],
+                       scenario=scenario)
+        info, _ = run_episode(env, scripted_policy(env), seed=0)
+        moved[scenario] = info["displacement"]
+    assert moved["ideal"] < 0.005 and moved["paper"] > max(0.01, 10 * moved["ideal"]), moved
 
 
 def test_caging_grasp_lifts_a_cylinder_through_evaluate_policy():
