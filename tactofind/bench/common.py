@@ -65,6 +65,12 @@ def fmt_mean_se(values, scale: float = 1.0, digits: int = 1, unit: str = "") -> 
 
 
 # -- provenance ----------------------------------------------------------------------------
+def metric_cells(records: list[dict], columns) -> str:
+    """``| a | b | ...`` cells of mean ± SE, one per (record key, scale, digits, unit)."""
+    return " | ".join(fmt_mean_se([r[key] for r in records], scale, digits, unit)
+                      for key, scale, digits, unit in columns)
+
+
 def target_family(info: dict) -> str:
     """The target's object family from an episode's final info ("unknown" after a physics
     error, whose info carries no ground truth)."""

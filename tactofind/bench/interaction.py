@@ -12,7 +12,7 @@ import time
 
 import numpy as np
 
-from tactofind.bench.common import family_rates, fmt_mean_se, run_episode, select_rows, target_family
+from tactofind.bench.common import family_rates, metric_cells, run_episode, select_rows, target_family
 
 NAME = "interaction"
 NOISY_SIGMA = 1.0  # N, sensor_noise of the noisy-sensors row
@@ -37,6 +37,8 @@ PAPER = {  # accuracy (5 objects, val), successful taps
 
 
 MAIN_ROW = "ours (moving objects)"  # the per-family breakdown is of this row
+COLUMNS = (("is_success", 100, 1, "%"), ("successful_taps", 1, 1, ""), ("displacement", 100, 2, "cm"),
+           ("max_displacement", 100, 2, "cm"), ("tipped", 1, 2, ""))
 
 
 def units(scenes: int, seed_start: int, rows: tuple | None = None) -> list[dict]:
@@ -81,13 +83,8 @@ def render(records: list[dict], units_: list[dict]) -> list[str]:
         got = [r for r in records if r["row"] == row]
         if not got:
             continue
-        col = lambda key, got=got: [r[key] for r in got]  # noqa: E731
-        lines.append(f"| {row} | {fmt_mean_se(col('is_success'), 100, 1, '%')} "
-                     f"| {fmt_mean_se(col('successful_taps'), 1, 1)} "
-                     f"| {fmt_mean_se(col('displacement'), 100, 2, 'cm')} "
-                     f"| {fmt_mean_se(col('max_displacement'), 100, 2, 'cm')} "
-                     f"| {fmt_mean_se(col('tipped'), 1, 2)} | {len(got)} "
-                     f"| {np.mean(col('wall')):.1f} | {PAPER.get(row, '-')} |")
+        lines.append(f"| {row} | {metric_cells(got, COLUMNS)} | {len(got)} "
+                     f"| {np.mean([r['wall'] for r in got]):.1f} | {PAPER.get(row, '-')} |")
     lines += ["", "Mean ± standard error over episodes. Successful taps: fingertip contacts "
               "recorded on the candidates."]
     main = [r for r in records if r["row"] == MAIN_ROW]

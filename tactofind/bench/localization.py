@@ -11,7 +11,7 @@ import time
 
 import numpy as np
 
-from tactofind.bench.common import fmt_mean_se, run_episode, select_rows
+from tactofind.bench.common import fmt_mean_se, metric_cells, run_episode, select_rows
 
 NAME = "localization"
 CONFIG = {"env": "TactoFind/Localize-v0", "object_split": "test"}
@@ -36,6 +36,9 @@ ROWS = {  # name -> (num_objects, friction, policy variant, other env keywords)
     "ours, hard (6, K unknown)": (6, 0.5, "tactofind", {"scenario": "hard"}),
 }
 MAIN_ROW = "ours, 3 objects (mu 0.5)"  # the per-family breakdown is of this row
+COLUMNS = (("is_success", 100, 1, "%"), ("success_3cm", 100, 1, "%"), ("center_error", 100, 1, "cm"),
+           ("displacement", 100, 2, "cm"), ("max_displacement", 100, 2, "cm"), ("tipped", 1, 2, ""),
+           ("probes", 1, 1, ""))
 
 
 def units(scenes: int, seed_start: int, rows: tuple | None = None) -> list[dict]:
@@ -97,15 +100,8 @@ def render(records: list[dict], units_: list[dict]) -> list[str]:
         got = [r for r in records if r["row"] == row]
         if not got:
             continue
-        col = lambda key, got=got: [r[key] for r in got]  # noqa: E731
-        lines.append(f"| {row} | {fmt_mean_se(col('is_success'), 100, 1, '%')} "
-                     f"| {fmt_mean_se(col('success_3cm'), 100, 1, '%')} "
-                     f"| {fmt_mean_se(col('center_error'), 100, 1, 'cm')} "
-                     f"| {fmt_mean_se(col('displacement'), 100, 2, 'cm')} "
-                     f"| {fmt_mean_se(col('max_displacement'), 100, 2, 'cm')} "
-                     f"| {fmt_mean_se(col('tipped'), 1, 2)} "
-                     f"| {fmt_mean_se(col('probes'), 1, 1)} | {len(got)} "
-                     f"| {np.mean(col('wall')):.1f} | {PAPER.get(row, '-')} |")
+        lines.append(f"| {row} | {metric_cells(got, COLUMNS)} | {len(got)} "
+                     f"| {np.mean([r['wall'] for r in got]):.1f} | {PAPER.get(row, '-')} |")
     lines += ["", "Mean ± standard error over scenes. Success: every true center matched "
               "one-to-one within 7.5 cm (`tactofind_envs.metrics.SUCCESS_RADIUS`). "
               "Displacement: mean horizontal motion of the objects; tipped: objects whose up "
