@@ -1,8 +1,9 @@
 """Golden episodes: the scripted policy and seeded joint actions on fixed seeds, per task.
 
-Recorded once before the World refactor (``python -m tests.golden.episodes --record``) and
-replayed by tests/test_golden.py: a refactor that claims "behaviour unchanged" must reproduce
-the same actions, rewards and end-of-episode info.
+Recorded with ``cd tests/golden && MUJOCO_GL=egl python episodes.py --record`` (before the World
+refactor, and once more under scenario="ideal": see tests/test_golden.py) and replayed by
+tests/test_golden.py: a change that claims "behaviour unchanged" must reproduce the same
+actions, rewards and end-of-episode info.
 """
 
 from __future__ import annotations
