@@ -18,6 +18,7 @@ with a late sensor needs.
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -117,6 +118,7 @@ class Controller:
         self.sensing = sensing
         self.stop = stop
         self.on_substep = on_substep
+        self._tips_now = functools.partial(hand.tip_positions, data)  # for the sensing log
         self.dt = model.opt.timestep
         self.substeps = 0
         # setpoints start at the actuator targets the env put in data.ctrl
@@ -170,7 +172,7 @@ class Controller:
     def _sense(self):
         """(known contact (3,), tip positions of that reading or None) after a substep."""
         known, tips = self.sensing.read(self.data.sensordata[self.hand.touch_slice],
-                                        lambda: self.hand.tip_positions(self.data))
+                                        self._tips_now)
         if tips is None and known.any():
             tips = self.hand.tip_positions(self.data)
         return known, tips
