@@ -12,9 +12,12 @@ observation (a probed cell is not probed again), never from the simulator.
 from __future__ import annotations
 
 import json
+import shutil
 from pathlib import Path
 
 import numpy as np
+
+from tactofind_envs.atomic import atomic_write
 
 AGENTS_DIR = Path(__file__).with_name("agents")
 
@@ -41,20 +44,63 @@ def observation_mask(obs: dict, n_actions: int) -> np.ndarray | None:
     return np.concatenate([~probed, done], axis=-1)
 
 
+def ship_agent(results: dict, measured_at: str, seed: int | None = None) -> Path:
+    """Copy a trained seed's model (``tactofind bench rl`` results; default: the first
+    training seed, not the best one, so the choice does not peek at evaluation) into the
+    agents folder with its ``.json``: how it was trained and how it scored."""
+    from tactofind_policies.rl.harness import summarize
+
+    cfg = results["config"]
+    seed = cfg["seeds"][0] if seed is None else seed
+    source = results.get("models", {}).get(seed) or results.get("models", {}).get(str(seed))
+    if not source or not Path(source).exists():
+        raise FileNotFoundError(f"no saved model for training seed {seed} (run with a --log-dir)")
+    path = agent_path(cfg["task"], cfg["control"])
+    path.parent.mkdir(parents=True, exist_ok=True)
+    shutil.copyfile(source, path)
+    learned = summarize(results["learned"][seed], results["metrics"])
+    scripted = summarize(results["scripted"], results["metrics"])
+    info = {"task": cfg["task"], "control": cfg["control"], "algo": cfg["algo"],
+            "steps": cfg["steps"], "training_seed": seed, "fidelity": cfg["fidelity"],
+            "eval_fidelity": cfg["eval_fidelity"], "env_kwargs": cfg["env_kwargs"],
+            "object_set": cfg["object_set"], "max_episode_steps": cfg["max_episode_steps"],
+            "hyperparams": cfg["hyperparams"], "trained_at": measured_at,
+            "train_wall_s": results["train_wall"][seed],
+            "evaluation": {"seeds": [results["learned"][seed][0]["seed"],
+                                     results["learned"][seed][-1]["seed"]],
+                           "learned": learned, "scripted": scripted}}
+    atomic_write(path.with_suffix(".json"), json.dumps(info, indent=1, default=float) + "\n")
+    return path
+
+
 class LearnedPolicy:
-    """A trained SB3 model with the scripted policies' ``predict()`` (see the module)."""
+    """A trained SB3 model with the scripted policies' ``predict()`` (see the module).
+
+    The observation gets the features the agent was trained with (``rl.features``: the touch
+    similarity of Identify-v0 / Retrieve-v0 candidates). A MaskablePPO agent takes
+    ``action_masks`` when the caller passes them (SB3-contrib's ``evaluate_policy`` passes the
+    env's ``action_masks()``: the robot's own bookkeeping of probed cells and taps), else the
+    mask the observation implies (``observation_mask``)."""
 
     def __init__(self, model, info: dict):
+        from tactofind_policies.rl.features import FEATURES, SimilarityFeatures
+
         self.model = model
         self.info = info
         self.masked = type(model).__name__ == "MaskablePPO"
+        uses_features = info.get("control", "primitive") == "primitive" and info.get("task") in FEATURES
+        self.features = SimilarityFeatures() if uses_features else None
 
-    def predict(self, observation, state=None, episode_start=None, deterministic=True):
+    def predict(self, observation, state=None, episode_start=None, deterministic=True,
+                action_masks=None):
+        if self.features is not None:
+            observation = self.features.add(observation)
         if not self.masked:
             return self.model.predict(observation, state, episode_start, deterministic)
-        mask = observation_mask(observation, int(self.model.action_space.n))
+        if action_masks is None:
+            action_masks = observation_mask(observation, int(self.model.action_space.n))
         return self.model.predict(observation, state, episode_start, deterministic,
-                                  action_masks=mask)
+                                  action_masks=action_masks)
 
 
 def learned_policy(task_id: str, control: str = "primitive") -> LearnedPolicy:
@@ -65,11 +111,7 @@ def learned_policy(task_id: str, control: str = "primitive") -> LearnedPolicy:
         raise FileNotFoundError(
             f"no learned agent shipped for {task_id!r} with control={control!r} (looked for "
             f"{path.name}); shipped: {shipped_agents() or 'none'}")
+    from tactofind_policies.rl.harness import algorithm
+
     info = json.loads(path.with_suffix(".json").read_text())
-    if info["algo"] == "maskable_ppo":
-        from sb3_contrib import MaskablePPO as algo
-    elif info["algo"] == "sac":
-        from stable_baselines3 import SAC as algo
-    else:
-        from stable_baselines3 import PPO as algo
-    return LearnedPolicy(algo.load(path, device="cpu"), info)
+    return LearnedPolicy(algorithm(info["algo"]).load(path, device="cpu"), info)

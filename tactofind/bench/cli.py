@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import argparse
 import inspect
+import json
 import shlex
 import sys
 from pathlib import Path
@@ -81,6 +82,14 @@ def add_subcommand(subparsers) -> None:
                     help="the world agents train in (kinematic: the fast twin)")
     rl.add_argument("--eval-fidelity", default="physics", choices=("physics", "kinematic"),
                     help="the world learned and scripted policies are evaluated in")
+    rl.add_argument("--hyperparams", default=None, metavar="JSON",
+                    help="algorithm settings over the defaults, e.g. '{\"n_epochs\": 10}'")
+    rl.add_argument("--checkpoint-every", type=int, default=50_000,
+                    help="env steps between checkpoints in --log-dir (a rerun resumes; 0: none)")
+    rl.add_argument("--eval-seed-start", type=int, default=PUBLISHED_SEED_START,
+                    help="evaluation episode i is the reset with this seed + i")
+    rl.add_argument("--ship", action="store_true",
+                    help="copy training seed 0's agent to tactofind_policies/agents/")
     rl.add_argument("--out", default="benchmarks/results")
     rl.add_argument("--log-dir", default="runs", help="TensorBoard log folder ('' for none)")
     rl.add_argument("--no-progress", action="store_true")
@@ -142,12 +151,24 @@ def run_rl(args) -> int:
     if args.num_objects:
         env_kwargs["num_objects"] = args.num_objects
     try:
+        hyperparams = json.loads(args.hyperparams) if args.hyperparams else {}
+        if not isinstance(hyperparams, dict):
+            raise ValueError(f"--hyperparams must be a JSON object, got {args.hyperparams!r}")
+    except json.JSONDecodeError as error:
+        print(f"tactofind bench rl: --hyperparams is not valid JSON ({error})", file=sys.stderr)
+        return 2
+    except ValueError as error:
+        print(f"tactofind bench rl: {error}", file=sys.stderr)
+        return 2
+    try:
         cfg = RLConfig(task=args.task, algo=args.algo, control=args.control, steps=args.steps,
                        seeds=tuple(range(args.seeds)), eval_episodes=args.eval_episodes,
                        n_envs=args.n_envs, curve_points=args.curve_points,
                        curve_episodes=args.curve_episodes, object_set=args.object_set,
                        max_episode_steps=args.max_episode_steps, env_kwargs=env_kwargs,
                        fidelity=args.fidelity, eval_fidelity=args.eval_fidelity,
+                       eval_seed_base=args.eval_seed_start, hyperparams=hyperparams,
+                       checkpoint_every=args.checkpoint_every,
                        log_dir=args.log_dir or None, progress=not args.no_progress)
     except ValueError as error:
         print(f"tactofind bench rl: {error}", file=sys.stderr)
@@ -163,6 +184,12 @@ def run_rl(args) -> int:
                         f"{len(cfg.seeds)} seeds) vs scripted")
     path = write_report(results, args.out, rl_provenance(results, args, workers), png)
     print(Path(path).read_text())
+    if args.ship:
+        from tactofind.bench.common import commit
+        from tactofind_policies.learned import ship_agent
+
+        shipped = ship_agent(results, measured_at=commit())
+        print(f"shipped {shipped} ({shipped.stat().st_size / 1e6:.2f} MB)")
     return 0
 
 

@@ -27,11 +27,13 @@ class TapBuffer:
     points: np.ndarray = field(default_factory=lambda: np.zeros((SLOTS, 3)))
     mask: np.ndarray = field(default_factory=lambda: np.zeros(SLOTS, bool))
     taps: int = 0
+    level_taps: np.ndarray = field(default_factory=lambda: np.zeros(MAX_LEVELS))  # taps per level
     successful_taps: int = 0  # contacts recorded (one per finger that touched)
     last_points: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
 
     def record(self, level: int, contact: np.ndarray, tips: np.ndarray) -> None:
         self.taps += 1
+        self.level_taps[level] += 1
         slots = level * 3 + np.flatnonzero(contact)
         self.points[slots] = tips[contact]
         self.mask[slots] = True
@@ -87,6 +89,7 @@ class TapMemory:
             "candidate_points": spaces.Box(-1.0, 1.0, (n * SLOTS * 3,), np.float32),
             "candidate_mask": spaces.Box(0.0, 1.0, (n * SLOTS,), np.float32),
             "candidate_centers": spaces.Box(-1.0, 1.0, (2 * n,), np.float32),
+            "candidate_taps": spaces.Box(0.0, np.inf, (n * MAX_LEVELS,), np.float32),
         }
 
     def observation(self) -> dict[str, np.ndarray]:
@@ -97,6 +100,7 @@ class TapMemory:
             "candidate_points": np.concatenate([b.points.reshape(-1) for b in buffers]).astype(np.float32),
             "candidate_mask": np.concatenate([b.mask for b in buffers]).astype(np.float32),
             "candidate_centers": np.concatenate([b.center for b in buffers]).astype(np.float32),
+            "candidate_taps": np.concatenate([b.level_taps for b in buffers]).astype(np.float32),
         }
 
     def can_relocalize(self) -> np.ndarray:

@@ -45,6 +45,13 @@ class GraspEnv(TactoFindEnv):
     (potential difference); ``reward_success`` ``success_reward`` (1); ``reward_time``
     -``time_cost`` (0.005) per simulated second.
 
+    Joint control adds two potential-based shaping terms (Ng et al. 1999: they leave the best
+    policy unchanged), so that a learner finds the object before it can lift it:
+    ``reward_reach``: ``reach_weight`` (2) x decrease of the mean distance (m) from the three
+    fingertips to the object's center; ``reward_touch``: ``touch_weight`` (0.1) x increase of
+    the number of fingertips in contact. Both read ground truth for the reward only; the
+    observation stays the robot's.
+
     ## Starting State
     Object 0 at a random stable pose; the hand 0.45 m above its localized center (true center
     plus Gaussian noise whose mean distance is ``candidate_center_noise``).
@@ -60,23 +67,28 @@ class GraspEnv(TactoFindEnv):
     ``max_displacement`` (m), ``tipped``.
 
     ## Arguments
-    Those of the base env (``num_objects`` default 1; ``candidate_center_noise``, m) and
-    ``progress_weight`` (10.0).
+    Those of the base env (``num_objects`` default 1; ``candidate_center_noise``, m),
+    ``progress_weight`` (10.0), ``reach_weight`` (2.0) and ``touch_weight`` (0.1).
 
     ## Version History
     - v0: initial release. Observation key ``centre`` renamed ``center`` (one spelling in
       every public name).
-    - v0, 0.2 (unreleased): the paper's world by default (TactoFindEnv, "Scenarios").
+    - v0, 0.2 (unreleased): the paper's world by default (TactoFindEnv, "Scenarios");
+      joint control's reach and touch shaping terms added.
     """
 
     time_limits = {"primitive": 20, "joint": 300}
 
     default_num_objects = 1
 
-    def __init__(self, progress_weight: float = 10.0, **kwargs):
+    def __init__(self, progress_weight: float = 10.0, reach_weight: float = 2.0,
+                 touch_weight: float = 0.1, **kwargs):
         super().__init__(**kwargs)
-        EzPickle.__init__(self, progress_weight=progress_weight, **kwargs)
+        EzPickle.__init__(self, progress_weight=progress_weight, reach_weight=reach_weight,
+                          touch_weight=touch_weight, **kwargs)
         self.progress_weight = float(progress_weight)
+        self.reach_weight = float(reach_weight)
+        self.touch_weight = float(touch_weight)
         self.check = GraspCheck(observe_center=True)
         self.observation_space = spaces.Dict({**robot_observation_space(), **self.check.space()})
         if self.control == "primitive":
@@ -93,7 +105,15 @@ class GraspEnv(TactoFindEnv):
         self.check.reset(self.world.initial_object_positions[:, 2], center)
         self.world.hover(center)
         self._contact = np.zeros(C.NUM_FINGERS, bool)
+        self._reach, self._touch = self._shaping_potentials()
         return {}
+
+    def _shaping_potentials(self) -> tuple[float, float]:
+        """Joint control's shaping potentials: -reach_weight x mean tip distance to the object's
+        center, touch_weight x fingertips in contact."""
+        tips = self.world.tip_positions()
+        distance = float(np.linalg.norm(tips - self.world.object_positions()[0], axis=1).mean())
+        return -self.reach_weight * distance, self.touch_weight * float(np.sum(self._contact))
 
     def _task_observation(self):
         return {**self.robot_observation(self._contact), **self.check.observation()}
@@ -116,6 +136,9 @@ class GraspEnv(TactoFindEnv):
             self._contact = self.world.joint_step(action)
             if self.check.held(self.world, self.world.data.time, only=0) is not None:
                 metrics = {"is_success": True}
+            reach, touch = self._shaping_potentials()
+            info["reward_reach"], info["reward_touch"] = reach - self._reach, touch - self._touch
+            self._reach, self._touch = reach, touch
         info["reward_progress"] = self.check.progress(self.world, 0, self.progress_weight)
         if metrics is not None:
             metrics.update(self._lift_metrics())

@@ -67,6 +67,7 @@ class IdentifyEnv(TactoFindEnv):
     | candidate_points | N*180 | m | the same for each candidate |
     | candidate_mask | N*60 | 0/1 | |
     | candidate_centers | 2N | m | current center estimates (x, y) |
+    | candidate_taps | N*20 | count | taps made on each candidate at each level (what the robot did, touching or not) |
 
     Slot s holds the point of finger s % 3 in the tap at level s // 3.
 
@@ -97,7 +98,9 @@ class IdentifyEnv(TactoFindEnv):
     - v0: initial release. Observation key ``candidate_centres`` renamed
       ``candidate_centers`` (one spelling, ``center``, in every public name); joint control's
       600-step limit now truncates (it terminated before; same answer and metrics).
-    - v0, 0.2 (unreleased): the paper's world by default (TactoFindEnv, "Scenarios").
+    - v0, 0.2 (unreleased): the paper's world by default (TactoFindEnv, "Scenarios");
+      observation key ``candidate_taps`` added (an agent could not tell an untouched level
+      from an untapped one).
     """
 
     supports_kinematic = True

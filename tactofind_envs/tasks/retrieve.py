@@ -49,8 +49,8 @@ class RetrieveEnv(TactoFindEnv):
     ## Observation Space
     ``Dict`` of flat ``Box``: the robot keys (tip_pos, contact, contact_area, joints), the map
     keys of Localize-v0 (probed, occupied, contact_height), the tap keys of Identify-v0
-    (target_points, target_mask, candidate_points, candidate_mask, candidate_centers) and
-    ``clustered`` (1) and ``num_objects`` (1, only with ``known_num_objects=True``). With K
+    (target_points, target_mask, candidate_points, candidate_mask, candidate_centers,
+    candidate_taps) and ``clustered`` (1) and ``num_objects`` (1, only with ``known_num_objects=True``). With K
     unknown there are 8 candidate slots; those past the last clustering's k stay empty.
 
     ## Rewards
@@ -83,7 +83,8 @@ class RetrieveEnv(TactoFindEnv):
     - v0: initial release. ``candidate_centres`` renamed ``candidate_centers``; info gains
       ``identified`` and ``localized_and_identified``; joint control's 1200-step limit now
       truncates (it terminated before).
-    - v0, 0.2 (unreleased): the paper's world by default (TactoFindEnv, "Scenarios").
+    - v0, 0.2 (unreleased): the paper's world by default (TactoFindEnv, "Scenarios");
+      observation key ``candidate_taps`` (Identify-v0's) added.
     """
 
     supports_kinematic = True

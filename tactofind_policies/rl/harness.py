@@ -25,7 +25,7 @@ CONTROLS = ("primitive", "joint")
 TASKS = ("Localize-v0", "Identify-v0", "Grasp-v0", "Retrieve-v0")
 FORKSERVER_PRELOAD = ("stable_baselines3.common.vec_env", "tactofind_envs.tasks.retrieve",
                       "tactofind_policies.rl.harness")
-EVAL_SEED_BASE = 100_000  # evaluation scenes are seeded apart from the training seeds
+EVAL_SEED_BASE = 1_000_000  # evaluation scenes: the published seeds, never a training reset
 # The metrics each task reports in its final info (SI units), as table columns.
 METRICS = {
     "Localize-v0": ("center_error", "displacement", "probes"),
@@ -53,8 +53,10 @@ class RLConfig:
     env_kwargs: dict = field(default_factory=dict)
     fidelity: str = "physics"  # the world agents train in ("kinematic": the fast twin)
     eval_fidelity: str = "physics"  # the world every evaluation runs in
+    eval_seed_base: int = EVAL_SEED_BASE  # evaluation episode i is the reset with this + i
     hyperparams: dict = field(default_factory=dict)  # override the algorithm's defaults
     log_dir: str | None = "runs"
+    checkpoint_every: int = 0  # env steps between checkpoints in log_dir (0: none; resumes)
     verbose: int = 0
     progress: bool = True
 
@@ -89,15 +91,23 @@ class RLConfig:
     def name(self) -> str:
         return f"rl_{self.task.split('-')[0].lower()}_{self.control}_{self.algo}"
 
+    def identity(self) -> dict:
+        """What a checkpoint must match to be resumed (budgets and evaluation may change)."""
+        keep = ("task", "algo", "control", "n_envs", "object_set", "max_episode_steps",
+                "env_kwargs", "fidelity", "hyperparams")
+        return {k: getattr(self, k) for k in keep}
+
 
 # -- environments ---------------------------------------------------------------------------
 def make_env(env_id: str, control: str, object_set=None, max_episode_steps=None, **kwargs):
     """A task env (vector envs get their episode stats from VecMonitor in the main process)."""
     import tactofind_envs  # noqa: F401  (registers the ids in worker processes)
+    from tactofind_policies.rl.features import wrap_features
 
     if object_set is not None:
         kwargs["object_set"] = object_set
-    return gym.make(env_id, control=control, max_episode_steps=max_episode_steps, **kwargs)
+    env = gym.make(env_id, control=control, max_episode_steps=max_episode_steps, **kwargs)
+    return wrap_features(env, env_id) if control == "primitive" else env
 
 
 class _EnvFactory:
@@ -129,27 +139,48 @@ def make_vec(cfg: RLConfig, control: str | None = None, n_envs: int | None = Non
 
 
 # -- agents ---------------------------------------------------------------------------------
+REAL_BUDGET = 100_000  # steps from which the long-run settings apply
+
+
 def default_hyperparams(cfg: RLConfig) -> dict:
-    """Small-budget settings: short rollouts so a few thousand steps give several updates."""
+    """Small budgets: short rollouts, so a few thousand steps give several updates. Real
+    budgets (>= REAL_BUDGET steps): rollouts of 2048 steps in all, minibatches of 256, as
+    usual for PPO on control tasks; SAC keeps one gradient step per env step."""
+    real = cfg.steps >= REAL_BUDGET
     if cfg.algo == "sac":
-        return dict(learning_rate=3e-4, buffer_size=100_000, learning_starts=1000, batch_size=128,
+        return dict(learning_rate=3e-4, buffer_size=min(cfg.steps, 1_000_000),
+                    learning_starts=1000 if not real else 5000, batch_size=128 if not real else 256,
                     train_freq=1, gradient_steps=1, gamma=0.98,
                     policy_kwargs=dict(net_arch=[128, 128]))
+    primitive = cfg.control == "primitive"
+    if real:
+        return dict(n_steps=max(64, 2048 // cfg.n_envs), batch_size=256,
+                    n_epochs=5 if primitive else 10, learning_rate=3e-4, gamma=0.99,
+                    gae_lambda=0.95, ent_coef=0.01 if primitive else 0.0)
     rollout = 512 if cfg.control == "joint" else 64  # per worker
-    return dict(n_steps=rollout, batch_size=64 if cfg.control == "primitive" else 128, n_epochs=5,
-                learning_rate=3e-4, gamma=0.99, ent_coef=0.01 if cfg.control == "primitive" else 0.0)
+    return dict(n_steps=rollout, batch_size=64 if primitive else 128, n_epochs=5,
+                learning_rate=3e-4, gamma=0.99, ent_coef=0.01 if primitive else 0.0)
+
+
+def algorithm(name: str):
+    """The SB3 class of an algorithm name in ALGOS."""
+    if name == "maskable_ppo":
+        from sb3_contrib import MaskablePPO
+
+        return MaskablePPO
+    if name == "sac":
+        from stable_baselines3 import SAC
+
+        return SAC
+    from stable_baselines3 import PPO
+
+    return PPO
 
 
 def make_agent(cfg: RLConfig, env, seed: int):
-    if cfg.algo == "maskable_ppo":
-        from sb3_contrib import MaskablePPO as algo
-    elif cfg.algo == "sac":
-        from stable_baselines3 import SAC as algo
-    else:
-        from stable_baselines3 import PPO as algo
     params = {**default_hyperparams(cfg), **cfg.hyperparams}
-    return algo("MultiInputPolicy", env, seed=seed, verbose=cfg.verbose, device="cpu",
-                tensorboard_log=cfg.log_dir, **params)
+    return algorithm(cfg.algo)("MultiInputPolicy", env, seed=seed, verbose=cfg.verbose,
+                               device="cpu", tensorboard_log=cfg.log_dir, **params)
 
 
 # -- evaluation -----------------------------------------------------------------------------
@@ -208,7 +239,8 @@ def summarize(episodes: list[dict], keys) -> dict:
 
 
 class CurveCallback:
-    """SB3 callback factory: evaluates the agent every ``every`` env steps on the curve seeds."""
+    """SB3 callback factory: evaluates the agent every ``every`` env steps on the curve seeds
+    (and at step 0 of a fresh run); ``record`` gets (step, success, return) points."""
 
     @staticmethod
     def build(cfg: RLConfig, eval_env, every: int, record: list):
@@ -222,14 +254,17 @@ class CurveCallback:
                 self.next_at = every
 
             def _point(self):
-                eps = evaluate_episodes(self.model, eval_env, cfg.curve_episodes, masked)
+                eps = evaluate_episodes(self.model, eval_env, cfg.curve_episodes, masked,
+                                        cfg.eval_seed_base)
                 summary = summarize(eps, ())
                 record.append((int(self.num_timesteps), summary["is_success"], summary["return"]))
                 self.logger.record("curve/success_rate", summary["is_success"])
                 self.logger.record("curve/return", summary["return"])
 
             def _on_training_start(self):
-                self._point()
+                self.next_at = (self.num_timesteps // every + 1) * every
+                if not record:
+                    self._point()
 
             def _on_step(self):
                 if self.num_timesteps >= self.next_at:
@@ -243,29 +278,49 @@ class CurveCallback:
 # -- the whole run --------------------------------------------------------------------------
 def train_seed(job: tuple) -> dict:
     """Train and evaluate one seed: ``job = (cfg, seed)``; one unit of a parallel job (its own
-    vector envs, one torch thread), so seeds can run on worker processes or Ray tasks."""
+    vector envs, one torch thread), so seeds can run on worker processes or Ray tasks. With a
+    ``log_dir`` the seed checkpoints there every ``checkpoint_every`` steps and resumes from
+    its last checkpoint (``tactofind_policies.rl.checkpoints``); a finished seed is not rerun."""
     import torch
+
+    from tactofind_policies.rl.checkpoints import SeedRun, checkpoint_callback
 
     cfg, seed = job
     torch.set_num_threads(1)  # the SubprocVecEnv workers use the other cores
+    run = SeedRun(cfg.log_dir, cfg.name, seed, cfg.identity()) if cfg.log_dir else None
+    done = run.result() if run else None
+    if done is not None and done.get("steps") == cfg.steps and \
+            len(done["learned"]) == cfg.eval_episodes:
+        return done
     t0 = time.perf_counter()
     env = make_vec(cfg, fidelity=cfg.fidelity)
     eval_env = make_vec(cfg, fidelity=cfg.eval_fidelity)
     try:
-        model = make_agent(cfg, env, seed)
-        curve: list = []
+        resumed = run.load(algorithm(cfg.algo), env) if run else None
+        model, curve = resumed if resumed else (make_agent(cfg, env, seed), [])
+        callbacks = []
         every = max(1, cfg.steps // max(1, cfg.curve_points))
-        callback = CurveCallback.build(cfg, eval_env, every, curve) if cfg.curve_points else None
-        model.learn(cfg.steps, callback=callback, tb_log_name=f"{cfg.name}_s{seed}",
-                    progress_bar=cfg.progress)
-        if cfg.log_dir:
-            model.save(f"{cfg.log_dir}/{cfg.name}_s{seed}.zip")
-        learned = evaluate_episodes(model, eval_env, cfg.eval_episodes, cfg.algo == "maskable_ppo")
+        if cfg.curve_points:
+            callbacks.append(CurveCallback.build(cfg, eval_env, every, curve))
+        if run and cfg.checkpoint_every:
+            callbacks.append(checkpoint_callback(run, cfg.checkpoint_every, curve))
+        remaining = cfg.steps - int(model.num_timesteps)
+        if remaining > 0:
+            model.learn(remaining, callback=callbacks, tb_log_name=f"{cfg.name}_s{seed}",
+                        progress_bar=cfg.progress, reset_num_timesteps=resumed is None)
+        if run:
+            run.save(model, curve)
+        learned = evaluate_episodes(model, eval_env, cfg.eval_episodes,
+                                    cfg.algo == "maskable_ppo", cfg.eval_seed_base)
     finally:
         env.close()
         eval_env.close()
-    return {"seed": seed, "curve": curve, "learned": learned,
-            "train_wall": time.perf_counter() - t0}
+    result = {"seed": seed, "steps": cfg.steps, "curve": curve, "learned": learned,
+              "train_wall": run.elapsed() if run else time.perf_counter() - t0,
+              "model": str(run.model_path) if run else None}
+    if run:
+        run.save_result(result)
+    return result
 
 
 def evaluate_scripted(cfg: RLConfig) -> list[dict]:
@@ -277,7 +332,7 @@ def evaluate_scripted(cfg: RLConfig) -> list[dict]:
     layout.close()
     eval_env = make_vec(cfg, control="primitive")
     try:
-        return evaluate_episodes(policy, eval_env, cfg.eval_episodes)
+        return evaluate_episodes(policy, eval_env, cfg.eval_episodes, seed_base=cfg.eval_seed_base)
     finally:
         eval_env.close()
 
@@ -295,7 +350,8 @@ def train_and_evaluate(cfg: RLConfig, map_fn=None) -> dict:
     the seeds one after another here. The application passes a process pool's or Ray's
     ``imap_unordered`` (``tactofind.jobs``): one unit per training seed."""
     start = time.perf_counter()
-    results = {"config": dataclasses.asdict(cfg), "learned": {}, "curves": {}, "train_wall": {}}
+    results = {"config": dataclasses.asdict(cfg), "learned": {}, "curves": {}, "train_wall": {},
+               "models": {}}
     jobs = [(cfg, seed) for seed in cfg.seeds]
     done = {}
     for i, out in (map_fn or _serial_map)(train_seed, jobs):
@@ -304,6 +360,7 @@ def train_and_evaluate(cfg: RLConfig, map_fn=None) -> dict:
         results["train_wall"][seed] = done[seed]["train_wall"]
         results["curves"][seed] = done[seed]["curve"]
         results["learned"][seed] = done[seed]["learned"]
+        results["models"][seed] = done[seed].get("model")
     results["scripted"] = evaluate_scripted(cfg)
     results["metrics"] = METRICS[cfg.task]
     results["wall"] = time.perf_counter() - start
