@@ -21,7 +21,24 @@ def add_subcommand(subparsers) -> None:
     parser.add_argument("--object-set", default=None, help="folder of your own meshes")
     parser.add_argument("--out", type=Path, default=Path("retrieve_out"))
     parser.add_argument("--video", action="store_true", help="also write retrieve.mp4 (slower)")
+    parser.add_argument("--policy", default="scripted", choices=("scripted", "learned"),
+                        help="the paper's scripted pipeline or the shipped learned Retrieve agent")
     parser.set_defaults(func=run)
+
+
+def make_policy(kind: str, env):
+    """The scripted pipeline, or the shipped Retrieve-v0 agent after checking that it was
+    trained for this bin (its observation has one slot set per candidate)."""
+    from tactofind_policies import learned_policy, scripted_policy
+
+    if kind == "scripted":
+        return scripted_policy(env)
+    policy = learned_policy("TactoFind/Retrieve-v0")
+    trained = policy.model.observation_space["candidate_mask"].shape
+    if env.observation_space["candidate_mask"].shape != trained:
+        raise SystemExit(f"--policy learned: the shipped agent was trained with env kwargs "
+                         f"{policy.info.get('env_kwargs')}; --objects must match")
+    return policy
 
 
 def _reset_options(env, target: str | None, seed: int) -> dict | None:
@@ -39,6 +56,14 @@ def _reset_options(env, target: str | None, seed: int) -> dict | None:
     return {"objects": picks, "target_index": slot}
 
 
+def _similarity(policy, obs, j: int) -> float:
+    """Candidate j's touch similarity to the target, as the policy saw it."""
+    scores = getattr(getattr(policy, "identify", None), "last_scores", None)
+    if scores is None and getattr(policy, "features", None) is not None:
+        scores = policy.features.similarity(obs)
+    return float(scores[j]) if scores is not None else float("nan")
+
+
 SEGMENT_PHASE = {"probe": "localize", "cluster": "cluster", "tap": "identify",
                  "relocalize": "identify", "grasp": "grasp"}
 
@@ -52,7 +77,6 @@ def run(args) -> int:
     from tqdm import tqdm
 
     import tactofind_envs  # noqa: F401  (registers the ids)
-    from tactofind_policies import scripted_policy
     from tactofind_policies.retrieve_plots import plot_occupancy, plot_taps
 
     args.out.mkdir(parents=True, exist_ok=True)
@@ -74,7 +98,8 @@ def run(args) -> int:
                 writer.append_data(base.render())
 
         base.substep_callback = capture
-    policy = scripted_policy(env)
+    policy = make_policy(args.policy, env)
+    masks = {"action_masks": base.action_masks} if args.policy == "learned" else {}
     start = time.perf_counter()
     obs, info = env.reset(seed=args.seed, options=_reset_options(env, args.target, args.seed))
     names = [a.name for a in base.world.objects]
@@ -83,7 +108,7 @@ def run(args) -> int:
     counts = dict.fromkeys(PHASES, 0)
     with tqdm(unit="action", desc="retrieve") as bar:
         while True:
-            action, _ = policy.predict(obs)
+            action, _ = policy.predict(obs, **{k: f() for k, f in masks.items()})
             phase = _phase(base, int(action))
             counts[phase] += 1
             bar.set_postfix_str(f"phase: {phase}", refresh=False)
@@ -100,7 +125,7 @@ def run(args) -> int:
           f"{100 * info.get('center_error', float('nan')):.1f} cm")
     for j, c in enumerate(predicted):
         nearest = int(np.argmin(np.linalg.norm(truth - c, axis=1)))
-        score = policy.identify.last_scores[j] if policy.identify.last_scores is not None else np.nan
+        score = _similarity(policy, obs, j)
         print(f"  candidate {j}: center ({c[0]:+.3f}, {c[1]:+.3f}) m, nearest true object "
               f"{names[nearest]} at ({truth[nearest][0]:+.3f}, {truth[nearest][1]:+.3f}), "
               f"similarity {score:.3f}")

@@ -138,3 +138,18 @@ def test_retrieve_cli_writes_its_files(tmp_path, capsys):
             image.load()
             assert image.width >= 200 and image.height >= 200
             assert np.asarray(image).std() > 5  # a drawn plot, not a blank canvas
+
+
+def test_retrieve_cli_learned_policy_runs_the_shipped_agent_or_names_what_is_missing(tmp_path,
+                                                                                      capsys):
+    from tactofind.cli import main
+    from tactofind_policies.learned import shipped_agents
+
+    args = ["retrieve", "--seed", "1", "--out", str(tmp_path), "--policy", "learned"]
+    if "retrieve_primitive" not in shipped_agents():
+        with pytest.raises(FileNotFoundError, match="Retrieve-v0"):
+            main(args)
+        return
+    assert main(args) == 0
+    out = capsys.readouterr().out
+    assert "grasp: lifted" in out and (tmp_path / "taps.png").exists()
