@@ -1,13 +1,17 @@
 """The `tactofind` command line: one entry point, one subcommand module per job.
 
 Each module of ``command_modules()`` exposes ``add_subcommand(subparsers)``, which adds its
-parser and sets ``func`` (called with the parsed namespace, returns an exit code).
+parser and sets ``func`` (called with the parsed namespace, returns an exit code). Every command
+also gets ``args.make_pool`` (:func:`tactofind.jobs.make_pool`): the library subcommands may not
+import this package, and use it for their ``--backend local|ray``.
 """
 
 from __future__ import annotations
 
 import argparse
 import os
+
+from tactofind.jobs import make_pool
 
 
 def command_modules() -> tuple:
@@ -25,6 +29,7 @@ def build_parser() -> argparse.ArgumentParser:
     subparsers = parser.add_subparsers(dest="command", required=True)
     for module in command_modules():
         module.add_subcommand(subparsers)
+    parser.set_defaults(make_pool=make_pool)
     return parser
 
 

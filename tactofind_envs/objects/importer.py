@@ -16,6 +16,12 @@ method that ends early leaves its time to the next), so a hanging first method s
 time for the next. Each worker runs coacd on ``cores // jobs`` OpenMP threads (unless
 OMP_NUM_THREADS is set). An entry whose chain lost a step to the limit is rebuilt when a later
 import allows more time.
+
+``map_fn`` (``tactofind objects import --backend ray``: Ray tasks) runs one unit per mesh
+instead, :func:`import_unit`: it runs the same chain in the same isolated workers (a crash in coacd
+is still an attempt, not a lost task) but builds in a private folder and returns the entry and its
+files; this process publishes them, so only it writes the cache. The records are the same as
+those of the local workers.
 """
 
 from __future__ import annotations
@@ -23,6 +29,7 @@ from __future__ import annotations
 import dataclasses
 import os
 import shutil
+import tempfile
 import time
 from collections import deque
 from pathlib import Path
@@ -30,7 +37,7 @@ from pathlib import Path
 from tqdm import tqdm
 
 from tactofind_envs.objects.asset import ObjectAsset
-from tactofind_envs.objects.cache import CACHE_VERSION, Cache, object_key
+from tactofind_envs.objects.cache import CACHE_VERSION, ENTRY, Cache, object_key
 from tactofind_envs.objects.isolate import Call, wait_any, warm_up
 from tactofind_envs.objects.stages import DEFAULT_DECOMPOSER, FIRST_CHOICE, METHODS, resolve
 
@@ -238,8 +245,13 @@ def _reusable(entry: dict | None, timeout: float) -> bool:
 
 def import_folder(folder, rescale: float | None = None, jobs: int | None = None,
                   timeout: float = DEFAULT_TIMEOUT, decomposer: str = DEFAULT_DECOMPOSER,
-                  progress: bool = True, cache: Cache | None = None) -> ImportResult:
-    """Import every object of ``folder`` into the cache (see module docstring)."""
+                  progress: bool = True, cache: Cache | None = None,
+                  map_fn=None) -> ImportResult:
+    """Import every object of ``folder`` into the cache (see module docstring).
+
+    ``map_fn(fn, units)``, yielding ``(index, fn(units[index]))`` in any order (a Ray pool's
+    ``imap_unordered``), runs one :func:`import_unit` per mesh instead of the ``jobs`` local
+    workers; ``jobs`` is then only the worker count the report names."""
     from tactofind_envs.objects.user import scan
 
     if rescale is not None and not 0.005 <= float(rescale) <= 1.0:
@@ -261,18 +273,40 @@ def import_folder(folder, rescale: float | None = None, jobs: int | None = None,
     reports = [ObjectReport(name, [str(f) for f in files]) for name, files in objects]
     for report, (_, files) in zip(reports, objects, strict=True):
         report.key = object_key(files, rescale)
+    bar = tqdm(total=len(reports), desc="importing meshes", unit="mesh", disable=not progress)
+
+    def done(report: ObjectReport) -> None:
+        bar.update()
+        bar.set_postfix_str(f"{report.name}: {report.method or report.status}")
+
+    try:
+        if map_fn is None:
+            _run_local(reports, rescale, timeout, decomposer, cache, jobs, threads, done)
+        else:
+            _run_units(reports, rescale, timeout, decomposer, cache, map_fn, done)
+    finally:
+        bar.close()
+    assets = []
+    for report in reports:
+        if report.usable:
+            entry = cache.entry(report.key)
+            entry.update({"name": report.name, "family": "user", "split": "user"})
+            assets.append(ObjectAsset.from_entry(entry, cache.path(report.key)))
+    reports += [ObjectReport(name, [str(path)], status="refused", reason=reason)
+                for name, path, reason in refused]
+    return ImportResult(str(folder), reports, assets, jobs, float(timeout),
+                        round(time.monotonic() - start, 3))
+
+
+def _run_local(reports, rescale, timeout, decomposer, cache: Cache, jobs: int, threads,
+               done) -> None:
+    """``jobs`` objects at a time from this process, each step in a fresh isolated worker."""
     pending = deque(_Job(r, [Path(f) for f in r.files], rescale, timeout, decomposer, cache)
                     for r in reports)
-    bar = tqdm(total=len(reports), desc="importing meshes", unit="mesh", disable=not progress)
     waiting: list[_Job] = []  # locked by another process
     ready: deque[_Job] = deque()
     running: list[Call] = []
     claimed: list[_Job] = []
-
-    def done(job: _Job) -> None:
-        bar.update()
-        bar.set_postfix_str(f"{job.report.name}: {job.report.method or job.report.status}")
-
     try:
         while pending or waiting or ready or running:
             for job in list(waiting) + list(pending):  # claim what can be claimed
@@ -280,7 +314,7 @@ def import_folder(folder, rescale: float | None = None, jobs: int | None = None,
                 if _reusable(entry, timeout):
                     _from_entry(job.report, entry)
                     (waiting if job in waiting else pending).remove(job)
-                    done(job)
+                    done(job.report)
                     continue
                 if job in pending and len(ready) + len(running) >= jobs:
                     continue
@@ -293,7 +327,7 @@ def import_folder(folder, rescale: float | None = None, jobs: int | None = None,
                 if _reusable(entry, timeout):
                     lock.release()
                     _from_entry(job.report, entry)
-                    done(job)
+                    done(job.report)
                     continue
                 job.lock = lock
                 job.threads = threads
@@ -304,7 +338,7 @@ def import_folder(folder, rescale: float | None = None, jobs: int | None = None,
                 call = job.next_call()
                 if call is None:
                     job.finish()
-                    done(job)
+                    done(job.report)
                 else:
                     running.append(call)
             if not running:
@@ -321,17 +355,77 @@ def import_folder(folder, rescale: float | None = None, jobs: int | None = None,
         for job in claimed:  # no-ops for finished jobs; drops unfinished builds and locks
             if job.report.status == "pending":
                 job.finish()
-        bar.close()
-    assets = []
-    for report in reports:
-        if report.usable:
-            entry = cache.entry(report.key)
-            entry.update({"name": report.name, "family": "user", "split": "user"})
-            assets.append(ObjectAsset.from_entry(entry, cache.path(report.key)))
-    reports += [ObjectReport(name, [str(path)], status="refused", reason=reason)
-                for name, path, reason in refused]
-    return ImportResult(str(folder), reports, assets, jobs, float(timeout),
-                        round(time.monotonic() - start, 3))
 
 
-__all__ = ["import_folder", "ImportResult", "ObjectReport", "DEFAULT_TIMEOUT", "hull_reserve"]
+def _run_units(reports, rescale, timeout, decomposer, cache: Cache, map_fn, done) -> None:
+    """One :func:`import_unit` per object not in the cache, through ``map_fn``; publish each."""
+    todo = []
+    for i, report in enumerate(reports):
+        entry = cache.entry(report.key)
+        if _reusable(entry, timeout):
+            _from_entry(report, entry)
+            done(report)
+        else:
+            todo.append(i)
+    units = [(reports[i], rescale, timeout, decomposer) for i in todo]
+    for n, (report, entry, files) in map_fn(import_unit, units):
+        reports[todo[n]] = report
+        _publish(cache, report, entry, files, timeout)
+        done(report)
+
+
+def import_unit(unit: tuple) -> tuple[ObjectReport, dict | None, dict[str, bytes]]:
+    """Import one object (``(report, rescale, timeout, decomposer)``) into a private folder:
+    (its report, the entry to publish or None when it failed, the entry's files by name).
+
+    A unit of work for any worker (a Ray task): it writes no shared path, and every step still
+    runs in an isolated worker with its time limit. It reads the mesh files at their paths, so a
+    Ray node must see the mesh folder where the caller does."""
+    report, rescale, timeout, decomposer = unit
+    files = [Path(f) for f in report.files]
+    missing = [str(f) for f in files if not f.is_file()]
+    if missing:
+        raise FileNotFoundError(f"{missing[0]} is not on this machine: a Ray node must see the "
+                                f"mesh folder at the path the importing machine gives")
+    # One CPU per unit: coacd on one OpenMP thread unless the user set OMP_NUM_THREADS.
+    threads = None if "OMP_NUM_THREADS" in os.environ else 1
+    with tempfile.TemporaryDirectory(prefix="tactofind-import-") as tmp:
+        cache = Cache(Path(tmp))
+        job = _Job(report, files, rescale, timeout, decomposer, cache)
+        job.lock, job.threads = cache.lock(report.key), threads  # a private cache: always free
+        try:
+            while (call := job.next_call()) is not None:
+                while call.poll() is None:
+                    wait_any([call], timeout=5.0)
+                job.record(call.outcome)
+        finally:
+            job.finish()
+        entry = cache.entry(report.key)
+        blobs = {} if entry is None else {p.name: p.read_bytes()
+                                          for p in cache.path(report.key).iterdir()
+                                          if p.name != ENTRY}
+    return report, entry, blobs
+
+
+def _publish(cache: Cache, report: ObjectReport, entry: dict | None, files: dict[str, bytes],
+             timeout: float) -> None:
+    """Write a unit's entry into the cache under its lock (an entry another importer published
+    meanwhile wins, as in the local workers); a failed unit leaves nothing."""
+    if entry is None:
+        return
+    while (lock := cache.lock(report.key)) is None:  # another process is building it
+        time.sleep(0.25)
+    try:
+        existing = cache.entry(report.key)
+        if _reusable(existing, timeout):
+            _from_entry(report, existing)
+            return
+        build = cache.new_build_dir(report.key)
+        for name, data in files.items():
+            (build / name).write_bytes(data)
+        cache.publish(report.key, build, entry)
+    finally:
+        lock.release()
+
+
+__all__ = ["import_folder", "import_unit", "ImportResult", "ObjectReport", "DEFAULT_TIMEOUT", "hull_reserve"]
