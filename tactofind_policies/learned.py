@@ -64,7 +64,8 @@ def ship_agent(results: dict, measured_at: str, seed: int | None = None) -> Path
             "steps": cfg["steps"], "training_seed": seed, "fidelity": cfg["fidelity"],
             "eval_fidelity": cfg["eval_fidelity"], "env_kwargs": cfg["env_kwargs"],
             "object_set": cfg["object_set"], "max_episode_steps": cfg["max_episode_steps"],
-            "hyperparams": cfg["hyperparams"], "trained_at": measured_at,
+            "hyperparams": cfg["hyperparams"], "similarity": cfg.get("similarity", "histogram"),
+            "trained_at": measured_at,
             "train_wall_s": results["train_wall"][seed],
             "evaluation": {"seeds": [results["learned"][seed][0]["seed"],
                                      results["learned"][seed][-1]["seed"]],
@@ -88,8 +89,10 @@ class LearnedPolicy:
         self.model = model
         self.info = info
         self.masked = type(model).__name__ == "MaskablePPO"
-        uses_features = info.get("control", "primitive") == "primitive" and info.get("task") in FEATURES
-        self.features = SimilarityFeatures() if uses_features else None
+        uses_features = (info.get("control", "primitive") == "primitive"
+                         and info.get("task") in FEATURES)
+        self.features = (SimilarityFeatures(info.get("similarity", "histogram"))
+                         if uses_features else None)
 
     def predict(self, observation, state=None, episode_start=None, deterministic=True,
                 action_masks=None):

@@ -88,6 +88,8 @@ def add_subcommand(subparsers) -> None:
                     help="env steps between checkpoints in --log-dir (a rerun resumes; 0: none)")
     rl.add_argument("--eval-seed-start", type=int, default=PUBLISHED_SEED_START,
                     help="evaluation episode i is the reset with this seed + i")
+    rl.add_argument("--similarity", default="histogram", choices=("histogram", "encoder"),
+                    help="matcher of the candidate_similarity feature (Identify, Retrieve)")
     rl.add_argument("--ship", action="store_true",
                     help="copy training seed 0's agent to tactofind_policies/agents/")
     rl.add_argument("--out", default="benchmarks/results")
@@ -168,7 +170,7 @@ def run_rl(args) -> int:
                        max_episode_steps=args.max_episode_steps, env_kwargs=env_kwargs,
                        fidelity=args.fidelity, eval_fidelity=args.eval_fidelity,
                        eval_seed_base=args.eval_seed_start, hyperparams=hyperparams,
-                       checkpoint_every=args.checkpoint_every,
+                       checkpoint_every=args.checkpoint_every, similarity=args.similarity,
                        log_dir=args.log_dir or None, progress=not args.no_progress)
     except ValueError as error:
         print(f"tactofind bench rl: {error}", file=sys.stderr)

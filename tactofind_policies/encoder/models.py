@@ -206,11 +206,10 @@ class TouchEncoder:
         offsets = [2.0 * math.pi * k / self.n_rot for k in range(self.n_rot)]
         for start in range(0, len(todo), batch_size):
             chunk = todo[start : start + batch_size]
-            total = torch.zeros(len(chunk), self.dim)
-            for off in offsets:
-                feats = [sequence_features(*sequences[i], angle_offset=off,
-                                           max_len=self.max_len, frame_order=self.n_rot)
-                         for i in chunk]
-                total += self.model(*collate(feats))
-            out[chunk] = nn.functional.normalize(total, dim=-1).numpy()
+            # Every view of every sequence in one forward pass (view-major), then summed.
+            feats = [sequence_features(*sequences[i], angle_offset=off, max_len=self.max_len,
+                                       frame_order=self.n_rot)
+                     for off in offsets for i in chunk]
+            views = self.model(*collate(feats)).reshape(len(offsets), len(chunk), self.dim)
+            out[chunk] = nn.functional.normalize(views.sum(0), dim=-1).numpy()
         return out

@@ -8,8 +8,11 @@ candidate's embedding and the target's (0 while a candidate has no contact point
 function of the observation (``SimilarityFeatures``), so a trained agent gets the same feature
 at ``predict()`` time from the same code (``tactofind_policies.learned``).
 
-Embeddings are cached per touch sequence: a step re-embeds only the candidate whose contacts
-changed (the encoder costs about 3 ms per sequence on one core).
+Two matchers give the similarity: ``"encoder"``, the shipped touch encoder (the scripted
+policy's), and ``"histogram"``, the non-learned radial-histogram matcher (the default for
+training: it costs 0.03 ms per sequence where the encoder costs 2.5-3 ms on one core, which
+would hold a 1M-step training run to about 250 steps/s). Embeddings are cached per touch
+sequence: a step re-embeds only the candidate whose contacts changed.
 """
 
 from __future__ import annotations
@@ -21,17 +24,27 @@ from gymnasium import spaces
 from tactofind_envs.components.tap_memory import SLOTS
 
 KEY = "candidate_similarity"
+MATCHERS = ("histogram", "encoder")
+
+
+def make_matcher(name: str):
+    """The similarity matcher called ``name`` (one of MATCHERS)."""
+    if name == "encoder":
+        from tactofind_policies.identification import default_matcher
+
+        return default_matcher()
+    if name == "histogram":
+        from tactofind_policies.encoder import RadialHistogramMatcher
+
+        return RadialHistogramMatcher()
+    raise ValueError(f"similarity matcher {name!r} is not one of {MATCHERS}")
 
 
 class SimilarityFeatures:
     """``add(obs)``: the observation with ``candidate_similarity`` added (see the module)."""
 
-    def __init__(self, matcher=None):
-        if matcher is None:
-            from tactofind_policies.identification import default_matcher
-
-            matcher = default_matcher()
-        self.matcher = matcher
+    def __init__(self, matcher="histogram"):
+        self.matcher = make_matcher(matcher) if isinstance(matcher, str) else matcher
         self._cache: dict[bytes, np.ndarray] = {}
 
     def _embed(self, points: np.ndarray, mask: np.ndarray) -> np.ndarray | None:
@@ -79,7 +92,7 @@ def similarity_space(observation_space: spaces.Dict) -> spaces.Dict:
 class TouchSimilarity(gym.ObservationWrapper):
     """Adds ``candidate_similarity`` to Identify-v0 / Retrieve-v0 observations (see the module)."""
 
-    def __init__(self, env: gym.Env, matcher=None):
+    def __init__(self, env: gym.Env, matcher="histogram"):
         super().__init__(env)
         if "candidate_mask" not in env.observation_space.spaces:
             raise ValueError(f"TouchSimilarity needs an observation with 'candidate_mask' "
@@ -97,7 +110,7 @@ class TouchSimilarity(gym.ObservationWrapper):
 FEATURES = {"Identify-v0": TouchSimilarity, "Retrieve-v0": TouchSimilarity}
 
 
-def wrap_features(env: gym.Env, task: str) -> gym.Env:
+def wrap_features(env: gym.Env, task: str, matcher: str = "histogram") -> gym.Env:
     """The task's feature wrapper, if it has one (the harness and learned policies agree)."""
     wrapper = FEATURES.get(task.split("/")[-1])
-    return wrapper(env) if wrapper else env
+    return wrapper(env, matcher) if wrapper else env

@@ -55,6 +55,7 @@ class RLConfig:
     eval_fidelity: str = "physics"  # the world every evaluation runs in
     eval_seed_base: int = EVAL_SEED_BASE  # evaluation episode i is the reset with this + i
     hyperparams: dict = field(default_factory=dict)  # override the algorithm's defaults
+    similarity: str = "histogram"  # the touch-similarity feature's matcher (rl.features)
     log_dir: str | None = "runs"
     checkpoint_every: int = 0  # env steps between checkpoints in log_dir (0: none; resumes)
     verbose: int = 0
@@ -76,6 +77,10 @@ class RLConfig:
         for name in ("fidelity", "eval_fidelity"):
             if getattr(self, name) not in ("physics", "kinematic"):
                 raise ValueError(f"{name}={getattr(self, name)!r} is not one of ('physics', 'kinematic')")
+        from tactofind_policies.rl.features import MATCHERS
+
+        if self.similarity not in MATCHERS:
+            raise ValueError(f"similarity={self.similarity!r} is not one of {MATCHERS}")
         if self.steps < 1 or self.n_envs < 1 or self.eval_episodes < 1:
             raise ValueError("steps, n_envs and eval_episodes must be positive")
         self.seeds = tuple(int(s) for s in self.seeds)
@@ -94,12 +99,13 @@ class RLConfig:
     def identity(self) -> dict:
         """What a checkpoint must match to be resumed (budgets and evaluation may change)."""
         keep = ("task", "algo", "control", "n_envs", "object_set", "max_episode_steps",
-                "env_kwargs", "fidelity", "hyperparams")
+                "env_kwargs", "fidelity", "hyperparams", "similarity")
         return {k: getattr(self, k) for k in keep}
 
 
 # -- environments ---------------------------------------------------------------------------
-def make_env(env_id: str, control: str, object_set=None, max_episode_steps=None, **kwargs):
+def make_env(env_id: str, control: str, object_set=None, max_episode_steps=None,
+             similarity: str = "histogram", **kwargs):
     """A task env (vector envs get their episode stats from VecMonitor in the main process)."""
     import tactofind_envs  # noqa: F401  (registers the ids in worker processes)
     from tactofind_policies.rl.features import wrap_features
@@ -107,14 +113,14 @@ def make_env(env_id: str, control: str, object_set=None, max_episode_steps=None,
     if object_set is not None:
         kwargs["object_set"] = object_set
     env = gym.make(env_id, control=control, max_episode_steps=max_episode_steps, **kwargs)
-    return wrap_features(env, env_id) if control == "primitive" else env
+    return wrap_features(env, env_id, similarity) if control == "primitive" else env
 
 
 class _EnvFactory:
     """Picklable env constructor for SubprocVecEnv workers."""
 
-    def __init__(self, env_id, control, object_set, max_episode_steps, kwargs):
-        self.args = (env_id, control, object_set, max_episode_steps)
+    def __init__(self, env_id, control, object_set, max_episode_steps, similarity, kwargs):
+        self.args = (env_id, control, object_set, max_episode_steps, similarity)
         self.kwargs = dict(kwargs)
 
     def __call__(self):
@@ -130,7 +136,7 @@ def make_vec(cfg: RLConfig, control: str | None = None, n_envs: int | None = Non
     if fidelity != "physics":
         kwargs["fidelity"] = fidelity
     factory = _EnvFactory(cfg.env_id, control or cfg.control, cfg.object_set,
-                          cfg.max_episode_steps, kwargs)
+                          cfg.max_episode_steps, cfg.similarity, kwargs)
     if n == 1:
         return VecMonitor(DummyVecEnv([factory]))
     # The forkserver imports the heavy modules once; each worker forks from it ready to run.
