@@ -71,6 +71,8 @@ def add_subcommand(subparsers) -> None:
     rl.add_argument("--eval-episodes", type=int, default=20,
                     help="seeded evaluation episodes (rounded up to a multiple of --n-envs)")
     rl.add_argument("--n-envs", type=int, default=2, help="SubprocVecEnv workers per seed")
+    rl.add_argument("--vec-env", default="subproc", choices=("subproc", "dummy"),
+                    help="envs in worker processes, or all in the training process (fast twin)")
     rl.add_argument("--curve-points", type=int, default=5, help="periodic evaluations (0: none)")
     rl.add_argument("--curve-episodes", type=int, default=6, help="episodes per periodic evaluation")
     rl.add_argument("--object-set", default=None,
@@ -165,7 +167,7 @@ def run_rl(args) -> int:
     try:
         cfg = RLConfig(task=args.task, algo=args.algo, control=args.control, steps=args.steps,
                        seeds=tuple(range(args.seeds)), eval_episodes=args.eval_episodes,
-                       n_envs=args.n_envs, curve_points=args.curve_points,
+                       n_envs=args.n_envs, vec_env=args.vec_env, curve_points=args.curve_points,
                        curve_episodes=args.curve_episodes, object_set=args.object_set,
                        max_episode_steps=args.max_episode_steps, env_kwargs=env_kwargs,
                        fidelity=args.fidelity, eval_fidelity=args.eval_fidelity,

@@ -46,6 +46,8 @@ class RLConfig:
     seeds: tuple = (0, 1, 2)
     eval_episodes: int = 20
     n_envs: int = 2
+    vec_env: str = "subproc"  # "dummy": every env in the training process (fast envs: the
+    #                           batched policy forward pass is then the cost, not the env)
     curve_points: int = 5  # periodic evaluations during training (plus one at step 0)
     curve_episodes: int = 6  # episodes per periodic evaluation
     object_set: str | None = None
@@ -81,6 +83,8 @@ class RLConfig:
 
         if self.similarity not in MATCHERS:
             raise ValueError(f"similarity={self.similarity!r} is not one of {MATCHERS}")
+        if self.vec_env not in ("subproc", "dummy"):
+            raise ValueError(f"vec_env={self.vec_env!r} is not one of ('subproc', 'dummy')")
         if self.steps < 1 or self.n_envs < 1 or self.eval_episodes < 1:
             raise ValueError("steps, n_envs and eval_episodes must be positive")
         self.seeds = tuple(int(s) for s in self.seeds)
@@ -137,8 +141,8 @@ def make_vec(cfg: RLConfig, control: str | None = None, n_envs: int | None = Non
         kwargs["fidelity"] = fidelity
     factory = _EnvFactory(cfg.env_id, control or cfg.control, cfg.object_set,
                           cfg.max_episode_steps, cfg.similarity, kwargs)
-    if n == 1:
-        return VecMonitor(DummyVecEnv([factory]))
+    if n == 1 or cfg.vec_env == "dummy":
+        return VecMonitor(DummyVecEnv([factory] * n))
     # The forkserver imports the heavy modules once; each worker forks from it ready to run.
     multiprocessing.set_forkserver_preload(list(FORKSERVER_PRELOAD))
     return VecMonitor(SubprocVecEnv([factory] * n, start_method="forkserver"))
