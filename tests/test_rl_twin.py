@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import json
+
 import gymnasium as gym
 import numpy as np
 import pytest
@@ -54,3 +56,14 @@ def test_shipped_agents_load_act_and_fit_the_action_space(name):
         if terminated or truncated:
             break
     env.close()
+
+
+def test_shipped_agents_are_small_and_say_how_they_were_trained():
+    from tactofind_policies.learned import AGENTS_DIR
+
+    zips = list(AGENTS_DIR.glob("*.zip"))
+    assert sum(p.stat().st_size for p in zips) <= 10e6  # issue 13: at most 10 MB in all
+    for path in zips:
+        info = json.loads(path.with_suffix(".json").read_text())
+        for key in ("algo", "steps", "fidelity", "env_kwargs", "trained_at", "evaluation"):
+            assert key in info, f"{path.with_suffix('.json').name} lacks {key!r}"
