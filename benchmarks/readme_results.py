@@ -4,8 +4,9 @@
 
 Replaces the lines between ``<!-- results:start -->`` and ``<!-- results:end -->`` with a
 table computed from the per-scene records of the localization, interaction and retrieval
-tables (and the twin and user-mesh reports' files, linked). Each figure names its row, its
-scene count and the commit the records were measured at.
+tables, then learned against scripted from the `tactofind bench rl` reports (``rl_*.json``) of
+real budgets (at least 100k training steps). Each figure names its row, its scene count and the
+commit the records were measured at.
 """
 
 from __future__ import annotations
@@ -76,6 +77,39 @@ def table_lines(results: Path) -> list[str]:
     return lines
 
 
+RL_BUDGET = 100_000  # smaller runs are smoke runs of the harness, not results
+RL_EFFORT = {"Localize-v0": "probes", "Identify-v0": "taps", "Retrieve-v0": "probes",
+             "Grasp-v0": "lift"}
+
+
+def rl_lines(results: Path) -> list[str]:
+    """Learned vs scripted per real-budget RL report: success and the task's effort metric."""
+    lines = ["", "| learned vs scripted | training | learned | scripted | file |",
+             "|---|---|---|---|---|"]
+    for path in sorted(results.glob("rl_*.json")):
+        data = json.loads(path.read_text())
+        cfg = data["config"]
+        if cfg["steps"] < RL_BUDGET:
+            continue
+        effort = RL_EFFORT[cfg["task"]]
+        scale, unit = (100, "cm") if effort == "lift" else (1, "")
+        learned = [e for eps in data["learned"].values() for e in eps]
+        cells = []
+        for episodes in (learned, data["scripted"]):
+            success = fmt_mean_se([e["is_success"] for e in episodes], 100, 1, "%")
+            spent = fmt_mean_se([e[effort] for e in episodes if e.get(effort) is not None],
+                                scale, 1, unit)
+            cells.append(f"{success}, {effort} {spent} ({len(episodes)})")
+        md = path.with_suffix(".md")
+        match = re.search(r"- commit: (\w+)", md.read_text()) if md.exists() else None
+        link = f"[{md.name}](benchmarks/results/{md.name})" + (
+            f", measured at {match.group(1)}" if match else "")
+        training = (f"{cfg['algo']}, {cfg['steps']:,} {cfg['fidelity']} steps, "
+                    f"{len(cfg['seeds'])} seed(s); {cfg['control']} control")
+        lines.append(f"| {cfg['task']} | {training} | {cells[0]} | {cells[1]} | {link} |")
+    return lines if len(lines) > 3 else []
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--results", type=Path, default=Path("benchmarks/results"))
@@ -86,7 +120,7 @@ def main() -> None:
         raise SystemExit(f"{args.readme} lacks the markers {START} ... {END}")
     head, rest = text.split(START, 1)
     _, tail = rest.split(END, 1)
-    body = "\n".join(["", *table_lines(args.results), ""])
+    body = "\n".join(["", *table_lines(args.results), *rl_lines(args.results), ""])
     atomic_write(args.readme, head + START + body + END + tail)
     print(f"wrote the results table of {args.readme}")
 
