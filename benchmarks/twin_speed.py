@@ -12,7 +12,7 @@ settle that both fidelities share, and Identify's target presentation).
 The twin's step time is then broken down by a profile (cProfile, cumulative time of the
 named functions as a share of all ``env.step`` time).
 
-    python benchmarks/twin_speed.py --twin-steps 3000 --physics-steps 150
+    python benchmarks/twin_speed.py --twin-steps 3000 --physics-steps 150 --repeats 3
 """
 
 from __future__ import annotations
@@ -39,7 +39,9 @@ PARTS = (
     ("  of which mj_kinematics (state writes)", "<built-in method mujoco._functions.mj_kinematics>", ""),
     ("Localize: K-means answer after a new occupied cell (_center_loss)", "_center_loss",
      "tasks/localize.py"),
+    ("  of which metrics.fast_kmeans_centers", "fast_kmeans_centers", "metrics.py"),
     ("  of which scikit-learn KMeans.fit", "fit", "sklearn/cluster/_kmeans.py"),
+    ("Localize: end-of-episode scores (_end_metrics)", "_end_metrics", "tasks/localize.py"),
     ("task observation (_task_observation)", "_task_observation", ""),
     ("action validation", "validate_action", "base_env.py"),
 )
@@ -58,7 +60,7 @@ def measure(task: str, fidelity: str, steps: int, seed: int, profile: bool = Fal
     env = make(task, fidelity)
     base = env.unwrapped
     if without_kmeans:  # diagnostic: Localize's K-means (reward and answer) off: not the env
-        base.map.cluster = lambda k: np.zeros((k, 2))
+        base.map.cluster = lambda k, fast=False: np.zeros((k, 2))
     rng = np.random.default_rng(seed)
     env.reset(seed=seed)
     for _ in range(min(50, steps // 10)):  # warm caches (compiled scenes, sweep tables)
@@ -87,6 +89,17 @@ def measure(task: str, fidelity: str, steps: int, seed: int, profile: bool = Fal
     env.close()
     return {"steps": steps, "episodes": episodes, "cpu_step": cpu_step, "wall_step": wall_step,
             "cpu_reset": cpu_reset, "wall_reset": wall_reset, "profile": profiler}
+
+
+def median_run(task: str, fidelity: str, steps: int, seed: int, runs: int, **options):
+    """``measure`` ``runs`` times (the same seed: the same work); the run of median step rate
+    and a note of the spread of the step rates when there are several."""
+    results = sorted((measure(task, fidelity, steps, seed, **options) for _ in range(runs)),
+                     key=lambda r: r["steps"] / r["cpu_step"])
+    if runs == 1:
+        return results[0], ""
+    low, high = (results[i]["steps"] / results[i]["cpu_step"] for i in (0, -1))
+    return results[(runs - 1) // 2], f" x {runs} (step rate {low:.0f}-{high:.0f})"
 
 
 def macro_rate(task: str, calls: int, seed: int) -> float:
@@ -130,6 +143,8 @@ def main() -> None:
     parser.add_argument("--twin-steps", type=int, default=3000)
     parser.add_argument("--physics-steps", type=int, default=150)
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--repeats", type=int, default=3,
+                        help="twin runs per row (same seed, same work): the median is reported")
     args = parser.parse_args()
     os.environ.setdefault("MUJOCO_GL", "egl")
     sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
@@ -149,7 +164,8 @@ def main() -> None:
     for task in TASKS:
         rates = {}
         for fidelity, steps in (("physics", args.physics_steps), ("kinematic", args.twin_steps)):
-            r = measure(task, fidelity, steps, args.seed, profile=False)
+            runs = args.repeats if fidelity == "kinematic" else 1
+            r, spread = median_run(task, fidelity, steps, args.seed, runs)
             step_rate = r["steps"] / r["cpu_step"]
             with_resets = r["steps"] / (r["cpu_step"] + r["cpu_reset"])
             wall_rate = r["steps"] / r["wall_step"]
@@ -158,14 +174,15 @@ def main() -> None:
             rates[fidelity] = step_rate
             target = f"≥ {TARGETS[task]}" if fidelity == "kinematic" else ""
             ratio = f"{step_rate / rates['physics']:.0f}x" if fidelity == "kinematic" else ""
-            lines.append(f"| {task} | {fidelity} | {steps} | {step_rate:.0f} ({wall_rate:.0f}) | "
+            lines.append(f"| {task} | {fidelity} | {steps}{spread} | {step_rate:.0f} ({wall_rate:.0f}) | "
                          f"{with_resets:.0f} ({wall_resets:.0f}) | {reset_ms:.0f} | {target} | {ratio} |")
             print(lines[-1], flush=True)
         if task.endswith("Localize-v0"):
             for label, option in (("diagnostic: K-means off", {"without_kmeans": True}),):
-                r = measure(task, "kinematic", args.twin_steps, args.seed, **option)
+                r, spread = median_run(task, "kinematic", args.twin_steps, args.seed,
+                                       args.repeats, **option)
                 lines.append(
-                    f"| {task} | kinematic, {label} | {r['steps']} | "
+                    f"| {task} | kinematic, {label} | {r['steps']}{spread} | "
                     f"{r['steps'] / r['cpu_step']:.0f} ({r['steps'] / r['wall_step']:.0f}) | "
                     f"{r['steps'] / (r['cpu_step'] + r['cpu_reset']):.0f} "
                     f"({r['steps'] / (r['wall_step'] + r['wall_reset']):.0f}) | "
@@ -179,10 +196,12 @@ def main() -> None:
         prof = measure(task, "kinematic", args.twin_steps, args.seed + 1, profile=True)
         profiles[task] = (breakdown(prof["profile"], _profiled_total(prof["profile"])),
                           prof["steps"] / prof["cpu_step"])
-    lines += ["", "Diagnostic rows are not the env. Localize's progress reward runs a "
-              "scikit-learn K-means of the map after every probe that marks a new cell "
-              "(`LocalizeEnv._center_loss` -> `metrics.kmeans_centers`), and the episode's "
-              "answer another. *K-means off*: "
+    lines += ["", f"Twin rows: {args.repeats} runs of the same steps (same seed); the table "
+              "gives the run of median step rate, the steps column the range of the step "
+              "rates. Diagnostic rows are not the env. Localize's progress reward runs a "
+              "K-means of the map (`metrics.fast_kmeans_centers`, numpy) after every probe that "
+              "marks a new cell (`LocalizeEnv._center_loss`), and the episode's answer is the "
+              "same K-means of the final map (kept from the last probe). *K-means off*: "
               "`OccupancyMap.cluster` (the progress reward's and the episode answer's K-means) "
               "replaced by zeros, what the twin and the rest of the step cost without it. "
               "*World alone*: `KinematicWorld.probe` / `.tap` called directly on one scene "

@@ -242,6 +242,8 @@ class TactoFindEnv(gym.Env, EzPickle):
     def validate_action(self, action):
         if self._needs_reset:
             raise gym.error.ResetNeeded("call reset() before step()")
+        if type(action) is int and isinstance(self.action_space, spaces.Discrete):
+            return action  # a Python int (not a bool) is its own index: what the checks give
         arr = np.asarray(action)
         if arr.dtype.kind in "fc" and not np.isfinite(arr).all():
             raise ValueError(f"action contains NaN or infinite values: {action!r}")

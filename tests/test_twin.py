@@ -225,3 +225,33 @@ def test_same_seed_same_trajectory():
     for (act_a, rew_a, tip_a), (act_b, rew_b, tip_b) in zip(a, b, strict=True):
         assert act_a == act_b and rew_a == rew_b
         np.testing.assert_array_equal(tip_a, tip_b)
+
+
+@pytest.mark.parametrize("split", ["train", "test"])
+def test_skipped_ray_calls_give_the_cast_heights(split):
+    """RayCaster skips the ray call for footprints no object's bounding sphere reaches: every
+    probe and tap footprint over the bin, walls included, reads the same heights as casting."""
+    from tactofind_envs.world.kinematic_geometry import RayCaster
+
+    env = gym.make("TactoFind/Localize-v0", fidelity="kinematic", object_split=split,
+                   num_objects=5, scenario="clutter")
+    base = env.unwrapped
+    skipped = 0
+    for seed in (0, 1):
+        env.reset(seed=seed)
+        world = base.world
+        walls = [world.model.geom(n).id for n in C.BIN_WALL_GEOMS]
+        cast_all = RayCaster(world.model, world.data, walls)  # no geoms to check: casts all
+        assert world.rays.object_geoms is not None and cast_all.object_geoms is None
+        xs = np.linspace(-0.27, 0.27, 19)
+        for pose in (world.frames.world(np.array(C.PROBE_FINGER_POSE, float), (0, 0, 0.3, 0)),
+                     world.frames.world(OPEN, (0, 0, 0.3, 0.7))):
+            for name in ("points", "tip_points"):
+                for x in xs:
+                    for y in xs:
+                        xy = pose[name][:, :2] + (x, y)
+                        got = world.rays.heights(xy)
+                        np.testing.assert_array_equal(got, cast_all.heights(xy))
+                        skipped += not world.rays._any_near(xy.min(axis=0), xy.max(axis=0))
+    assert skipped > 0
+    env.close()

@@ -11,7 +11,7 @@ import numpy as np
 from gymnasium import spaces
 
 from tactofind_envs import constants as C
-from tactofind_envs.metrics import kmeans_centers
+from tactofind_envs.metrics import fast_kmeans_centers, kmeans_centers
 from tactofind_envs.world.base import ProbeResult
 
 TABLE_BAND = 0.006  # m, a contact with the tips this close to the table is the table itself
@@ -55,6 +55,7 @@ class OccupancyMap:
         self.probed = np.zeros(n, bool)
         self.occupied = np.zeros(n, bool)
         self.contact_height = np.zeros(n)
+        self._last_cluster: tuple | None = None
 
     def space(self) -> dict[str, spaces.Box]:
         n = self.grid.num_cells
@@ -96,6 +97,15 @@ class OccupancyMap:
                 changed = True
         return changed
 
-    def cluster(self, k: int) -> np.ndarray:
-        """(k, 2) object centers: K-means on the occupied cells' centers."""
-        return kmeans_centers(self.grid.centers[self.occupied], k)
+    def cluster(self, k: int, fast: bool = False) -> np.ndarray:
+        """(k, 2) object centers: K-means on the occupied cells' centers, scikit-learn's
+        (``metrics.kmeans_centers``) or with ``fast`` the numpy one (``fast_kmeans_centers``,
+        Localize's). The last answer is kept: asking again about the same map (an episode's
+        end after its last probe) reuses it."""
+        key = (self.occupied.tobytes(), k, fast)
+        if self._last_cluster is not None and self._last_cluster[0] == key:
+            return self._last_cluster[1].copy()
+        points = self.grid.centers[self.occupied]
+        centers = fast_kmeans_centers(points, k) if fast else kmeans_centers(points, k)
+        self._last_cluster = (key, centers.copy())
+        return centers

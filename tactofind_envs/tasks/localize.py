@@ -24,7 +24,9 @@ class LocalizeEnv(TactoFindEnv):
     descends until any fingertip touches or the tips reach the table, and lifts. The env keeps
     the occupancy map; when the episode ends it clusters the occupied cells with K-means
     (K = ``num_objects`` is known, as in the paper; with ``known_num_objects=False`` the done
-    action names K) and scores the centers against the true centers of mass.
+    action names K) and scores the centers against the true centers of mass. The K-means is
+    ``metrics.fast_kmeans_centers`` (numpy; greedy k-means++, 16 starts), for the answer and
+    the progress reward alike.
 
     ## Action Space
     ``control="primitive"``: ``Discrete(N + 1)``, N cells; ``env.unwrapped.action_layout``
@@ -89,6 +91,12 @@ class LocalizeEnv(TactoFindEnv):
     - v0: initial release. Joint control's 400-step limit now truncates (it terminated
       before the World refactor; same step count and metrics).
     - v0, 0.2 (unreleased): the paper's world by default (TactoFindEnv, "Scenarios").
+    - v0, 0.2 (unreleased): the answer's and the progress reward's K-means is
+      ``metrics.fast_kmeans_centers`` instead of scikit-learn's ``KMeans(n_init=4)`` (~15x
+      cheaper a call). On the final maps of development scenes (1,200 of the twin: six table
+      rows, seeds 0-199; 12 of physics) success is the same on every scene and the mean
+      center error moves by at most 0.04 cm, none of it significant; the progress rewards
+      and, on some maps, the centers (now sorted by x, then y) differ from before.
     """
 
     supports_kinematic = True
@@ -109,6 +117,7 @@ class LocalizeEnv(TactoFindEnv):
             done = {} if self.settings.known_num_objects else {"k_minus_1": self.max_num_objects}
             self.action_layout = ActionLayout([("probe", {"cell": n}), ("done", done)])
             self.action_space = self.action_layout.space()
+            self._probe_actions = self.action_layout.segment("probe").stop  # 0..N-1 probe
         else:
             self.action_space = self.joint_action_space()
 
@@ -125,18 +134,21 @@ class LocalizeEnv(TactoFindEnv):
         return {"probes": 0, "sim_time": 0.0}
 
     def _task_masks(self):
-        return self.action_layout.mask({"probe": ~self.map.probed})
+        # action_layout.mask({"probe": ~self.map.probed}), without its generic pass
+        mask = np.ones(self.action_layout.size, bool)
+        np.logical_not(self.map.probed, out=mask[:self._probe_actions])
+        return mask
 
     def _task_observation(self):
         return {**self.robot_observation(self._contact, self._area), **self.map.observation(),
                 **self.num_objects_observation()}
 
     def predicted_centers(self, k: int | None = None):
-        """K-means centers of the map: K objects when K is known, else the answer's ``k``
-        (or the estimate of the last answer)."""
+        """K-means centers of the map (``metrics.fast_kmeans_centers``): K objects when K is
+        known, else the answer's ``k`` (or the estimate of the last answer)."""
         if self.settings.known_num_objects:
             k = self.num_objects
-        return self.map.cluster(k if k is not None else self._k_answer)
+        return self.map.cluster(k if k is not None else self._k_answer, fast=True)
 
     def _center_loss(self) -> float:
         if not self.map.occupied.any():
@@ -149,7 +161,10 @@ class LocalizeEnv(TactoFindEnv):
         info = {"reward_invalid": 0.0, "reward_success": 0.0}
         done = changed = False
         if self.control == "primitive":
-            name, index = self.action_layout.decode(action)
+            if 0 <= action < self._probe_actions:  # probe(cell): the layout's first segment
+                name, index = "probe", (action,)
+            else:
+                name, index = self.action_layout.decode(action)
             if name == "done":
                 done = True
                 if index:

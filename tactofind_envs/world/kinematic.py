@@ -52,6 +52,7 @@ NOMINAL_CONTACT_AREA = 0.2
 GRASP_TILT_OFFSET = 0.4
 OPEN = np.array(C.OPEN_FINGER_POSE, float)
 PROBE = np.array(C.PROBE_FINGER_POSE, float)
+_PROBE_FINGERS = np.tile(PROBE, 3)  # the nine finger joints of a probe
 
 
 def _as_slice(indices: np.ndarray):
@@ -147,11 +148,15 @@ class KinematicWorld(PhysicsWorld):
         if getattr(self, "frames", None) is None:
             self.frames = HandFrames(model, self.hand)
         tables = self.sweeper._tables if getattr(self, "sweeper", None) is not None else None
-        self.rays = RayCaster(model, self.data, walls)
+        self.rays = RayCaster(model, self.data, walls, geoms)
         self.sweeper = FingerSweep(model, self.data, self.hand, self.frames, geoms, tables)
         self._qpos = _as_slice(self.hand.qpos_adr)  # the robot's 13 joints, actuators, dofs
         self._qvel = _as_slice(self.hand.dof_adr)
         self._ctrl = _as_slice(self.hand.actuators)
+        self._tips = _as_slice(self.hand.tip_sites)
+        self._mount_low = self.hand.ctrl_low[:4].copy()
+        self._mount_high = self.hand.ctrl_high[:4].copy()
+        self._mount_range = (self._mount_low.tolist(), self._mount_high.tolist())
         self._prepared_model = model
 
     def reset(self, rng: np.random.Generator, options: dict | None = None) -> None:
@@ -185,22 +190,27 @@ class KinematicWorld(PhysicsWorld):
 
     # -- the robot's state --------------------------------------------------------------------
     def _mount(self) -> np.ndarray:
-        return self.data.qpos[self.hand.mount_qpos].copy()
+        return self.data.qpos[self._qpos][:4].copy()
 
     def _set_hand(self, mount, fingers, seconds: float = 0.0) -> None:
         """Write the hand's pose (qpos and actuator targets), run forward kinematics and
         advance the clock by ``seconds`` of estimated motion."""
-        hand, data = self.hand, self.data
-        mount = np.clip(np.asarray(mount, float), hand.ctrl_low[:4], hand.ctrl_high[:4])
+        # np.clip's values, without its wrapper's cost
+        mount = np.minimum(np.maximum(np.asarray(mount, float), self._mount_low), self._mount_high)
         fingers = np.asarray(fingers, float)
-        per_finger = (fingers,) * 3 if fingers.ndim == 1 else (fingers.reshape(-1),)
-        joints = np.concatenate([mount, *per_finger])  # ROBOT_JOINTS order
+        self._write_hand(mount, np.tile(fingers, 3) if fingers.ndim == 1 else fingers.reshape(-1),
+                         seconds)
+
+    def _write_hand(self, mount: np.ndarray, fingers: np.ndarray, seconds: float) -> None:
+        """``_set_hand`` for a mount pose within its range and (9,) finger joints."""
+        data = self.data
+        joints = np.concatenate((mount, fingers))  # ROBOT_JOINTS order
         data.qpos[self._qpos] = joints
         data.qvel[self._qvel] = 0.0
         data.ctrl[self._ctrl] = joints
         controller = getattr(self, "controller", None)
         if controller is not None:  # keep the setpoints in step (physics code may run next)
-            controller.mount_setpoint = mount.copy()
+            controller.mount_setpoint = joints[:4].copy()
             controller.finger_setpoint = joints[4:].copy()
         data.time += seconds
         mujoco.mj_kinematics(self.model, data)
@@ -210,15 +220,18 @@ class KinematicWorld(PhysicsWorld):
     def _travel(self, start, end, speed: float = MOUNT_SPEED) -> float:
         """Seconds of a straight mount move (and yaw turn) from ``start`` to ``end``."""
         start, end = np.asarray(start, float), np.asarray(end, float)
-        return max(np.linalg.norm(end[:3] - start[:3]) / speed,
-                   abs(end[3] - start[3]) / YAW_SPEED)
+        step = end[:3] - start[:3]
+        # np.linalg.norm of a vector is exactly this: sqrt(x . x)
+        return max(math.sqrt(step.dot(step)) / speed, abs(end[3] - start[3]) / YAW_SPEED)
 
     def _finger_time(self, fingers) -> float:
-        now = self.data.qpos[self._qpos][4:].reshape(3, 3)
-        return float(np.abs(now - fingers).max()) / FINGER_SPEED
+        now = self.data.qpos[self._qpos][4:]
+        if fingers is PROBE and now.tobytes() == _PROBE_FINGERS.tobytes():
+            return 0.0  # already in the probe pose (what the difference below gives)
+        return float(np.abs(now.reshape(3, 3) - fingers).max()) / FINGER_SPEED
 
     def _lowest_tip(self) -> float:
-        return float(self.data.site_xpos[self.hand.tip_sites][:, 2].min() - C.TIP_RADIUS)
+        return float(self.data.site_xpos[self._tips, 2].min() - C.TIP_RADIUS)
 
     # -- macro actions ------------------------------------------------------------------------
     def _guarded_stop(self, frames: dict, travel: float, parts: bool = True):
@@ -247,22 +260,26 @@ class KinematicWorld(PhysicsWorld):
     def probe(self, xy) -> ProbeResult:
         mount = self._mount()
         safe_z = float(mount[2] + C.SAFE_TIP_HEIGHT - self._lowest_tip())
-        top = np.array([xy[0], xy[1], safe_z, 0.0])
-        top = np.clip(top, self.hand.ctrl_low[:4], self.hand.ctrl_high[:4])
-        frames = self.frames.world(PROBE, top)
+        wanted = (float(xy[0]), float(xy[1]), safe_z, 0.0)
+        top = np.array([min(max(v, lo), hi)  # np.clip's values
+                        for v, lo, hi in zip(wanted, *self._mount_range, strict=True)])
+        guard = self._force_guard is not None
+        frames = self.frames.world(PROBE, top, ("tips", "points" if guard else "tip_points"))
         tips = frames["tips"]
-        floor_drop = float(tips[:, 2].min() - C.TIP_RADIUS - TABLE_MARGIN)
+        lowest = tips[:, 2].min()
+        floor_drop = float(lowest - C.TIP_RADIUS - TABLE_MARGIN)
         stop, contact, force_stop = self._guarded_stop(frames, floor_drop)
         at_stop = tips - np.array([0.0, 0.0, stop])
         seconds = (max(self._finger_time(PROBE), self._travel(mount, top))
                    + stop / PROBE_SPEED + stop / MOUNT_SPEED)
-        self._set_hand(top, PROBE, seconds)
+        self._write_hand(top, _PROBE_FINGERS, seconds)  # top is within the mount's range
         self._level = None
         self.tapper.level = None
         return ProbeResult(
             contact=contact, tips=at_stop, area=np.where(contact, NOMINAL_CONTACT_AREA, 0.0),
-            stopped_on_contact=bool(contact.any() or force_stop), force_stop=force_stop,
-            stop_height=float(at_stop[:, 2].min() - C.TIP_RADIUS),
+            stopped_on_contact=bool(force_stop or contact.any()), force_stop=force_stop,
+            # at_stop[:, 2].min(): subtracting one number keeps the order of the heights
+            stop_height=float(lowest - stop - C.TIP_RADIUS),
         )
 
     def tap(self, center, level: int) -> TapResult:

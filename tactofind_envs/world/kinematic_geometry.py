@@ -23,6 +23,7 @@ _RINGS = ((0.0, 1), (0.55, 6), (0.9, 6))
 CAPSULE_SPHERES = 4  # spheres along each tip capsule's axis for its footprint (0.7 mm sag)
 SWEEP_TOL = 1e-4  # m: a sweeping tip this close to an object surface touches it
 SWEEP_STEP = 1e-3  # rad between the tabled poses of a closing finger (<= 0.15 mm of tip motion)
+RAY_SKIP_MARGIN = 0.001  # m added to a geom's bounding sphere before a ray call is skipped
 _PART_TYPES = (int(mujoco.mjtGeom.mjGEOM_BOX), int(mujoco.mjtGeom.mjGEOM_CYLINDER))
 
 
@@ -62,6 +63,10 @@ def axis_rotations(axis: np.ndarray, angles: np.ndarray) -> np.ndarray:
     cross = np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
     c, s = np.cos(angles)[:, None, None], np.sin(angles)[:, None, None]
     return c * np.eye(3) + s * cross + (1.0 - c) * np.outer(axis, axis)
+
+
+# HandFrames.world's positions, shifted to the mount (the rest only turn with its yaw)
+PLACED = ("tips", "geom_pos", "anchor", "points", "tip_points")
 
 
 class HandFrames:
@@ -134,9 +139,10 @@ class HandFrames:
         out["part"] = np.array(part)
         return out
 
-    def world(self, pose, mount) -> dict:
+    def world(self, pose, mount, names: tuple[str, ...] = PLACED) -> dict:
         """The local frames of ``pose`` placed at ``mount`` (x, y, z, yaw); the rotated
-        frames are cached per (pose, yaw), so a call is a few additions."""
+        frames are cached per (pose, yaw), so a call is a few additions. ``names``: the
+        positions to place (a subset of PLACED; the others are left out of the answer)."""
         yaw = float(mount[3])
         key = (np.asarray(pose, float).tobytes(), yaw)
         rotated = self._rotated.get(key)
@@ -156,12 +162,14 @@ class HandFrames:
             for prefix, part in (("", loc["part"]), ("tip_", loc["part"][tips_only])):
                 rotated[prefix + "part"] = part  # contiguous runs, one per hand part
                 rotated[prefix + "starts"] = np.flatnonzero(np.r_[True, part[1:] != part[:-1]])
+                rotated[prefix + "runs"] = part[rotated[prefix + "starts"]]  # part of each run
             if len(self._rotated) > 256:
                 self._rotated.clear()
             self._rotated[key] = rotated
+            rotated["fixed"] = {k: v for k, v in rotated.items() if k not in PLACED}
         shift = np.asarray(mount[:3], float)
-        out = dict(rotated)
-        for name in ("tips", "geom_pos", "anchor", "points", "tip_points"):
+        out = dict(rotated["fixed"])
+        for name in names:
             out[name] = rotated[name] + shift
         return out
 
@@ -187,8 +195,16 @@ class RayCaster:
     a query, against the objects' collision geoms; the table and the bin walls (fixed
     axis-aligned boxes and the z = 0 plane) are answered from their model sizes."""
 
-    def __init__(self, model: mujoco.MjModel, data: mujoco.MjData, wall_geoms):
+    def __init__(self, model: mujoco.MjModel, data: mujoco.MjData, wall_geoms,
+                 object_geoms=None):
         self.model, self.data = model, data
+        # the geoms in RAY_GROUP (the objects'), for skipping the ray call when no bounding
+        # sphere comes near a query's footprint; None: always cast
+        self.object_geoms = None if object_geoms is None else np.asarray(object_geoms, int)
+        if self.object_geoms is not None:
+            rbound = model.geom_rbound[self.object_geoms]
+            # rbound 0 means unbounded (planes, hfields): never skip
+            self._reach = np.where(rbound > 0, rbound + RAY_SKIP_MARGIN, np.inf).tolist()
         self.groups = np.zeros(mujoco.mjNGROUP, np.uint8)
         self.groups[RAY_GROUP] = 1
         # bin walls: (x_lo, x_hi, y_lo, y_hi, z_top) from the compiled model
@@ -205,10 +221,17 @@ class RayCaster:
                                min(min(abs(w[2]), abs(w[3])) for w in y_walls)])
         self._buffers: dict[int, tuple] = {}
 
-    def floor(self, xy: np.ndarray) -> np.ndarray:
-        """(N,) height of the table or a wall top under each (x, y)."""
+    def floor(self, xy: np.ndarray, lo: np.ndarray | None = None,
+              hi: np.ndarray | None = None) -> np.ndarray:
+        """(N,) height of the table or a wall top under each (x, y); ``lo``, ``hi``: the
+        points' per-axis minimum and maximum, when the caller has them."""
         out = np.zeros(len(xy))
-        outside = (np.abs(xy) >= self.inner).any(axis=1)  # inside the walls: the table
+        if lo is None:
+            lo, hi = xy.min(axis=0), xy.max(axis=0)
+        # all inside the walls (|x| and |y| of every point below the inner faces): the table
+        if max(-lo[0], hi[0]) < self.inner[0] and max(-lo[1], hi[1]) < self.inner[1]:
+            return out
+        outside = (np.abs(xy) >= self.inner).any(axis=1)
         if outside.any():
             w, p = self.walls, xy[outside]
             over = ((p[:, None, 0] >= w[:, 0]) & (p[:, None, 0] <= w[:, 1])
@@ -218,6 +241,13 @@ class RayCaster:
 
     def heights(self, xy: np.ndarray) -> np.ndarray:
         """(N,) height of the first surface under each (x, y): object, wall top or table."""
+        lo, hi = xy.min(axis=0), xy.max(axis=0)
+        if not self._any_near(lo, hi):
+            # Rays run from the first point's (x, y), RAY_HEIGHT up, to each point on the
+            # table's plane: above the table they stay over the points' bounding box. No
+            # object geom's bounding sphere reaches over it, so each ray misses, or meets a
+            # geom below the table (a height the table's 0 overrides): the floor, as cast.
+            return self.floor(xy, lo, hi)
         n = len(xy)
         if n not in self._buffers:
             self._buffers[n] = (np.zeros(3 * n), np.zeros(n, np.int32), np.zeros(n))
@@ -229,16 +259,31 @@ class RayCaster:
         mujoco.mj_multiRay(self.model, self.data, origin, vec, self.groups, 1, -1,
                            geomid, dist, None, n, 10 * RAY_HEIGHT)
         height = np.where(geomid >= 0, RAY_HEIGHT * (1.0 - dist), -np.inf)
-        return np.maximum(height, self.floor(xy))
+        return np.maximum(height, self.floor(xy, lo, hi))
+
+    def _any_near(self, lo: np.ndarray, hi: np.ndarray) -> bool:
+        """Whether an object geom's bounding sphere (``geom_rbound`` about ``geom_xpos``, plus
+        RAY_SKIP_MARGIN) reaches over the box [lo, hi] in x, y."""
+        if self.object_geoms is None:
+            return True
+        x0, y0 = float(lo[0]), float(lo[1])
+        x1, y1 = float(hi[0]), float(hi[1])
+        for (cx, cy, _), r in zip(self.data.geom_xpos[self.object_geoms].tolist(), self._reach,
+                                  strict=True):
+            dx = max(x0 - cx, cx - x1, 0.0)
+            dy = max(y0 - cy, cy - y1, 0.0)
+            if dx * dx + dy * dy <= r * r:
+                return True
+        return False
 
     def descent(self, frames: dict, include_parts: bool = True) -> np.ndarray:
         """How far the hand in ``frames`` can move straight down before each part touches a
         surface: (4,) m, the three tips then the rest of the hand (inf when not sampled)."""
         key = "" if include_parts else "tip_"
-        points, part, starts = frames[key + "points"], frames[key + "part"], frames[key + "starts"]
+        points, starts = frames[key + "points"], frames[key + "starts"]
         gap = points[:, 2] - self.heights(points[:, :2])
         out = np.full(C.NUM_FINGERS + 1, np.inf)
-        out[part[starts]] = np.minimum.reduceat(gap, starts)
+        out[frames[key + "runs"]] = np.minimum.reduceat(gap, starts)
         return out
 
 
