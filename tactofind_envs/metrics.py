@@ -112,7 +112,8 @@ def fast_kmeans_centers(points: np.ndarray, k: int, seed: int = 0,
         trial = np.minimum(closest[:, None, :], dist[cand])  # (n_init, trials, n)
         best = trial.sum(axis=2).argmin(axis=1)
         chosen[c] = cand[starts, best]
-        closest = trial[starts, best]
+        if c < k - 1:
+            closest = trial[starts, best]
     # Lloyd's iterations on every start at once: center j of start i at index i * k + j
     order = chosen.T.ravel()
     cx, cy = px[order], py[order]
@@ -120,18 +121,9 @@ def fast_kmeans_centers(points: np.ndarray, k: int, seed: int = 0,
     offset = starts * k
     size = n_init * k
     col_x, col_y = px[:, None], py[:, None]
-    previous = None
+    d = dist[:, order]  # (n, n_init * k) squared distances point - center: the seeds are points
+    labels = d.reshape(n, n_init, k).argmin(axis=2)  # (n, n_init)
     for _ in range(FAST_KMEANS_MAX_ITER):
-        d = col_x - cx  # (n, n_init * k) squared distances point - center
-        dy = col_y - cy
-        d *= d
-        dy *= dy
-        d += dy
-        labels = d.reshape(n, n_init, k).argmin(axis=2)  # (n, n_init)
-        key = labels.tobytes()
-        if key == previous:
-            break
-        previous = key
         flat = (labels + offset).ravel()
         count = np.bincount(flat, minlength=size)
         sum_x = np.bincount(flat, weights_x, size)
@@ -141,13 +133,16 @@ def fast_kmeans_centers(points: np.ndarray, k: int, seed: int = 0,
         else:  # an emptied cluster keeps its center
             filled, safe = count > 0, np.maximum(count, 1)
             cx, cy = np.where(filled, sum_x / safe, cx), np.where(filled, sum_y / safe, cy)
-    else:  # not settled: the distances of the last centers
         d = col_x - cx
         dy = col_y - cy
         d *= d
         dy *= dy
         d += dy
-        labels = d.reshape(n, n_init, k).argmin(axis=2)
+        new = d.reshape(n, n_init, k).argmin(axis=2)
+        settled = new.tobytes() == labels.tobytes()
+        labels = new
+        if settled:  # no label changed: the centers are their clusters' means
+            break
     # each start's inertia: the distances to the nearest centers (by index: the faster read)
     nearest = d.reshape(n * n_init, k)[np.arange(n * n_init), labels.ravel()]
     best = int(nearest.reshape(n, n_init).sum(axis=0).argmin())
@@ -158,7 +153,8 @@ def fast_kmeans_centers(points: np.ndarray, k: int, seed: int = 0,
 
 def match_centers(predicted: np.ndarray, truth: np.ndarray) -> np.ndarray:
     """Distances between true and predicted centers under the best one-to-one assignment."""
-    cost = np.linalg.norm(truth[:, None, :2] - predicted[None, :, :2], axis=2)
+    diff = truth[:, None, :2] - predicted[None, :, :2]
+    cost = np.sqrt(np.add.reduce(diff * diff, axis=2))  # np.linalg.norm(diff, axis=2)
     rows, cols = linear_sum_assignment(cost)
     return cost[rows, cols]
 

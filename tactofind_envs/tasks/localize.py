@@ -10,7 +10,7 @@ from tactofind_envs import constants as C
 from tactofind_envs.actions import ActionLayout
 from tactofind_envs.base_env import TactoFindEnv, num_objects_space, robot_observation_space
 from tactofind_envs.components import OccupancyMap, ProbeGrid
-from tactofind_envs.metrics import localization_metrics
+from tactofind_envs.metrics import localization_metrics, match_centers
 
 LOSS_CAP = 0.25  # m, center error counted when nothing has been found yet
 
@@ -154,8 +154,9 @@ class LocalizeEnv(TactoFindEnv):
         if not self.map.occupied.any():
             return LOSS_CAP
         k = None if self.settings.known_num_objects else self.num_objects  # shaping knows K
-        errors = localization_metrics(self.predicted_centers(k), self.world.object_positions())
-        return min(errors["center_error"], LOSS_CAP)
+        # localization_metrics' center_error, without the success scores
+        errors = match_centers(self.predicted_centers(k), self.world.object_positions())
+        return min(float(errors.mean()), LOSS_CAP)
 
     def _task_step(self, action):
         info = {"reward_invalid": 0.0, "reward_success": 0.0}

@@ -156,7 +156,6 @@ class KinematicWorld(PhysicsWorld):
         self._tips = _as_slice(self.hand.tip_sites)
         self._mount_low = self.hand.ctrl_low[:4].copy()
         self._mount_high = self.hand.ctrl_high[:4].copy()
-        self._mount_range = (self._mount_low.tolist(), self._mount_high.tolist())
         self._prepared_model = model
 
     def reset(self, rng: np.random.Generator, options: dict | None = None) -> None:
@@ -260,9 +259,8 @@ class KinematicWorld(PhysicsWorld):
     def probe(self, xy) -> ProbeResult:
         mount = self._mount()
         safe_z = float(mount[2] + C.SAFE_TIP_HEIGHT - self._lowest_tip())
-        wanted = (float(xy[0]), float(xy[1]), safe_z, 0.0)
-        top = np.array([min(max(v, lo), hi)  # np.clip's values
-                        for v, lo, hi in zip(wanted, *self._mount_range, strict=True)])
+        top = np.array([xy[0], xy[1], safe_z, 0.0])
+        top = np.minimum(np.maximum(top, self._mount_low), self._mount_high)  # np.clip's values
         guard = self._force_guard is not None
         frames = self.frames.world(PROBE, top, ("tips", "points" if guard else "tip_points"))
         tips = frames["tips"]

@@ -23,6 +23,7 @@ _RINGS = ((0.0, 1), (0.55, 6), (0.9, 6))
 CAPSULE_SPHERES = 4  # spheres along each tip capsule's axis for its footprint (0.7 mm sag)
 SWEEP_TOL = 1e-4  # m: a sweeping tip this close to an object surface touches it
 SWEEP_STEP = 1e-3  # rad between the tabled poses of a closing finger (<= 0.15 mm of tip motion)
+_NOT_SAMPLED = np.full(C.NUM_FINGERS + 1, np.inf)  # descent's answer before any part is read
 RAY_SKIP_MARGIN = 0.001  # m added to a geom's bounding sphere before a ray call is skipped
 _PART_TYPES = (int(mujoco.mjtGeom.mjGEOM_BOX), int(mujoco.mjtGeom.mjGEOM_CYLINDER))
 
@@ -161,14 +162,22 @@ class HandFrames:
             }
             for prefix, part in (("", loc["part"]), ("tip_", loc["part"][tips_only])):
                 rotated[prefix + "part"] = part  # contiguous runs, one per hand part
-                rotated[prefix + "starts"] = np.flatnonzero(np.r_[True, part[1:] != part[:-1]])
-                rotated[prefix + "runs"] = part[rotated[prefix + "starts"]]  # part of each run
+                starts = np.flatnonzero(np.r_[True, part[1:] != part[:-1]])
+                rotated[prefix + "starts"] = starts
+                rotated[prefix + "runs"] = part[starts]  # the part of each run
+                # the sample points' x, y bounds and each run's lowest z (mount at the origin):
+                # a shift of the mount shifts them as it shifts every point
+                points = rotated[prefix + "points"]
+                rotated[prefix + "xy_low"] = points[:, :2].min(axis=0)
+                rotated[prefix + "xy_high"] = points[:, :2].max(axis=0)
+                rotated[prefix + "run_low"] = np.minimum.reduceat(points[:, 2], starts)
             if len(self._rotated) > 256:
                 self._rotated.clear()
             self._rotated[key] = rotated
             rotated["fixed"] = {k: v for k, v in rotated.items() if k not in PLACED}
         shift = np.asarray(mount[:3], float)
         out = dict(rotated["fixed"])
+        out["shift"] = shift
         for name in names:
             out[name] = rotated[name] + shift
         return out
@@ -239,10 +248,14 @@ class RayCaster:
             out[outside] = np.where(over, w[:, 4], 0.0).max(axis=1, initial=0.0)
         return out
 
-    def heights(self, xy: np.ndarray) -> np.ndarray:
-        """(N,) height of the first surface under each (x, y): object, wall top or table."""
-        lo, hi = xy.min(axis=0), xy.max(axis=0)
-        if not self._any_near(lo, hi):
+    def heights(self, xy: np.ndarray, lo: np.ndarray | None = None,
+                hi: np.ndarray | None = None, near: bool | None = None) -> np.ndarray:
+        """(N,) height of the first surface under each (x, y): object, wall top or table;
+        ``lo``, ``hi``: the points' per-axis minimum and maximum, ``near``: ``_any_near`` of
+        them, when the caller has them."""
+        if lo is None:
+            lo, hi = xy.min(axis=0), xy.max(axis=0)
+        if not (self._any_near(lo, hi) if near is None else near):
             # Rays run from the first point's (x, y), RAY_HEIGHT up, to each point on the
             # table's plane: above the table they stay over the points' bounding box. No
             # object geom's bounding sphere reaches over it, so each ray misses, or meets a
@@ -251,11 +264,10 @@ class RayCaster:
         n = len(xy)
         if n not in self._buffers:
             self._buffers[n] = (np.zeros(3 * n), np.zeros(n, np.int32), np.zeros(n))
+            self._buffers[n][0].reshape(n, 3)[:, 2] = -RAY_HEIGHT  # (the ray call reads only)
         vec, geomid, dist = self._buffers[n]
         origin = np.array([xy[0, 0], xy[0, 1], RAY_HEIGHT])
-        v = vec.reshape(n, 3)
-        v[:, :2] = xy - origin[:2]
-        v[:, 2] = -RAY_HEIGHT
+        vec.reshape(n, 3)[:, :2] = xy - origin[:2]
         mujoco.mj_multiRay(self.model, self.data, origin, vec, self.groups, 1, -1,
                            geomid, dist, None, n, 10 * RAY_HEIGHT)
         height = np.where(geomid >= 0, RAY_HEIGHT * (1.0 - dist), -np.inf)
@@ -280,10 +292,22 @@ class RayCaster:
         """How far the hand in ``frames`` can move straight down before each part touches a
         surface: (4,) m, the three tips then the rest of the hand (inf when not sampled)."""
         key = "" if include_parts else "tip_"
-        points, starts = frames[key + "points"], frames[key + "starts"]
-        gap = points[:, 2] - self.heights(points[:, :2])
-        out = np.full(C.NUM_FINGERS + 1, np.inf)
-        out[frames[key + "runs"]] = np.minimum.reduceat(gap, starts)
+        out = _NOT_SAMPLED.copy()
+        shift = frames.get("shift")
+        if shift is None:  # frames from elsewhere: bounds from the points
+            lo = hi = near = None
+        else:  # the bounds and run minima of HandFrames.world, shifted as the points are
+            lo, hi = frames[key + "xy_low"] + shift[:2], frames[key + "xy_high"] + shift[:2]
+            near = self._any_near(lo, hi)
+            if (not near and max(-lo[0], hi[0]) < self.inner[0]
+                    and max(-lo[1], hi[1]) < self.inner[1]):
+                # inside the walls, no object near: every height is the table's 0, each
+                # run's gap its lowest point's height
+                out[frames[key + "runs"]] = frames[key + "run_low"] + shift[2]
+                return out
+        points = frames[key + "points"]
+        gap = points[:, 2] - self.heights(points[:, :2], lo, hi, near)
+        out[frames[key + "runs"]] = np.minimum.reduceat(gap, frames[key + "starts"])
         return out
 
 
