@@ -1,6 +1,6 @@
 """Golden episodes: the scripted policy and seeded joint actions on fixed seeds, per task.
 
-Recorded with ``cd tests/golden && MUJOCO_GL=egl python episodes.py --record`` (before the World
+Recorded with ``cd tests/golden && MUJOCO_GL=egl python episodes.py --record [--only PREFIX]`` (before the World
 refactor, and once more under scenario="ideal": see tests/test_golden.py) and replayed by
 tests/test_golden.py: a change that claims "behaviour unchanged" must reproduce the same
 actions, rewards and end-of-episode info.
@@ -73,20 +73,26 @@ def joint_episode(task: str, seed: int) -> dict:
     return {"rewards": rewards, "robot": {k: plain(obs[k]) for k in ROBOT_KEYS}}
 
 
-def record_all() -> dict:
-    golden = {}
+def record_all(only: tuple = ()) -> dict:
+    """Every golden episode, or those whose key starts with one of ``only`` (the others are
+    read back from the file)."""
+    golden = json.loads(GOLDEN_FILE.read_text()) if only else {}
     for task in TASKS:
         for seed in SEEDS:
-            golden[f"{task}/scripted/{seed}"] = scripted_episode(task, seed)
-            golden[f"{task}/joint/{seed}"] = joint_episode(task, seed)
+            for mode, run in (("scripted", scripted_episode), ("joint", joint_episode)):
+                key = f"{task}/{mode}/{seed}"
+                if not only or key.startswith(only):
+                    golden[key] = run(task, seed)
     return golden
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--record", action="store_true", help="overwrite episodes.json")
+    parser.add_argument("--only", nargs="+", default=(), metavar="PREFIX",
+                        help="re-record only these keys, e.g. Grasp-v0/joint")
     args = parser.parse_args()
-    golden = record_all()
+    golden = record_all(tuple(args.only))
     if args.record:
         tmp = GOLDEN_FILE.with_suffix(".tmp")
         tmp.write_text(json.dumps(golden, indent=1, sort_keys=True) + "\n")
