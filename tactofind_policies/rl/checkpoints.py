@@ -1,10 +1,11 @@
 """Checkpoints of one training seed, so a run stopped at any point resumes where it was.
 
-A seed's folder ``<log_dir>/checkpoints/<run name>_s<seed>/`` holds ``config.json`` (what the checkpoint
-must match to be resumed: ``RLConfig.identity()``), ``checkpoint.zip`` (the SB3 model, its
-optimizer and step count), ``progress.json`` (steps, wall time), ``replay.pkl`` (SAC's replay
-buffer), ``curve.json`` (the learning curve so far) and, once the seed is trained and evaluated, ``result.json``. Every file is
-written to a temporary name and renamed, so a kill mid-save leaves the previous checkpoint.
+A seed's folder ``<log_dir>/checkpoints/<run name>_s<seed>/`` holds ``config.json`` (what the
+checkpoint must match to be resumed: ``RLConfig.identity()``), ``checkpoint.zip`` (the SB3
+model, its optimizer and step count), ``progress.json`` (steps, wall time), ``replay.pkl``
+(SAC's replay buffer), ``curve.json`` (the learning curve so far) and, once the seed is trained
+and evaluated, ``result.json``. Every file is written to a temporary name and renamed, so a kill
+mid-save leaves the previous checkpoint.
 
 A resumed run continues the step count, the optimizer and the replay buffer; the env and the
 sampling RNG restart, so it is not bit-identical to an uninterrupted run.

@@ -1,7 +1,8 @@
 """Golden episodes: the scripted policy and seeded joint actions on fixed seeds, per task.
 
-Recorded with ``cd tests/golden && MUJOCO_GL=egl python episodes.py --record [--only PREFIX]`` (before the World
-refactor, and once more under scenario="ideal": see tests/test_golden.py) and replayed by
+Recorded with ``cd tests/golden && MUJOCO_GL=egl python episodes.py --record [--only PREFIX]``
+(before the World refactor, and once more under scenario="ideal": see tests/test_golden.py;
+``--only Grasp-v0/joint`` after joint Grasp's shaping terms changed its rewards) and replayed by
 tests/test_golden.py: a change that claims "behaviour unchanged" must reproduce the same
 actions, rewards and end-of-episode info.
 """
