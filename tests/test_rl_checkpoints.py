@@ -36,3 +36,26 @@ def test_a_checkpoint_of_another_run_is_refused(tmp_path):
     other = _cfg(tmp_path, 64, hyperparams={"n_epochs": 2})
     with pytest.raises(ValueError, match="hyperparams"):
         SeedRun(other.log_dir, other.name, 0, other.identity()).result()
+
+
+def test_a_shipped_agent_loads_behind_predict_with_its_training_record(tmp_path, monkeypatch):
+    import gymnasium as gym
+    import numpy as np
+
+    import tactofind_policies.learned as learned
+    from tactofind_policies.rl.harness import train_and_evaluate
+
+    monkeypatch.setattr(learned, "AGENTS_DIR", tmp_path / "agents")
+    cfg = _cfg(tmp_path, 64)
+    results = train_and_evaluate(cfg)
+    path = learned.ship_agent(results, measured_at="abc1234")
+    info = json.loads(path.with_suffix(".json").read_text())
+    assert info["trained_at"] == "abc1234" and info["steps"] == 64
+    assert info["evaluation"]["seeds"] == [1_000_000, 1_000_000]
+    policy = learned.learned_policy("TactoFind/Localize-v0")
+    env = gym.make("TactoFind/Localize-v0", object_set="primitives", num_objects=1, grid_size=0.1,
+                   fidelity="kinematic")
+    obs, _ = env.reset(seed=1_000_000)
+    action, _ = policy.predict(obs, action_masks=env.unwrapped.action_masks())
+    assert env.action_space.contains(np.int64(action)) and env.unwrapped.action_masks()[action]
+    env.close()
