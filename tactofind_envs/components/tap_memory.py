@@ -17,6 +17,7 @@ from tactofind_envs import constants as C
 from tactofind_envs.tapping import GAMMA, MAX_LEVELS, TAP_BASE, TAP_STEP
 
 SLOTS = MAX_LEVELS * 3
+MAX_TAP_COUNT = 1000.0  # observation bound of taps per (candidate, level); episodes end sooner
 
 
 @dataclass
@@ -89,7 +90,7 @@ class TapMemory:
             "candidate_points": spaces.Box(-1.0, 1.0, (n * SLOTS * 3,), np.float32),
             "candidate_mask": spaces.Box(0.0, 1.0, (n * SLOTS,), np.float32),
             "candidate_centers": spaces.Box(-1.0, 1.0, (2 * n,), np.float32),
-            "candidate_taps": spaces.Box(0.0, np.inf, (n * MAX_LEVELS,), np.float32),
+            "candidate_taps": spaces.Box(0.0, MAX_TAP_COUNT, (n * MAX_LEVELS,), np.float32),
         }
 
     def observation(self) -> dict[str, np.ndarray]:
