@@ -199,12 +199,13 @@ def run_rl(args) -> int:
 
 def rl_provenance(results: dict, args, workers: str) -> list[str]:
     from tactofind.bench.common import provenance
+    from tactofind.bench.rl import vec_text
 
     cfg = results["config"]
     seeds = (f"training {list(cfg['seeds'])}; evaluation {results['scripted'][0]['seed']}.."
              f"{results['scripted'][-1]['seed']}")
-    lines = provenance(seeds, results["wall"], f"{workers}; {cfg['n_envs']} SubprocVecEnv "
-                       "workers per seed", ("stable-baselines3", "sb3-contrib"))
+    lines = provenance(seeds, results["wall"], f"{workers}; {vec_text(cfg)} per seed",
+                       ("stable-baselines3", "sb3-contrib"))
     return [f"- run: `tactofind bench rl {_flags(args)}`", *lines]
 
 
@@ -212,7 +213,8 @@ def _flags(args) -> str:
     """The call as flags, rebuilt from the namespace (also when called from a script)."""
     parts = []
     for key, value in sorted(vars(args).items()):
-        if key in ("func", "command", "bench_command") or value in (None, False, ""):
+        if key in ("func", "command", "bench_command") or callable(value) \
+                or value in (None, False, ""):
             continue
         flag = "--" + key.replace("_", "-")
         parts.append(flag if value is True else f"{flag} {shlex.quote(str(value))}")

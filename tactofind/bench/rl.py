@@ -100,7 +100,7 @@ def write_report(results: dict, out_dir, provenance_lines: list[str],
         f"`tactofind_policies.rl.harness.default_hyperparams` {cfg['hyperparams'] or ''}.",
         "Training wall time per seed: "
         + ", ".join(f"{w:.0f} s" for w in results["train_wall"].values())
-        + f" ({cfg['n_envs']} SubprocVecEnv workers). TensorBoard logs and final models: "
+        + f" ({vec_text(cfg)}). TensorBoard logs and final models: "
         f"`{cfg['log_dir']}/{name}_s*` (not committed).",
         "",
     ]
@@ -116,6 +116,13 @@ def write_report(results: dict, out_dir, provenance_lines: list[str],
     raw["config"] = {**cfg, "seeds": list(cfg["seeds"])}
     atomic_write(out_dir / f"{name}.json", json.dumps(raw, indent=1, default=float) + "\n")
     return path
+
+
+def vec_text(cfg: dict) -> str:
+    """How a seed's training envs ran, in words."""
+    if cfg["n_envs"] == 1 or cfg.get("vec_env") == "dummy":
+        return f"{cfg['n_envs']} env(s) in the training process, DummyVecEnv"
+    return f"{cfg['n_envs']} SubprocVecEnv workers"
 
 
 def _name(cfg: dict) -> str:
