@@ -26,6 +26,12 @@ def segfault_decomposer(vertices, faces, seed, preprocess):
     os.kill(os.getpid(), signal.SIGSEGV)
 
 
+# Per-mesh limit in these tests: far above any step, so a loaded machine (CI runs two test
+# workers beside Ray) never turns a slow decomposition into a timeout fallback, which would make
+# the two backends' records differ for a reason these tests are not about.
+NO_TIMEOUT = 900
+
+
 def kills_its_ray_worker_once(vertices, faces, seed, preprocess):
     """The first call kills the Ray worker running the unit (the parent of this isolated
     worker's forkserver); later calls decompose as usual."""
@@ -94,7 +100,7 @@ def _cache_files(root: Path) -> dict[str, bytes]:
 def _import(folder, tmp_path, monkeypatch, name, *flags) -> tuple[list[dict], dict]:
     monkeypatch.setenv("TACTOFIND_CACHE", str(tmp_path / name))
     code = main(["objects", "import", str(folder), "--out", str(tmp_path / f"{name}-report"),
-                 "--timeout", "60", "--no-sheet", *flags])
+                 "--timeout", str(NO_TIMEOUT), "--no-sheet", *flags])
     assert code == 0
     return _records(tmp_path / f"{name}-report" / "import_report.json"), \
         _cache_files(tmp_path / name / "objects")
@@ -121,7 +127,7 @@ def test_a_segfault_inside_a_ray_task_is_a_recorded_attempt(ray_session, tmp_pat
     folder.mkdir()
     manifold_to_trimesh(generate("composite", 2, "train")[0]).export(folder / "bracket.stl")
     with make_pool("ray") as pool:
-        result = import_folder(folder, timeout=60, progress=False, cache=Cache(tmp_path / "c"),
+        result = import_folder(folder, timeout=NO_TIMEOUT, progress=False, cache=Cache(tmp_path / "c"),
                                decomposer="test_objects_ray:segfault_decomposer",
                                map_fn=pool.imap_unordered, jobs=pool.workers)
     (report,) = result.reports
@@ -134,7 +140,8 @@ def test_a_segfault_inside_a_ray_task_is_a_recorded_attempt(ray_session, tmp_pat
 def test_a_killed_ray_worker_loses_only_its_mesh(ray_session, meshes, tmp_path):
     from tactofind.jobs import make_pool
 
-    kwargs = dict(timeout=60, progress=False, decomposer="test_objects_ray:kills_its_ray_worker_once")
+    kwargs = dict(timeout=NO_TIMEOUT, progress=False,
+                  decomposer="test_objects_ray:kills_its_ray_worker_once")
     with make_pool("ray") as pool:
         remote = import_folder(meshes, cache=Cache(tmp_path / "ray"), map_fn=pool.imap_unordered,
                                **kwargs)
@@ -142,8 +149,11 @@ def test_a_killed_ray_worker_loses_only_its_mesh(ray_session, meshes, tmp_path):
     local = import_folder(meshes, cache=Cache(tmp_path / "local"), jobs=2, **kwargs)
     strip = [{**vars(r), "seconds": 0, "attempts": [{**a, "seconds": 0} for a in r.attempts]}
              for r in (*remote.reports, *local.reports)]
-    assert strip[:3] == strip[3:] and [r.status for r in remote.reports] == \
-        ["imported", "refused", "imported"]
+    differ = [(ray["name"], key, ray[key], here.get(key))
+              for ray, here in zip(strip[:3], strip[3:], strict=True)
+              for key in ray if ray[key] != here.get(key)]
+    assert not differ, f"Ray vs local records differ (name, field, ray, local): {differ}"
+    assert [r.status for r in remote.reports] == ["imported", "refused", "imported"]
 
 
 def test_build_on_ray_writes_the_bytes_of_a_local_build(ray_session, tmp_path):
