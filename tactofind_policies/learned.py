@@ -18,6 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from tactofind_envs.atomic import atomic_write
+from tactofind_policies.rl.features import KEY
 
 AGENTS_DIR = Path(__file__).with_name("agents")
 
@@ -96,7 +97,7 @@ class LearnedPolicy:
 
     def predict(self, observation, state=None, episode_start=None, deterministic=True,
                 action_masks=None):
-        if self.features is not None:
+        if self.features is not None and KEY not in observation:  # a wrapped env added it
             observation = self.features.add(observation)
         if not self.masked:
             return self.model.predict(observation, state, episode_start, deterministic)
