@@ -66,6 +66,7 @@ def ship_agent(results: dict, measured_at: str, seed: int | None = None) -> Path
             "eval_fidelity": cfg["eval_fidelity"], "env_kwargs": cfg["env_kwargs"],
             "object_set": cfg["object_set"], "max_episode_steps": cfg["max_episode_steps"],
             "hyperparams": cfg["hyperparams"], "similarity": cfg.get("similarity", "histogram"),
+            "actions": cfg.get("actions", "env"),
             "trained_at": measured_at,
             "train_wall_s": results["train_wall"][seed],
             "evaluation": {"seeds": [results["learned"][seed][0]["seed"],
@@ -82,7 +83,13 @@ class LearnedPolicy:
     similarity of Identify-v0 / Retrieve-v0 candidates). A MaskablePPO agent takes
     ``action_masks`` when the caller passes them (SB3-contrib's ``evaluate_policy`` passes the
     env's ``action_masks()``: the robot's own bookkeeping of probed cells and taps), else the
-    mask the observation implies (``observation_mask``)."""
+    mask the observation implies (``observation_mask``).
+
+    An agent trained with candidate-level actions (``actions="candidate"``, Identify-v0) acts
+    on the plain env through ``CandidateActionMapper``: its choice becomes a tap at the next
+    level, and the relocalization after a touching tap is answered without the model. That
+    bookkeeping is per env, so ``predict`` then takes one observation at a time, and a new
+    episode is told by ``episode_start`` or by an observation with no taps yet."""
 
     def __init__(self, model, info: dict):
         from tactofind_policies.rl.features import FEATURES, SimilarityFeatures
@@ -94,11 +101,45 @@ class LearnedPolicy:
                          and info.get("task") in FEATURES)
         self.features = (SimilarityFeatures(info.get("similarity", "histogram"))
                          if uses_features else None)
+        self.mapper = None
+        if info.get("actions", "env") == "candidate":
+            from tactofind_envs.tasks.identify import identify_layout
+            from tactofind_policies.rl.candidate_tapping import CandidateActionMapper
+
+            n = int(model.action_space.n) // 2
+            self.mapper = CandidateActionMapper(identify_layout(n), n)
+
+    def reset(self) -> None:
+        if self.mapper is not None:
+            self.mapper.reset()
 
     def predict(self, observation, state=None, episode_start=None, deterministic=True,
                 action_masks=None):
         if self.features is not None and KEY not in observation:  # a wrapped env added it
             observation = self.features.add(observation)
+        if self.mapper is not None:
+            return self._predict_candidate(observation, episode_start, deterministic)
+        return self._predict(observation, state, episode_start, deterministic, action_masks)
+
+    def _predict_candidate(self, obs, episode_start, deterministic):
+        from tactofind_policies.rl.candidate_tapping import candidate_mask
+
+        batched = np.ndim(obs["candidate_mask"]) > 1
+        if batched and len(obs["candidate_mask"]) != 1:
+            raise ValueError("an agent with candidate actions acts on one env at a time "
+                             f"(got a batch of {len(obs['candidate_mask'])} observations)")
+        one = {k: np.asarray(v)[0] for k, v in obs.items()} if batched else obs
+        starting = episode_start is not None and bool(np.ravel(episode_start)[0])
+        if starting or not np.any(one["candidate_taps"]):
+            self.mapper.reset()
+        action = self.mapper.follow_up(one)
+        if action is None:
+            mask = candidate_mask(one)
+            choice, _ = self._predict(one, None, None, deterministic, mask)
+            action = self.mapper.env_action(one, int(np.ravel(choice)[0]))
+        return (np.array([action]) if batched else np.array(action)), None
+
+    def _predict(self, observation, state, episode_start, deterministic, action_masks):
         if not self.masked:
             return self.model.predict(observation, state, episode_start, deterministic)
         if action_masks is None:

@@ -92,6 +92,12 @@ def add_subcommand(subparsers) -> None:
                     help="evaluation episode i is the reset with this seed + i")
     rl.add_argument("--similarity", default="histogram", choices=("histogram", "encoder"),
                     help="matcher of the candidate_similarity feature (Identify, Retrieve)")
+    rl.add_argument("--actions", default="env", choices=("env", "candidate"),
+                    help="candidate: Identify-v0 agents choose which candidate to tap and when "
+                         "to declare, the paper's rule picks the level (rl.candidate_tapping)")
+    rl.add_argument("--env-kwargs", default=None, metavar="JSON",
+                    help="env keywords for training and evaluation, e.g. "
+                         "'{\"success_reward\": 2.0}' (the scripted reference gets them too)")
     rl.add_argument("--ship", action="store_true",
                     help="copy training seed 0's agent to tactofind_policies/agents/")
     rl.add_argument("--out", default="benchmarks/results")
@@ -155,12 +161,8 @@ def run_rl(args) -> int:
     if args.num_objects:
         env_kwargs["num_objects"] = args.num_objects
     try:
-        hyperparams = json.loads(args.hyperparams) if args.hyperparams else {}
-        if not isinstance(hyperparams, dict):
-            raise ValueError(f"--hyperparams must be a JSON object, got {args.hyperparams!r}")
-    except json.JSONDecodeError as error:
-        print(f"tactofind bench rl: --hyperparams is not valid JSON ({error})", file=sys.stderr)
-        return 2
+        hyperparams = _json_object("--hyperparams", args.hyperparams)
+        env_kwargs.update(_json_object("--env-kwargs", args.env_kwargs))
     except ValueError as error:
         print(f"tactofind bench rl: {error}", file=sys.stderr)
         return 2
@@ -173,8 +175,10 @@ def run_rl(args) -> int:
                        fidelity=args.fidelity, eval_fidelity=args.eval_fidelity,
                        eval_seed_base=args.eval_seed_start, hyperparams=hyperparams,
                        checkpoint_every=args.checkpoint_every, similarity=args.similarity,
+                       actions=args.actions,
                        log_dir=args.log_dir or None, progress=not args.no_progress)
-    except ValueError as error:
+        check_env_kwargs(cfg)
+    except (TypeError, ValueError) as error:
         print(f"tactofind bench rl: {error}", file=sys.stderr)
         return 2
     with pool_from_args(args) as pool:
@@ -195,6 +199,35 @@ def run_rl(args) -> int:
         shipped = ship_agent(results, measured_at=commit())
         print(f"shipped {shipped} ({shipped.stat().st_size / 1e6:.2f} MB)")
     return 0
+
+
+def check_env_kwargs(cfg) -> None:
+    """Build the task once with the run's env keywords, so a bad one stops the command now
+    with the env's own message, not a worker process an hour later."""
+    import gymnasium as gym
+
+    import tactofind_envs  # noqa: F401
+
+    kwargs = dict(cfg.env_kwargs)
+    if cfg.object_set is not None:
+        kwargs["object_set"] = cfg.object_set
+    try:
+        gym.make(cfg.env_id, control=cfg.control, **kwargs).close()
+    except TypeError as error:
+        raise TypeError(f"--env-kwargs: {error}") from None
+
+
+def _json_object(flag: str, text: str | None) -> dict:
+    """A flag's JSON object ({} when not given); ValueError naming the flag otherwise."""
+    if not text:
+        return {}
+    try:
+        value = json.loads(text)
+    except json.JSONDecodeError as error:
+        raise ValueError(f"{flag} is not valid JSON ({error})") from None
+    if not isinstance(value, dict):
+        raise ValueError(f"{flag} must be a JSON object, got {text!r}")
+    return value
 
 
 def rl_provenance(results: dict, args, workers: str) -> list[str]:

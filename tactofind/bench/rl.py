@@ -97,7 +97,12 @@ def write_report(results: dict, out_dir, provenance_lines: list[str],
         f"Objects: {cfg['object_set'] or 'mesh set, ' + cfg['env_kwargs'].get('object_split', 'train')}"
         f"; env kwargs: {cfg['env_kwargs'] or 'defaults'}; max_episode_steps: "
         f"{cfg['max_episode_steps'] or 'registered'}; hyperparameters: defaults of "
-        f"`tactofind_policies.rl.harness.default_hyperparams` {cfg['hyperparams'] or ''}.",
+        f"`tactofind_policies.rl.harness.default_hyperparams` {cfg['hyperparams'] or ''}"
+        f"; touch-similarity feature: {cfg.get('similarity', 'histogram')}"
+        + ("; agent actions: candidate-level (`tactofind_policies.rl.candidate_tapping`: the "
+           "agent picks the candidate to tap and when to declare, the paper's rule the level; "
+           "its episode steps count its choices, taps count the env's taps)"
+           if cfg.get("actions", "env") == "candidate" else "") + ".",
         "Training wall time per seed: "
         + ", ".join(f"{w:.0f} s" for w in results["train_wall"].values())
         + f" ({vec_text(cfg)}). TensorBoard logs and final models: "

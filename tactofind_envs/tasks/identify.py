@@ -26,6 +26,16 @@ def present_target(world, index: int) -> TapBuffer:
     return target
 
 
+def identify_layout(num_candidates: int) -> ActionLayout:
+    """The primitive action layout for this many candidates: tap, relocalize, declare."""
+    n = num_candidates
+    return ActionLayout([
+        ("tap", {"candidate": n, "level": MAX_LEVELS}),
+        ("relocalize", {"candidate": n}),
+        ("declare", {"candidate": n}),
+    ])
+
+
 class IdentifyEnv(TactoFindEnv):
     """Identify the target object among ``num_objects`` movable candidates by radial tapping.
 
@@ -116,11 +126,7 @@ class IdentifyEnv(TactoFindEnv):
         self.taps = TapMemory(n)
         self.observation_space = spaces.Dict({**robot_observation_space(), **self.taps.space()})
         if self.control == "primitive":
-            self.action_layout = ActionLayout([
-                ("tap", {"candidate": n, "level": MAX_LEVELS}),
-                ("relocalize", {"candidate": n}),
-                ("declare", {"candidate": n}),
-            ])
+            self.action_layout = identify_layout(n)
             self.action_space = self.action_layout.space()
         else:
             self.action_space = spaces.Box(-1.0, 1.0, (len(C.ROBOT_ACTUATORS) + n,), np.float32)

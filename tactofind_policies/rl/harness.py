@@ -58,6 +58,7 @@ class RLConfig:
     eval_seed_base: int = EVAL_SEED_BASE  # evaluation episode i is the reset with this + i
     hyperparams: dict = field(default_factory=dict)  # override the algorithm's defaults
     similarity: str = "histogram"  # the touch-similarity feature's matcher (rl.features)
+    actions: str = "env"  # "candidate": Identify-v0 agents choose candidates (rl.candidate_tapping)
     log_dir: str | None = "runs"
     checkpoint_every: int = 0  # env steps between checkpoints in log_dir (0: none; resumes)
     verbose: int = 0
@@ -83,6 +84,13 @@ class RLConfig:
 
         if self.similarity not in MATCHERS:
             raise ValueError(f"similarity={self.similarity!r} is not one of {MATCHERS}")
+        from tactofind_policies.rl.candidate_tapping import ACTIONS
+
+        if self.actions not in ACTIONS:
+            raise ValueError(f"actions={self.actions!r} is not one of {ACTIONS}")
+        if self.actions == "candidate" and (self.task != "Identify-v0" or self.control != "primitive"):
+            raise ValueError("actions='candidate' is for Identify-v0 in primitive control, "
+                             f"not {self.task} in {self.control} control")
         if self.vec_env not in ("subproc", "dummy"):
             raise ValueError(f"vec_env={self.vec_env!r} is not one of ('subproc', 'dummy')")
         if self.steps < 1 or self.n_envs < 1 or self.eval_episodes < 1:
@@ -103,28 +111,37 @@ class RLConfig:
     def identity(self) -> dict:
         """What a checkpoint must match to be resumed (budgets and evaluation may change)."""
         keep = ("task", "algo", "control", "n_envs", "object_set", "max_episode_steps",
-                "env_kwargs", "fidelity", "hyperparams", "similarity")
-        return {k: getattr(self, k) for k in keep}
+                "env_kwargs", "fidelity", "hyperparams", "similarity", "actions")
+        identity = {k: getattr(self, k) for k in keep}
+        if self.actions == "env":  # so checkpoints written before the field still resume
+            del identity["actions"]
+        return identity
 
 
 # -- environments ---------------------------------------------------------------------------
 def make_env(env_id: str, control: str, object_set=None, max_episode_steps=None,
-             similarity: str = "histogram", **kwargs):
-    """A task env (vector envs get their episode stats from VecMonitor in the main process)."""
+             similarity: str = "histogram", actions: str = "env", **kwargs):
+    """A task env (vector envs get their episode stats from VecMonitor in the main process):
+    in primitive control with the agent's features (rl.features) and, with
+    ``actions="candidate"``, its candidate-level actions (rl.candidate_tapping)."""
     import tactofind_envs  # noqa: F401  (registers the ids in worker processes)
+    from tactofind_policies.rl.candidate_tapping import wrap_actions
     from tactofind_policies.rl.features import wrap_features
 
     if object_set is not None:
         kwargs["object_set"] = object_set
     env = gym.make(env_id, control=control, max_episode_steps=max_episode_steps, **kwargs)
-    return wrap_features(env, env_id, similarity) if control == "primitive" else env
+    if control != "primitive":
+        return env
+    return wrap_actions(wrap_features(env, env_id, similarity), env_id, actions)
 
 
 class _EnvFactory:
     """Picklable env constructor for SubprocVecEnv workers."""
 
-    def __init__(self, env_id, control, object_set, max_episode_steps, similarity, kwargs):
-        self.args = (env_id, control, object_set, max_episode_steps, similarity)
+    def __init__(self, env_id, control, object_set, max_episode_steps, similarity, actions,
+                 kwargs):
+        self.args = (env_id, control, object_set, max_episode_steps, similarity, actions)
         self.kwargs = dict(kwargs)
 
     def __call__(self):
@@ -132,7 +149,9 @@ class _EnvFactory:
 
 
 def make_vec(cfg: RLConfig, control: str | None = None, n_envs: int | None = None,
-             fidelity: str = "physics"):
+             fidelity: str = "physics", actions: str | None = None):
+    """The agent's vector env (``actions``: default the config's; the scripted reference
+    passes "env")."""
     from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecMonitor
 
     n = cfg.n_envs if n_envs is None else n_envs
@@ -140,7 +159,7 @@ def make_vec(cfg: RLConfig, control: str | None = None, n_envs: int | None = Non
     if fidelity != "physics":
         kwargs["fidelity"] = fidelity
     factory = _EnvFactory(cfg.env_id, control or cfg.control, cfg.object_set,
-                          cfg.max_episode_steps, cfg.similarity, kwargs)
+                          cfg.max_episode_steps, cfg.similarity, actions or cfg.actions, kwargs)
     if n == 1 or cfg.vec_env == "dummy":
         return VecMonitor(DummyVecEnv([factory] * n))
     # The forkserver imports the heavy modules once; each worker forks from it ready to run.
@@ -340,7 +359,7 @@ def evaluate_scripted(cfg: RLConfig) -> list[dict]:
     layout = gym.make(cfg.env_id, control="primitive", **_object_kwargs(cfg))
     policy = scripted_policy(layout)
     layout.close()
-    eval_env = make_vec(cfg, control="primitive")
+    eval_env = make_vec(cfg, control="primitive", actions="env")
     try:
         return evaluate_episodes(policy, eval_env, cfg.eval_episodes, seed_base=cfg.eval_seed_base)
     finally:
