@@ -88,12 +88,13 @@ class CandidateActionMapper:
         return self.layout.encode("tap", action, int(levels[action]))
 
 
-class CandidateTapping(gym.Wrapper):
+class CandidateTapping(gym.Wrapper, gym.utils.RecordConstructorArgs):
     """Identify-v0 with candidate-level actions (see the module); one agent step is a tap and,
     when it touched, the relocalization after it (rewards summed)."""
 
     def __init__(self, env: gym.Env):
-        super().__init__(env)
+        gym.utils.RecordConstructorArgs.__init__(self)
+        gym.Wrapper.__init__(self, env)
         base = env.unwrapped
         layout = getattr(base, "action_layout", None)
         if layout is None or "declare" not in layout.names:

@@ -89,11 +89,12 @@ def similarity_space(observation_space: spaces.Dict) -> spaces.Dict:
                         KEY: spaces.Box(-1.0, 1.0, (n,), np.float32)})
 
 
-class TouchSimilarity(gym.ObservationWrapper):
+class TouchSimilarity(gym.ObservationWrapper, gym.utils.RecordConstructorArgs):
     """Adds ``candidate_similarity`` to Identify-v0 / Retrieve-v0 observations (see the module)."""
 
     def __init__(self, env: gym.Env, matcher="histogram"):
-        super().__init__(env)
+        gym.utils.RecordConstructorArgs.__init__(self, matcher=matcher)
+        gym.ObservationWrapper.__init__(self, env)
         if "candidate_mask" not in env.observation_space.spaces:
             raise ValueError(f"TouchSimilarity needs an observation with 'candidate_mask' "
                              f"(Identify-v0, Retrieve-v0); got keys {list(env.observation_space)}")
