@@ -95,6 +95,9 @@ def add_subcommand(subparsers) -> None:
     rl.add_argument("--actions", default="env", choices=("env", "candidate"),
                     help="candidate: Identify-v0 agents choose which candidate to tap and when "
                          "to declare, the paper's rule picks the level (rl.candidate_tapping)")
+    rl.add_argument("--warm-start", type=int, default=0, metavar="EPISODES",
+                    help="with --actions candidate: clone the scripted method on this many "
+                         "demonstration episodes before RL (rl.warm_start)")
     rl.add_argument("--env-kwargs", default=None, metavar="JSON",
                     help="env keywords for training and evaluation, e.g. "
                          "'{\"success_reward\": 2.0}' (the scripted reference gets them too)")
@@ -175,7 +178,7 @@ def run_rl(args) -> int:
                        fidelity=args.fidelity, eval_fidelity=args.eval_fidelity,
                        eval_seed_base=args.eval_seed_start, hyperparams=hyperparams,
                        checkpoint_every=args.checkpoint_every, similarity=args.similarity,
-                       actions=args.actions,
+                       actions=args.actions, warm_start=args.warm_start,
                        log_dir=args.log_dir or None, progress=not args.no_progress)
         check_env_kwargs(cfg)
     except (TypeError, ValueError) as error:

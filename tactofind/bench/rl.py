@@ -102,7 +102,10 @@ def write_report(results: dict, out_dir, provenance_lines: list[str],
         + ("; agent actions: candidate-level (`tactofind_policies.rl.candidate_tapping`: the "
            "agent picks the candidate to tap and when to declare, the paper's rule the level; "
            "its episode steps count its choices, taps count the env's taps)"
-           if cfg.get("actions", "env") == "candidate" else "") + ".",
+           if cfg.get("actions", "env") == "candidate" else "")
+        + (f"; warm start: behaviour cloning of the scripted method on {cfg['warm_start']} "
+           "demonstration episodes (`tactofind_policies.rl.warm_start`, seeds from 500,000), "
+           "then RL" if cfg.get("warm_start") else "") + ".",
         "Training wall time per seed: "
         + ", ".join(f"{w:.0f} s" for w in results["train_wall"].values())
         + f" ({vec_text(cfg)}). TensorBoard logs and final models: "

@@ -3,7 +3,8 @@
 A seed's folder ``<log_dir>/checkpoints/<run name>_s<seed>/`` holds ``config.json`` (what the
 checkpoint must match to be resumed: ``RLConfig.identity()``), ``checkpoint.zip`` (the SB3
 model, its optimizer and step count), ``progress.json`` (steps, wall time), ``replay.pkl``
-(SAC's replay buffer), ``curve.json`` (the learning curve so far) and, once the seed is trained
+(SAC's replay buffer), ``curve.json`` (the learning curve so far), ``warm_start.json`` (the
+behaviour cloning before RL, when the run has one) and, once the seed is trained
 and evaluated, ``result.json``. Every file is written to a temporary name and renamed, so a kill
 mid-save leaves the previous checkpoint.
 
@@ -81,6 +82,15 @@ class SeedRun:
         atomic_write(self.dir / "curve.json", json.dumps(curve) + "\n")
         atomic_write(self.dir / "progress.json", json.dumps(
             {"steps": int(model.num_timesteps), "wall": self.elapsed()}) + "\n")
+
+    def save_note(self, name: str, value: dict) -> None:
+        """A record about this seed's training (``<name>.json``), kept across resumes."""
+        self.dir.mkdir(parents=True, exist_ok=True)
+        atomic_write(self.dir / f"{name}.json", json.dumps(value, default=float) + "\n")
+
+    def note(self, name: str) -> dict | None:
+        path = self.dir / f"{name}.json"
+        return json.loads(path.read_text()) if path.exists() else None
 
     def save_result(self, result: dict) -> None:
         atomic_write(self.dir / "result.json", json.dumps(result, default=float) + "\n")

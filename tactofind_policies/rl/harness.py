@@ -59,6 +59,7 @@ class RLConfig:
     hyperparams: dict = field(default_factory=dict)  # override the algorithm's defaults
     similarity: str = "histogram"  # the touch-similarity feature's matcher (rl.features)
     actions: str = "env"  # "candidate": Identify-v0 agents choose candidates (rl.candidate_tapping)
+    warm_start: int = 0  # scripted demonstration episodes cloned before RL (rl.warm_start)
     log_dir: str | None = "runs"
     checkpoint_every: int = 0  # env steps between checkpoints in log_dir (0: none; resumes)
     verbose: int = 0
@@ -91,6 +92,10 @@ class RLConfig:
         if self.actions == "candidate" and (self.task != "Identify-v0" or self.control != "primitive"):
             raise ValueError("actions='candidate' is for Identify-v0 in primitive control, "
                              f"not {self.task} in {self.control} control")
+        if self.warm_start < 0 or (self.warm_start and (self.actions != "candidate"
+                                                         or self.algo != "maskable_ppo")):
+            raise ValueError(f"warm_start={self.warm_start}: demonstration episodes (>= 0) "
+                             "need actions='candidate' and algo='maskable_ppo'")
         if self.vec_env not in ("subproc", "dummy"):
             raise ValueError(f"vec_env={self.vec_env!r} is not one of ('subproc', 'dummy')")
         if self.steps < 1 or self.n_envs < 1 or self.eval_episodes < 1:
@@ -111,10 +116,11 @@ class RLConfig:
     def identity(self) -> dict:
         """What a checkpoint must match to be resumed (budgets and evaluation may change)."""
         keep = ("task", "algo", "control", "n_envs", "object_set", "max_episode_steps",
-                "env_kwargs", "fidelity", "hyperparams", "similarity", "actions")
+                "env_kwargs", "fidelity", "hyperparams", "similarity", "actions", "warm_start")
         identity = {k: getattr(self, k) for k in keep}
-        if self.actions == "env":  # so checkpoints written before the field still resume
-            del identity["actions"]
+        for key, default in (("actions", "env"), ("warm_start", 0)):
+            if identity[key] == default:  # checkpoints written before the field still resume
+                del identity[key]
         return identity
 
 
@@ -327,6 +333,12 @@ def train_seed(job: tuple) -> dict:
     try:
         resumed = run.load(algorithm(cfg.algo), env) if run else None
         model, curve = resumed if resumed else (make_agent(cfg, env, seed), [])
+        if not resumed and cfg.warm_start:
+            from tactofind_policies.rl.warm_start import warm_start
+
+            cloned = warm_start(model, cfg, cfg.warm_start)
+            if run:
+                run.save_note("warm_start", cloned)
         callbacks = []
         every = max(1, cfg.steps // max(1, cfg.curve_points))
         if cfg.curve_points:
@@ -345,6 +357,7 @@ def train_seed(job: tuple) -> dict:
         env.close()
         eval_env.close()
     result = {"seed": seed, "steps": cfg.steps, "curve": curve, "learned": learned,
+              "warm_start": run.note("warm_start") if run else None,
               "train_wall": run.elapsed() if run else time.perf_counter() - t0,
               "model": str(run.model_path) if run else None}
     if run:
