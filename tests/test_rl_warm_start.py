@@ -1,0 +1,58 @@
+"""Warm start: the scripted teacher in candidate actions, and cloning it into a fresh agent."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from tactofind_policies.rl.harness import RLConfig, make_env, make_vec
+from tactofind_policies.rl.warm_start import behaviour_clone, demonstrations
+
+
+def _cfg(**kw):
+    return RLConfig(task="Identify-v0", algo="maskable_ppo", steps=64, seeds=(0,),
+                    eval_episodes=1, n_envs=1, curve_points=0, object_set="primitives",
+                    env_kwargs={"num_objects": 3, "fidelity": "kinematic"}, actions="candidate",
+                    log_dir=None, progress=False, **kw)
+
+
+def _env(cfg):
+    return make_env(cfg.env_id, cfg.control, cfg.object_set, None, cfg.similarity, cfg.actions,
+                    **cfg.env_kwargs)
+
+
+def test_the_teacher_taps_every_candidate_then_declares_once():
+    env = _env(_cfg())
+    observations, actions, masks, returns = demonstrations(env, 2, gamma=0.99)
+    assert (masks[np.arange(len(actions)), actions]).all()  # only valid choices
+    declares = np.flatnonzero(actions >= 3)
+    assert len(declares) == 2  # one per episode, each its episode's last step
+    assert not masks[declares, :3].any()  # declared only when every candidate was tapped out
+    assert returns.shape == actions.shape and observations["candidate_taps"].shape[0] == len(actions)
+
+
+def test_cloning_makes_a_fresh_agent_act_like_the_teacher():
+    from tactofind_policies.rl.harness import make_agent
+
+    cfg = _cfg()
+    vec = make_vec(cfg)
+    model = make_agent(cfg, vec, seed=0)
+    data = demonstrations(_env(cfg), 6, gamma=model.gamma)
+    observations, actions, masks, _ = data
+    import torch
+
+    with torch.no_grad():
+        obs, _ = model.policy.obs_to_tensor(observations)
+        before = model.policy.get_distribution(obs, action_masks=masks).get_actions(True).numpy()
+    stats = behaviour_clone(model, data, epochs=150)
+    assert stats["agreement"] >= 0.95 > float(np.mean(before == actions))
+    vec.close()
+
+
+def test_warm_start_needs_candidate_actions_and_maskable_ppo():
+    with pytest.raises(ValueError, match="warm_start=5"):
+        RLConfig(task="Identify-v0", algo="maskable_ppo", warm_start=5)
+    with pytest.raises(ValueError, match="warm_start=-1"):
+        _cfg(warm_start=-1)
+    assert "warm_start" in _cfg(warm_start=3).identity()
+    assert "warm_start" not in _cfg().identity()  # older checkpoints still resume
