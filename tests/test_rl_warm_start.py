@@ -44,8 +44,9 @@ def test_cloning_makes_a_fresh_agent_act_like_the_teacher():
     with torch.no_grad():
         obs, _ = model.policy.obs_to_tensor(observations)
         before = model.policy.get_distribution(obs, action_masks=masks).get_actions(True).numpy()
-    stats = behaviour_clone(model, data, epochs=150)
+    stats = behaviour_clone(model, data)
     assert stats["agreement"] >= 0.95 > float(np.mean(before == actions))
+    assert stats["declare_agreement"] >= 5 / 6  # the answer too, not only the taps
     vec.close()
 
 

@@ -4,7 +4,10 @@ Identify-v0 and Retrieve-v0 observe raw contact points in the world frame: the t
 the bin center, each candidate's wherever it stands. Comparing them is what the paper's touch
 encoder does, and an MLP policy cannot learn that comparison from reward alone. The
 ``TouchSimilarity`` wrapper adds ``candidate_similarity`` (N): the cosine between each
-candidate's embedding and the target's (0 while a candidate has no contact point). It is a pure
+candidate's embedding and the target's (0 while a candidate has no contact point), and
+``candidate_similarity_gap`` (N), each similarity minus the largest, so the best candidate reads
+0 and a policy's "declare the most similar" is one linear unit rather than an argmax it must
+build from five inputs among the observation's 1,600. It is a pure
 function of the observation (``SimilarityFeatures``), so a trained agent gets the same feature
 at ``predict()`` time from the same code (``tactofind_policies.learned``).
 
@@ -24,6 +27,7 @@ from gymnasium import spaces
 from tactofind_envs.components.tap_memory import SLOTS
 
 KEY = "candidate_similarity"
+GAP_KEY = "candidate_similarity_gap"  # each similarity minus the largest (0 for the best)
 MATCHERS = ("histogram", "encoder")
 
 
@@ -80,13 +84,15 @@ class SimilarityFeatures:
                              for i in range(len(obs["candidate_mask"]))])
         else:
             sims = self.similarity(obs)
-        return {**obs, KEY: sims}
+        gap = (sims - sims.max(axis=-1, keepdims=True)).astype(np.float32)
+        return {**obs, KEY: sims, GAP_KEY: gap}
 
 
 def similarity_space(observation_space: spaces.Dict) -> spaces.Dict:
     n = observation_space["candidate_mask"].shape[0] // SLOTS
     return spaces.Dict({**observation_space.spaces,
-                        KEY: spaces.Box(-1.0, 1.0, (n,), np.float32)})
+                        KEY: spaces.Box(-1.0, 1.0, (n,), np.float32),
+                        GAP_KEY: spaces.Box(-2.0, 0.0, (n,), np.float32)})
 
 
 class TouchSimilarity(gym.ObservationWrapper, gym.utils.RecordConstructorArgs):
