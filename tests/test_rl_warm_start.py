@@ -37,16 +37,16 @@ def test_cloning_makes_a_fresh_agent_act_like_the_teacher():
     cfg = _cfg()
     vec = make_vec(cfg)
     model = make_agent(cfg, vec, seed=0)
-    data = demonstrations(_env(cfg), 6, gamma=model.gamma)
+    data = demonstrations(_env(cfg), 12, gamma=model.gamma)
     observations, actions, masks, _ = data
     import torch
 
     with torch.no_grad():
         obs, _ = model.policy.obs_to_tensor(observations)
         before = model.policy.get_distribution(obs, action_masks=masks).get_actions(True).numpy()
-    stats = behaviour_clone(model, data)
+    stats = behaviour_clone(model, data, epochs=100)  # few samples: more passes
     assert stats["agreement"] >= 0.95 > float(np.mean(before == actions))
-    assert stats["declare_agreement"] >= 5 / 6  # the answer too, not only the taps
+    assert stats["declare_agreement"] >= 11 / 12  # the answer too, not only the taps
     vec.close()
 
 
