@@ -20,15 +20,16 @@ from tactofind.bench.common import fmt_mean_se
 from tactofind_envs.atomic import atomic_write
 
 START, END = "<!-- results:start -->", "<!-- results:end -->"
-# (label, table, row, metrics as (record key, scale, digits, unit), paper's figure)
+# (label, table, row, metrics as (record key, scale, digits, unit), paper's figure); a table is
+# a results file without .json, in a sub-folder when its rows were run apart (table_v_rows/)
 LINES = [
-    ("localization, 1 object: success / center error / displacement", "localization",
+    ("localization, 1 object: success / center error / displacement", "table_v_rows/localization",
      "ours, 1 object", (("is_success", 100, 1, "%"), ("center_error", 100, 1, "cm"),
                         ("displacement", 100, 2, "cm")), "99.2 % / 3.2 cm / 1.8 cm"),
     ("localization, 3 objects", "localization", "ours, 3 objects (mu 0.5)",
      (("is_success", 100, 1, "%"), ("center_error", 100, 1, "cm"),
       ("displacement", 100, 2, "cm")), "91.3 % / 3.6 cm / 1.7 cm"),
-    ("localization, 3 objects, friction 0.25 / 0.1: success", "localization",
+    ("localization, 3 objects, friction 0.25 / 0.1: success", "table_v_rows/localization",
      ("ours, 3 objects, mu 0.25", "ours, 3 objects, mu 0.1"), (("is_success", 100, 1, "%"),),
      "82.6 % / 17.3 %"),
     ("localization in clutter (6 touching objects, K unknown): success", "localization",
