@@ -64,3 +64,20 @@ def test_every_table_runs_from_the_command_line(tmp_path, name):
     data = json.loads((tmp_path / f"{name}.json").read_text())
     assert data["records"] and all("is_success" in r for r in data["records"].values())
     assert "- commit:" in (tmp_path / f"{name}.md").read_text()
+
+
+def test_readme_results_table_is_the_scripts_output(tmp_path):
+    """README's results table is generated from benchmarks/results, never typed: rerunning the
+    script on a copy of README changes nothing."""
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[1]
+    copy = tmp_path / "README.md"
+    copy.write_text((root / "README.md").read_text())
+    subprocess.run([sys.executable, str(root / "benchmarks" / "readme_results.py"), "--results",
+                    str(root / "benchmarks" / "results"), "--readme", str(copy)],
+                   check=True, capture_output=True, cwd=root)
+    assert copy.read_text() == (root / "README.md").read_text(), \
+        "README's results table differs from `python benchmarks/readme_results.py`"
