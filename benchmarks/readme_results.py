@@ -106,7 +106,11 @@ def rl_lines(results: Path) -> list[str]:
         link = f"[{md.name}](benchmarks/results/{md.name})" + (
             f", measured at {match.group(1)}" if match else "")
         training = (f"{cfg['algo']}, {cfg['steps']:,} {cfg['fidelity']} steps, "
-                    f"{len(cfg['seeds'])} seed(s); {cfg['control']} control")
+                    f"{len(cfg['seeds'])} seed(s); {cfg['control']} control"
+                    + "".join(f"; {k} {v}" for k, v in sorted(cfg["env_kwargs"].items()))
+                    + ("; candidate actions" if cfg.get("actions", "env") == "candidate" else "")
+                    + (f"; warm start {cfg['warm_start']} episodes" if cfg.get("warm_start")
+                       else ""))
         lines.append(f"| {cfg['task']} | {training} | {cells[0]} | {cells[1]} | {link} |")
     return lines if len(lines) > 3 else []
 
