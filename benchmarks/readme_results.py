@@ -20,8 +20,9 @@ from tactofind.bench.common import fmt_mean_se
 from tactofind_envs.atomic import atomic_write
 
 START, END = "<!-- results:start -->", "<!-- results:end -->"
-# (label, table, row, metrics as (record key, scale, digits, unit), paper's figure); a table is
-# a results file without .json, in a sub-folder when its rows were run apart (table_v_rows/)
+# (label, table, rows, metrics as (record key, scale, digits, unit), paper's figure); a table is
+# a results file without .json, in a sub-folder when its rows were run apart (table_v_rows/);
+# a row given as (table, row) comes from that other table
 LINES = [
     ("localization, 1 object: success / center error / displacement", "table_v_rows/localization",
      "ours, 1 object", (("is_success", 100, 1, "%"), ("center_error", 100, 1, "cm"),
@@ -35,7 +36,8 @@ LINES = [
     ("localization in clutter (6 touching objects, K unknown): success", "localization",
      "ours, clutter (6, K unknown)", (("is_success", 100, 1, "%"),), "-"),
     ("identification, 1 of 5 novel objects (moving / static)", "interaction",
-     ("ours (moving objects)", "ours (static objects)"), (("is_success", 100, 1, "%"),),
+     ("ours (moving objects)", ("table_ii_rows/interaction", "ours (static objects)")),
+     (("is_success", 100, 1, "%"),),
      "69.8 % / 86.2 %"),
     ("full retrieval: localized and identified / target lifted and held", "retrieval", "ours",
      (("localized_and_identified", 100, 1, "%"), ("is_success", 100, 1, "%")), "76.8 % / -"),
@@ -68,13 +70,19 @@ def cell(records: dict, row: str, metrics) -> tuple[str, int]:
 def table_lines(results: Path) -> list[str]:
     lines = ["| what | ours (scenes) | paper (sim) | file |", "|---|---|---|---|"]
     for label, table, rows, metrics, paper in LINES:
-        records, commit = load(results, table)
         rows = (rows,) if isinstance(rows, str) else rows
-        cells = [cell(records, row, metrics) for row in rows]
+        rows = [(table, row) if isinstance(row, str) else row for row in rows]
+        cells, links = [], []
+        for source, row in rows:
+            records, commit = load(results, source)
+            cells.append(cell(records, row, metrics))
+            link = f"[{source}.md](benchmarks/results/{source}.md)" + (
+                f", measured at {commit}" if commit else "")
+            if link not in links:
+                links.append(link)
         ours = " / ".join(text for text, _ in cells)
         counts = ", ".join(str(n) for _, n in cells)
-        link = f"[{table}.md](benchmarks/results/{table}.md)" + (f", measured at {commit}" if commit else "")
-        lines.append(f"| {label} | {ours} ({counts}) | {paper} | {link} |")
+        lines.append(f"| {label} | {ours} ({counts}) | {paper} | {'; '.join(links)} |")
     return lines
 
 
