@@ -39,6 +39,8 @@ LINES = [
      ("ours (moving objects)", ("table_ii_rows/interaction", "ours (static objects)")),
      (("is_success", 100, 1, "%"),),
      "69.8 % / 86.2 %"),
+    ("identification, friction 0.25 / 0.1", "table_v_rows/interaction",
+     ("ours, mu 0.25", "ours, mu 0.1"), (("is_success", 100, 1, "%"),), "65.3 % / 53.8 %"),
     ("full retrieval: localized and identified / target lifted and held", "retrieval", "ours",
      (("localized_and_identified", 100, 1, "%"), ("is_success", 100, 1, "%")), "76.8 % / -"),
 ]

@@ -33,6 +33,8 @@ PAPER = {  # accuracy (5 objects, val), successful taps
     "no relocalization": "58.5 ± 1.4 % | 157.1 ± 0.8",
     "noisy sensors": "54.4 ± 1.4 % | 183.8 ± 0.7",
     "ours (static objects)": "86.2 ± 0.9 % | 235.4 ± 1.2",
+    "ours, mu 0.25": "65.3 ± 1.3 % | -",  # Table V
+    "ours, mu 0.1": "53.8 ± 1.4 % | -",
 }
 
 
