@@ -37,8 +37,9 @@ def kills_its_ray_worker_once(vertices, faces, seed, preprocess):
     worker's forkserver); later calls decompose as usual. A forkserver started before the
     ray_session fixture set the marker variable (another test module, same pytest worker) runs
     the local comparison without it: there is nothing to kill there."""
-    marker = Path(os.environ.get("TACTOFIND_TEST_MARKER", ""))
-    if marker != Path("") and not marker.exists():
+    name = os.environ.get("TACTOFIND_TEST_MARKER")
+    marker = Path(name) if name else None
+    if marker is not None and not marker.exists():
         forkserver = os.getppid()
         ray_worker = int(Path(f"/proc/{forkserver}/stat").read_text().rsplit(")", 1)[1].split()[1])
         marker.write_bytes(Path(f"/proc/{ray_worker}/cmdline").read_bytes())
