@@ -16,8 +16,9 @@ import tactofind_envs  # noqa: F401
 from tactofind_policies.encoder import RadialHistogramMatcher
 from tactofind_policies.identification import TappingIdentifyPolicy
 from tactofind_policies.rl.candidate_tapping import CandidateTapping, next_levels, wrap_actions
-from tactofind_policies.rl.features import KEY, TouchSimilarity
+from tactofind_policies.rl.features import TouchSimilarity
 from tactofind_policies.rl.harness import RLConfig
+from tactofind_policies.rl.warm_start import teacher_action
 
 N = 3
 
@@ -33,10 +34,7 @@ def _wrapped():
 
 def _tap_all_then_best(env, obs):
     """Tap the first unfinished candidate; when all are finished, declare the most similar."""
-    mask = env.action_masks()
-    if mask[:N].any():
-        return int(np.flatnonzero(mask[:N])[0])
-    return N + int(np.argmax(obs[KEY]))
+    return teacher_action(obs, env.action_masks())
 
 
 @pytest.mark.parametrize("seed", [11, 12])
@@ -148,10 +146,7 @@ class _TapAllModel:
     def predict(self, obs, state=None, episode_start=None, deterministic=True):
         from tactofind_policies.rl.candidate_tapping import candidate_mask
 
-        mask = candidate_mask(obs)
-        action = (int(np.flatnonzero(mask[:N])[0]) if mask[:N].any()
-                  else N + int(np.argmax(obs[KEY])))
-        return np.array(action), None
+        return np.array(teacher_action(obs, candidate_mask(obs))), None
 
 
 def test_learned_policy_maps_candidate_choices_to_the_wrappers_env_actions():

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from tactofind_policies.rl.harness import RLConfig, make_env, make_vec
+from tactofind_policies.rl.harness import RLConfig, env_factory, make_vec
 from tactofind_policies.rl.warm_start import behaviour_clone, demonstrations
 
 
@@ -17,8 +17,7 @@ def _cfg(**kw):
 
 
 def _env(cfg):
-    return make_env(cfg.env_id, cfg.control, cfg.object_set, None, cfg.similarity, cfg.actions,
-                    **cfg.env_kwargs)
+    return env_factory(cfg)()
 
 
 def test_the_teacher_taps_every_candidate_then_declares_once():

@@ -9,7 +9,7 @@ policy's skill is in two decisions only: the order of the candidates and the mom
 
 | action | meaning (env actions it runs) |
 |---|---|
-| j < N | tap candidate j at its next level under TapProgress (the env's own rule), then relocalize j if the tap touched (as the scripted policy does) |
+| j < N | tap j at its next level (TapProgress), then relocalize j if the tap touched |
 | N + j | declare candidate j |
 
 ``action_masks()`` marks taps of a candidate whose tapping is finished invalid. The next level
@@ -26,7 +26,6 @@ from gymnasium import spaces
 
 from tactofind_envs import constants as C
 from tactofind_envs.components import TapProgress
-from tactofind_envs.components.tap_memory import SLOTS
 from tactofind_envs.tapping import MAX_LEVELS
 
 ACTIONS = ("env", "candidate")  # RLConfig.actions: the env's own space or this module's
@@ -134,6 +133,3 @@ def wrap_actions(env: gym.Env, task: str, actions: str) -> gym.Env:
     if task.split("/")[-1] != "Identify-v0":
         raise ValueError(f"actions='candidate' is for Identify-v0 only, not {task!r}")
     return CandidateTapping(env)
-
-
-assert SLOTS == MAX_LEVELS * C.NUM_FINGERS  # next_levels reads the mask as (level, finger)

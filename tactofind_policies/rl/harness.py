@@ -154,18 +154,24 @@ class _EnvFactory:
         return make_env(*self.args, **self.kwargs)
 
 
-def make_vec(cfg: RLConfig, control: str | None = None, n_envs: int | None = None,
-             fidelity: str = "physics", actions: str | None = None):
-    """The agent's vector env (``actions``: default the config's; the scripted reference
-    passes "env")."""
-    from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecMonitor
-
-    n = cfg.n_envs if n_envs is None else n_envs
+def env_factory(cfg: RLConfig, control: str | None = None, fidelity: str = "physics",
+                actions: str | None = None) -> _EnvFactory:
+    """A constructor of the run's env in this world (``control`` and ``actions``: default the
+    config's; the scripted reference passes actions="env")."""
     kwargs = dict(cfg.env_kwargs)
     if fidelity != "physics":
         kwargs["fidelity"] = fidelity
-    factory = _EnvFactory(cfg.env_id, control or cfg.control, cfg.object_set,
-                          cfg.max_episode_steps, cfg.similarity, actions or cfg.actions, kwargs)
+    return _EnvFactory(cfg.env_id, control or cfg.control, cfg.object_set,
+                       cfg.max_episode_steps, cfg.similarity, actions or cfg.actions, kwargs)
+
+
+def make_vec(cfg: RLConfig, control: str | None = None, n_envs: int | None = None,
+             fidelity: str = "physics", actions: str | None = None):
+    """The run's vector env of ``n_envs`` (default the config's) ``env_factory`` envs."""
+    from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecMonitor
+
+    n = cfg.n_envs if n_envs is None else n_envs
+    factory = env_factory(cfg, control, fidelity, actions)
     if n == 1 or cfg.vec_env == "dummy":
         return VecMonitor(DummyVecEnv([factory] * n))
     # The forkserver imports the heavy modules once; each worker forks from it ready to run.

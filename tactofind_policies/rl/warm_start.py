@@ -110,13 +110,9 @@ def behaviour_clone(model, data, epochs: int = EPOCHS, batch: int = BATCH, seed:
 
 def warm_start(model, cfg, episodes: int) -> dict:
     """Clone the teacher on ``episodes`` scenes of the agent's own training world."""
-    from tactofind_policies.rl.harness import make_env
+    from tactofind_policies.rl.harness import env_factory
 
-    kwargs = dict(cfg.env_kwargs)
-    if cfg.fidelity != "physics":
-        kwargs["fidelity"] = cfg.fidelity
-    env = make_env(cfg.env_id, cfg.control, cfg.object_set, cfg.max_episode_steps,
-                   cfg.similarity, cfg.actions, **kwargs)
+    env = env_factory(cfg, fidelity=cfg.fidelity)()
     try:
         data = demonstrations(env, episodes, gamma=float(model.gamma))
     finally:
