@@ -120,7 +120,8 @@ def rl_lines(results: Path) -> list[str]:
                     + "".join(f"; {k} {v}" for k, v in sorted(cfg["env_kwargs"].items()))
                     + ("; candidate actions" if cfg.get("actions", "env") == "candidate" else "")
                     + (f"; warm start {cfg['warm_start']} episodes" if cfg.get("warm_start")
-                       else ""))
+                       else "")
+                    + (f", kept at weight {cfg['keep_clone']}" if cfg.get("keep_clone") else ""))
         lines.append(f"| {cfg['task']} | {training} | {cells[0]} | {cells[1]} | {link} |")
     return lines if len(lines) > 3 else []
 

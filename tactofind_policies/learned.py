@@ -67,6 +67,7 @@ def ship_agent(results: dict, measured_at: str, seed: int | None = None) -> Path
             "object_set": cfg["object_set"], "max_episode_steps": cfg["max_episode_steps"],
             "hyperparams": cfg["hyperparams"], "similarity": cfg.get("similarity", "histogram"),
             "actions": cfg.get("actions", "env"), "warm_start": cfg.get("warm_start", 0),
+            "keep_clone": cfg.get("keep_clone", 0.0),
             "trained_at": measured_at,
             "train_wall_s": results["train_wall"][seed],
             "evaluation": {"seeds": [results["learned"][seed][0]["seed"],

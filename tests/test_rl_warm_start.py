@@ -56,3 +56,42 @@ def test_warm_start_needs_candidate_actions_and_maskable_ppo():
         _cfg(warm_start=-1)
     assert "warm_start" in _cfg(warm_start=3).identity()
     assert "warm_start" not in _cfg().identity()  # older checkpoints still resume
+
+
+def test_keep_clone_needs_the_warm_start_and_decays_by_its_half_life():
+    from tactofind_policies.rl.warm_start import CLONE_HALF_LIFE, clone_weight
+
+    with pytest.raises(ValueError, match="keep_clone=0.5"):
+        _cfg(keep_clone=0.5)  # no demonstrations to keep
+    with pytest.raises(ValueError, match="keep_clone=-1"):
+        _cfg(warm_start=3, keep_clone=-1)
+    assert _cfg(warm_start=3, keep_clone=0.5).identity()["keep_clone"] == 0.5
+    assert "keep_clone" not in _cfg(warm_start=3).identity()
+    assert clone_weight(2.0, 0) == 2.0
+    assert clone_weight(2.0, CLONE_HALF_LIFE) == pytest.approx(1.0)
+    assert clone_weight(2.0, 3 * CLONE_HALF_LIFE) == pytest.approx(0.25)
+
+
+def test_kept_cloning_pulls_a_drifted_policy_back_to_the_teacher():
+    """The callback's steps, between PPO updates, raise the agreement of an agent that is not
+    the teacher, and leave PPO's own learning rate as it was."""
+    from stable_baselines3.common.logger import configure
+
+    from tactofind_policies.rl.harness import make_agent
+    from tactofind_policies.rl.warm_start import agreement, keep_clone_callback
+
+    cfg = _cfg(warm_start=12, keep_clone=10.0)
+    vec = make_vec(cfg)
+    model = make_agent(cfg, vec, seed=0)  # fresh: far from the teacher
+    model.set_logger(configure(None, []))
+    data = demonstrations(_env(cfg), 12, gamma=model.gamma)
+    before = float(np.mean(agreement(model.policy, data)))
+    callback = keep_clone_callback(data, cfg.keep_clone, batches=20)
+    callback.init_callback(model)
+    rate = model.policy.optimizer.param_groups[0]["lr"]
+    for _ in range(10):
+        callback.on_rollout_start()
+    after = float(np.mean(agreement(model.policy, data)))
+    assert model.policy.optimizer.param_groups[0]["lr"] == rate
+    assert after >= 0.9 > before
+    vec.close()

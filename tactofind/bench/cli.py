@@ -98,6 +98,9 @@ def add_subcommand(subparsers) -> None:
     rl.add_argument("--warm-start", type=int, default=0, metavar="EPISODES",
                     help="with --actions candidate: clone the scripted method on this many "
                          "demonstration episodes before RL (rl.warm_start)")
+    rl.add_argument("--keep-clone", type=float, default=0.0, metavar="WEIGHT",
+                    help="with --warm-start: keep cloning the demonstrations during RL at this "
+                         "weight x the learning rate, halving every 200k steps (rl.warm_start)")
     rl.add_argument("--env-kwargs", default=None, metavar="JSON",
                     help="env keywords for training and evaluation, e.g. "
                          "'{\"success_reward\": 2.0}' (the scripted reference gets them too)")
@@ -179,6 +182,7 @@ def run_rl(args) -> int:
                        eval_seed_base=args.eval_seed_start, hyperparams=hyperparams,
                        checkpoint_every=args.checkpoint_every, similarity=args.similarity,
                        actions=args.actions, warm_start=args.warm_start,
+                       keep_clone=args.keep_clone,
                        log_dir=args.log_dir or None, progress=not args.no_progress)
         check_env_kwargs(cfg)
     except (TypeError, ValueError) as error:

@@ -105,7 +105,9 @@ def write_report(results: dict, out_dir, provenance_lines: list[str],
            if cfg.get("actions", "env") == "candidate" else "")
         + (f"; warm start: behaviour cloning of the scripted method on {cfg['warm_start']} "
            "demonstration episodes (`tactofind_policies.rl.warm_start`, seeds from 500,000), "
-           "then RL" if cfg.get("warm_start") else "") + ".",
+           "then RL" if cfg.get("warm_start") else "")
+        + (f", the cloning kept during RL at weight {cfg['keep_clone']} halving every 200k "
+           "steps" if cfg.get("keep_clone") else "") + ".",
         "Training wall time per seed: "
         + ", ".join(f"{w:.0f} s" for w in results["train_wall"].values())
         + f" ({vec_text(cfg)}). TensorBoard logs and final models: "

@@ -60,6 +60,7 @@ class RLConfig:
     similarity: str = "histogram"  # the touch-similarity feature's matcher (rl.features)
     actions: str = "env"  # "candidate": Identify-v0 agents choose candidates (rl.candidate_tapping)
     warm_start: int = 0  # scripted demonstration episodes cloned before RL (rl.warm_start)
+    keep_clone: float = 0.0  # cloning weight kept during RL, halving every 200k steps (DAPG)
     log_dir: str | None = "runs"
     checkpoint_every: int = 0  # env steps between checkpoints in log_dir (0: none; resumes)
     verbose: int = 0
@@ -96,6 +97,9 @@ class RLConfig:
                                                          or self.algo != "maskable_ppo")):
             raise ValueError(f"warm_start={self.warm_start}: demonstration episodes (>= 0) "
                              "need actions='candidate' and algo='maskable_ppo'")
+        if self.keep_clone < 0 or (self.keep_clone and not self.warm_start):
+            raise ValueError(f"keep_clone={self.keep_clone}: a cloning weight (>= 0) kept "
+                             "during RL needs the warm start's demonstrations (warm_start > 0)")
         if self.vec_env not in ("subproc", "dummy"):
             raise ValueError(f"vec_env={self.vec_env!r} is not one of ('subproc', 'dummy')")
         if self.steps < 1 or self.n_envs < 1 or self.eval_episodes < 1:
@@ -116,9 +120,9 @@ class RLConfig:
     def identity(self) -> dict:
         """What a checkpoint must match to be resumed (budgets and evaluation may change)."""
         keep = ("task", "algo", "control", "n_envs", "object_set", "max_episode_steps",
-                "env_kwargs", "fidelity", "hyperparams", "similarity", "actions", "warm_start")
+                "env_kwargs", "fidelity", "hyperparams", "similarity", "actions", "warm_start", "keep_clone")
         identity = {k: getattr(self, k) for k in keep}
-        for key, default in (("actions", "env"), ("warm_start", 0)):
+        for key, default in (("actions", "env"), ("warm_start", 0), ("keep_clone", 0.0)):
             if identity[key] == default:  # checkpoints written before the field still resume
                 del identity[key]
         return identity
@@ -339,13 +343,18 @@ def train_seed(job: tuple) -> dict:
     try:
         resumed = run.load(algorithm(cfg.algo), env) if run else None
         model, curve = resumed if resumed else (make_agent(cfg, env, seed), [])
-        if not resumed and cfg.warm_start:
-            from tactofind_policies.rl.warm_start import warm_start
-
-            cloned = warm_start(model, cfg, cfg.warm_start)
-            if run:
-                run.save_note("warm_start", cloned)
         callbacks = []
+        if cfg.warm_start:
+            from tactofind_policies.rl import warm_start as ws
+
+            # Demonstrations come from fixed seeds: a resumed run regenerates the same ones.
+            data = ws.teacher_data(cfg, cfg.warm_start, gamma=float(model.gamma))
+            if not resumed:
+                cloned = ws.behaviour_clone(model, data)
+                if run:
+                    run.save_note("warm_start", cloned)
+            if cfg.keep_clone:
+                callbacks.append(ws.keep_clone_callback(data, cfg.keep_clone, seed=seed))
         every = max(1, cfg.steps // max(1, cfg.curve_points))
         if cfg.curve_points:
             callbacks.append(CurveCallback.build(cfg, eval_env, every, curve))

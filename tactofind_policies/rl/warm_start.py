@@ -12,6 +12,14 @@ episodes' discounted returns, and leaves the rest to PPO, which may then learn t
 
 Demonstration scenes are resets seeded ``WARM_START_SEED_BASE + i``: development seeds, below
 the published ones (1,000,000 and up).
+
+Cloning only at the start was not enough: the first 1M-step run (issue 13) agreed with the
+teacher on 99.98 % of steps after the warm start, then PPO's updates (with an entropy bonus)
+drifted from it to a policy worse by its own reward (twin return 0.47 against the teacher's
+0.71). ``KeepClone`` keeps the cloning term during RL, as DAPG does (Rajeswaran et al., 2018):
+after every PPO update it takes ``CLONE_BATCHES`` cloning steps on the demonstrations at
+``weight`` times PPO's learning rate, the weight halving every ``half_life`` env steps, so the
+teacher anchors the early updates and RL owns the late ones.
 """
 
 from __future__ import annotations
@@ -22,6 +30,8 @@ WARM_START_SEED_BASE = 500_000
 EPOCHS = 30
 BATCH = 256
 LEARNING_RATE = 1e-3  # PPO's 3e-4 over these few hundred steps left the answer at chance
+CLONE_BATCHES = 8  # cloning minibatches after each PPO update (PPO itself takes 5 x 8)
+CLONE_HALF_LIFE = 200_000  # env steps over which the kept cloning weight halves
 
 
 def teacher_action(obs: dict, mask: np.ndarray) -> int:
@@ -58,63 +68,130 @@ def demonstrations(env, episodes: int, gamma: float, seed_base: int = WARM_START
     return stacked, np.array(actions), np.stack(masks), np.array(returns, np.float32)
 
 
-def behaviour_clone(model, data, epochs: int = EPOCHS, batch: int = BATCH, seed: int = 0,
-                    learning_rate: float = LEARNING_RATE) -> dict:
-    """Fit a MaskablePPO model's policy to the demonstrated actions and its value head to
-    their returns; returns the final epoch's mean losses and the policy's agreement."""
+def declare_weights(actions: np.ndarray, n_candidates: int) -> np.ndarray:
+    """Per-sample weights: one declare per episode against tens of taps, so declares are
+    weighted as much as all taps together, or the answer, the decision that scores, is the
+    part a clone gets wrong."""
+    declares = actions >= n_candidates
+    return np.where(declares, (~declares).sum() / max(1, declares.sum()), 1.0).astype(np.float32)
+
+
+def clone_step(policy, data, weights, idx, value_weight: float = 0.5) -> float:
+    """One gradient step of the weighted cross-entropy to the teacher on samples ``idx``
+    (plus ``value_weight`` x the value head's squared error to the returns); returns the
+    policy loss."""
     import torch
 
     observations, actions, masks, returns = data
-    n_candidates = masks.shape[1] // 2
-    declares = actions >= n_candidates
-    # One declare per episode against tens of taps: weight the classes equally, or the answer,
-    # the decision that scores, is the part the clone gets wrong.
-    weights = np.where(declares, (~declares).sum() / max(1, declares.sum()), 1.0).astype(np.float32)
-    policy = model.policy
-    policy.set_training_mode(True)
-    saved_rates = [group["lr"] for group in policy.optimizer.param_groups]
-    for group in policy.optimizer.param_groups:
-        group["lr"] = learning_rate
-    rng = np.random.default_rng(seed)
-    n = len(actions)
-    for _ in range(epochs):
-        policy_losses, value_losses = [], []
-        order = rng.permutation(n)
-        for start in range(0, n, batch):
-            idx = order[start:start + batch]
-            obs, _ = policy.obs_to_tensor({k: v[idx] for k, v in observations.items()})
-            values, log_prob, _ = policy.evaluate_actions(
-                obs, torch.as_tensor(actions[idx]), action_masks=torch.as_tensor(masks[idx]))
-            w = torch.as_tensor(weights[idx])
-            policy_loss = -(w * log_prob).sum() / w.sum()
-            value_loss = torch.nn.functional.mse_loss(values.flatten(),
-                                                      torch.as_tensor(returns[idx]))
-            loss = policy_loss + 0.5 * value_loss
-            policy.optimizer.zero_grad()
-            loss.backward()
-            torch.nn.utils.clip_grad_norm_(policy.parameters(), 0.5)
-            policy.optimizer.step()
-            policy_losses.append(policy_loss.item())
-            value_losses.append(value_loss.item())
-    for group, rate in zip(policy.optimizer.param_groups, saved_rates, strict=True):
-        group["lr"] = rate
+    obs, _ = policy.obs_to_tensor({k: v[idx] for k, v in observations.items()})
+    values, log_prob, _ = policy.evaluate_actions(
+        obs, torch.as_tensor(actions[idx]), action_masks=torch.as_tensor(masks[idx]))
+    w = torch.as_tensor(weights[idx])
+    policy_loss = -(w * log_prob).sum() / w.sum()
+    loss = policy_loss
+    if value_weight:
+        loss = loss + value_weight * torch.nn.functional.mse_loss(
+            values.flatten(), torch.as_tensor(returns[idx]))
+    policy.optimizer.zero_grad()
+    loss.backward()
+    torch.nn.utils.clip_grad_norm_(policy.parameters(), 0.5)
+    policy.optimizer.step()
+    return float(policy_loss.item())
+
+
+def agreement(policy, data) -> np.ndarray:
+    """Per sample: does the policy's deterministic choice equal the teacher's?"""
+    import torch
+
+    observations, actions, masks, _ = data
     policy.set_training_mode(False)
     with torch.no_grad():
         obs, _ = policy.obs_to_tensor(observations)
         chosen = policy.get_distribution(obs, action_masks=masks).get_actions(deterministic=True)
-    same = chosen.cpu().numpy() == actions
-    return {"samples": n, "policy_loss": float(np.mean(policy_losses)),
-            "value_loss": float(np.mean(value_losses)), "agreement": float(np.mean(same)),
+    return chosen.cpu().numpy() == actions
+
+
+class _LearningRate:
+    """Within the block, the policy optimizer steps at ``rate``; PPO's rate is restored after."""
+
+    def __init__(self, policy, rate: float):
+        self.groups, self.rate = policy.optimizer.param_groups, rate
+
+    def __enter__(self):
+        self.saved = [group["lr"] for group in self.groups]
+        for group in self.groups:
+            group["lr"] = self.rate
+
+    def __exit__(self, *exc):
+        for group, rate in zip(self.groups, self.saved, strict=True):
+            group["lr"] = rate
+
+
+def behaviour_clone(model, data, epochs: int = EPOCHS, batch: int = BATCH, seed: int = 0,
+                    learning_rate: float = LEARNING_RATE) -> dict:
+    """Fit a MaskablePPO model's policy to the demonstrated actions and its value head to
+    their returns; returns the final epoch's mean policy loss and the policy's agreement."""
+    _, actions, masks, _ = data
+    n_candidates = masks.shape[1] // 2
+    weights = declare_weights(actions, n_candidates)
+    policy = model.policy
+    policy.set_training_mode(True)
+    rng = np.random.default_rng(seed)
+    n = len(actions)
+    with _LearningRate(policy, learning_rate):
+        for _ in range(epochs):
+            order = rng.permutation(n)
+            losses = [clone_step(policy, data, weights, order[start:start + batch])
+                      for start in range(0, n, batch)]
+    same = agreement(policy, data)
+    declares = actions >= n_candidates
+    return {"samples": n, "policy_loss": float(np.mean(losses)),
+            "agreement": float(np.mean(same)),
             "declare_agreement": float(np.mean(same[declares])) if declares.any() else None}
 
 
-def warm_start(model, cfg, episodes: int) -> dict:
-    """Clone the teacher on ``episodes`` scenes of the agent's own training world."""
+def clone_weight(weight: float, steps: int, half_life: int = CLONE_HALF_LIFE) -> float:
+    """The kept cloning weight after ``steps`` env steps of RL."""
+    return weight * 0.5 ** (steps / half_life)
+
+
+def keep_clone_callback(data, weight: float, half_life: int = CLONE_HALF_LIFE,
+                        batches: int = CLONE_BATCHES, batch: int = BATCH, seed: int = 0):
+    """An SB3 callback taking ``batches`` cloning steps (policy only) before each rollout,
+    i.e. after each PPO update, at ``clone_weight(weight, steps)`` x PPO's learning rate.
+    The step count is the model's, so a resumed run continues the decay."""
+    from stable_baselines3.common.callbacks import BaseCallback
+
+    _, actions, masks, _ = data
+    weights = declare_weights(actions, masks.shape[1] // 2)
+    rng = np.random.default_rng(seed)
+
+    class KeepClone(BaseCallback):
+        def _on_rollout_start(self) -> None:
+            policy = self.model.policy
+            w = clone_weight(weight, int(self.model.num_timesteps), half_life)
+            rate = w * float(policy.optimizer.param_groups[0]["lr"])
+            policy.set_training_mode(True)
+            with _LearningRate(policy, rate):
+                losses = [clone_step(policy, data, weights,
+                                     rng.choice(len(actions), min(batch, len(actions)), replace=False),
+                                     value_weight=0.0) for _ in range(batches)]
+            policy.set_training_mode(False)
+            self.logger.record("train/clone_weight", w)
+            self.logger.record("train/clone_loss", float(np.mean(losses)))
+
+        def _on_step(self) -> bool:
+            return True
+
+    return KeepClone()
+
+
+def teacher_data(cfg, episodes: int, gamma: float):
+    """The teacher's ``demonstrations`` on ``episodes`` scenes of the run's training world."""
     from tactofind_policies.rl.harness import env_factory
 
     env = env_factory(cfg, fidelity=cfg.fidelity)()
     try:
-        data = demonstrations(env, episodes, gamma=float(model.gamma))
+        return demonstrations(env, episodes, gamma=gamma)
     finally:
         env.close()
-    return behaviour_clone(model, data)
