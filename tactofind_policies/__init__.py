@@ -7,7 +7,7 @@ and read observations only; the env is consulted once, for the layout of its act
 
 from __future__ import annotations
 
-VARIANTS = ("tactofind", "particle_filter", "no_relocalization", "geometric")
+VARIANTS = ("tactofind", "particle_filter", "no_relocalization", "geometric", "high_grasp")
 
 
 def scripted_policy(env, variant: str = "tactofind"):
@@ -15,17 +15,19 @@ def scripted_policy(env, variant: str = "tactofind"):
 
     - ``particle_filter``: Localize-v0 only, Murali et al. (2018)-style probing.
     - ``no_relocalization``: tapping without moving the hand to follow the object.
+    - ``geometric``: identification by the non-learned radial-histogram matcher.
+    - ``high_grasp``: Grasp-v0 and Retrieve-v0 with release 0.2's grasp height (level 3; in
+      Retrieve 40 % of the tapped height) instead of the low cage (tactofind_policies.grasping).
 
     The paper's noisy-contact ablation is the env's ``sensor_noise`` keyword under the
     ``tactofind`` policy, not a policy variant.
-    - ``geometric``: identification by the non-learned radial-histogram matcher.
     """
     from tactofind_envs.tasks.grasp import GraspEnv
     from tactofind_envs.tasks.identify import IdentifyEnv
     from tactofind_envs.tasks.localize import LocalizeEnv
     from tactofind_envs.tasks.retrieve import RetrieveEnv
     from tactofind_policies.encoder import RadialHistogramMatcher
-    from tactofind_policies.grasping import CagingGraspPolicy
+    from tactofind_policies.grasping import DEFAULT_GRASP_LEVEL, HIGH_GRASP_LEVEL, CagingGraspPolicy
     from tactofind_policies.identification import TappingIdentifyPolicy
     from tactofind_policies.localization import GridProbePolicy, ParticleFilterPolicy
     from tactofind_policies.retrieval import RetrievePolicy
@@ -37,9 +39,11 @@ def scripted_policy(env, variant: str = "tactofind"):
         raise ValueError("scripted policies drive control='primitive' envs")
     matcher = RadialHistogramMatcher() if variant == "geometric" else None
     relocalize = variant != "no_relocalization"
+    high = variant == "high_grasp"
     layout = base.action_layout
     if isinstance(base, RetrieveEnv):
-        return RetrievePolicy(layout, base.taps.num_candidates, matcher, relocalize)
+        return RetrievePolicy(layout, base.taps.num_candidates, matcher, relocalize,
+                              grasp_level=None if high else DEFAULT_GRASP_LEVEL)
     if isinstance(base, LocalizeEnv):
         if variant == "particle_filter":
             return ParticleFilterPolicy(layout, base.grid.centers, base.num_objects)
@@ -47,7 +51,7 @@ def scripted_policy(env, variant: str = "tactofind"):
     if isinstance(base, IdentifyEnv):
         return TappingIdentifyPolicy(layout, base.num_objects, matcher, relocalize)
     if isinstance(base, GraspEnv):
-        return CagingGraspPolicy(layout)
+        return CagingGraspPolicy(layout, HIGH_GRASP_LEVEL if high else DEFAULT_GRASP_LEVEL)
     raise ValueError(f"no scripted policy for {type(base).__name__}")
 
 

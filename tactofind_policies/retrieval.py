@@ -6,7 +6,7 @@ import numpy as np
 
 from tactofind_envs.actions import ActionLayout
 from tactofind_policies.base import ScriptedPolicy
-from tactofind_policies.grasping import grasp_level_from_taps
+from tactofind_policies.grasping import DEFAULT_GRASP_LEVEL, grasp_level_from_taps
 from tactofind_policies.identification import (
     TappingIdentifyPolicy,
     candidate_slots,
@@ -17,12 +17,14 @@ from tactofind_policies.localization import answer_k
 
 class RetrievePolicy(ScriptedPolicy):
     """Grid-probe every cell, cluster, tap every candidate (with relocalization), grasp the
-    candidate most similar to the target at a height from its taps."""
+    candidate most similar to the target at ``grasp_level`` (None: at 40 % of the height its
+    taps touched, release 0.2's rule; see tactofind_policies.grasping)."""
 
     def __init__(self, layout: ActionLayout, num_candidates: int, matcher=None,
-                 relocalize: bool = True):
+                 relocalize: bool = True, grasp_level: int | None = DEFAULT_GRASP_LEVEL):
         super().__init__()
         self.layout = layout
+        self.grasp_level = grasp_level
         self.identify = TappingIdentifyPolicy(layout, num_candidates, matcher, relocalize)
 
     def new_state(self):
@@ -41,5 +43,8 @@ class RetrievePolicy(ScriptedPolicy):
         if action is not None:
             return action
         j = self.identify.choose(obs, state["tapping"]["k"])
-        _, _, levels = sequence_from_slots(*candidate_slots(obs, j))
-        return self.layout.encode("grasp", j, grasp_level_from_taps(levels))
+        level = self.grasp_level
+        if level is None:
+            _, _, levels = sequence_from_slots(*candidate_slots(obs, j))
+            level = grasp_level_from_taps(levels)
+        return self.layout.encode("grasp", j, level)

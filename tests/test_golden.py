@@ -4,6 +4,8 @@ tests/golden/episodes.json was first recorded at commit 5defc1a, before the arch
 of issue 11, and reproduced after it unchanged. It was re-recorded once, under
 scenario="ideal", when issue 12 made force-guard stops mark no cell occupied (the sole change:
 with the old rule patched back in, the ideal world reproduced the first recording exactly).
+The scripted episodes replay release 0.2's grasp height (policy variant "high_grasp") since
+the scripted grasp moved lower: a policy change, not an env one.
 Actions must match exactly; rewards and info values to 1e-9 (sums may reorder).
 """
 

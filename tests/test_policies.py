@@ -67,6 +67,30 @@ def test_caging_grasp_lifts_a_cylinder_through_evaluate_policy():
     assert mean_reward > 0.5  # success bonus (+1) and lift potential (+1) minus time cost
 
 
+def test_the_scripted_grasp_cages_low_and_high_grasp_keeps_the_old_height():
+    from tactofind_policies.grasping import DEFAULT_GRASP_LEVEL, HIGH_GRASP_LEVEL
+
+    env = gym.make("TactoFind/Grasp-v0")
+    layout = env.unwrapped.action_layout
+    obs, _ = env.reset(seed=0)
+    assert scripted_policy(env).predict(obs)[0] == layout.encode("grasp", DEFAULT_GRASP_LEVEL) \
+        == layout.encode("grasp", 0)
+    assert scripted_policy(env, "high_grasp").predict(obs)[0] == layout.encode("grasp", HIGH_GRASP_LEVEL)
+
+
+def test_a_low_cage_lifts_a_box_the_high_grasp_drops():
+    """Development scene 600,001 (a box in the paper's world): caged at 4.5 cm the tips slip
+    and the box stays down; caged at 1.5 cm it is lifted and held."""
+    env = gym.make("TactoFind/Grasp-v0")
+    lifted = {}
+    for variant in ("tactofind", "high_grasp"):
+        info, _ = run_episode(env, scripted_policy(env, variant), 600_001)
+        assert env.unwrapped.world.objects[0].family == "box"
+        lifted[variant] = (info["is_success"], info["lift"])
+    assert lifted["tactofind"][0] and lifted["tactofind"][1] > 0.10, lifted
+    assert not lifted["high_grasp"][0] and lifted["high_grasp"][1] < 0.02, lifted
+
+
 def _actions(env, policy, seed):
     obs, _ = env.reset(seed=seed)
     policy.reset()

@@ -22,11 +22,12 @@ from tactofind.bench.common import (
 
 NAME = "retrieval"
 CONFIG = {"env": "TactoFind/Retrieve-v0", "object_split": "val"}
-ROWS = {  # name -> env keywords
-    "ours": {},
-    "ours, ideal": {"scenario": "ideal"},
-    "ours, clutter (6, K unknown)": {"scenario": "clutter"},
-    "ours, hard (6, K unknown)": {"scenario": "hard"},
+ROWS = {  # name -> (policy variant, env keywords)
+    "ours": ("tactofind", {}),
+    "high grasp (release 0.2)": ("high_grasp", {}),
+    "ours, ideal": ("tactofind", {"scenario": "ideal"}),
+    "ours, clutter (6, K unknown)": ("tactofind", {"scenario": "clutter"}),
+    "ours, hard (6, K unknown)": ("tactofind", {"scenario": "hard"}),
 }
 MAIN_ROW = "ours"
 METRICS = {"is_success": bool, "localized": bool, "center_error": float, "identified": bool,
@@ -48,9 +49,10 @@ def run_unit(unit: dict) -> dict:
     from tactofind_policies import scripted_policy
 
     single_threaded()
-    env = gym.make(CONFIG["env"], object_split=CONFIG["object_split"], **ROWS[unit["row"]])
+    variant, kwargs = ROWS[unit["row"]]
+    env = gym.make(CONFIG["env"], object_split=CONFIG["object_split"], **kwargs)
     try:
-        policy = scripted_policy(env)
+        policy = scripted_policy(env, variant)
         start = time.perf_counter()
         info, steps = run_episode(env, policy, unit["seed"])
         wall = time.perf_counter() - start
@@ -79,7 +81,10 @@ def render(records: list[dict], units_: list[dict]) -> list[str]:
     lines = [
         f"# Full retrieval (paper Table VI, simulation), Retrieve-v0, `{CONFIG['object_split']}` "
         "objects", "",
-        "Rows are scenarios: `ours` is the paper's world (3 objects); the others name theirs.", "",
+        "Columns are rows of the benchmark: `ours` is the paper's world (3 objects) and the "
+        "scripted method; `high grasp (release 0.2)` the same world with release 0.2's grasp "
+        "height (policy variant `high_grasp`: 40 % of the tapped height); the others name "
+        "their scenario.", "",
         f"| metric | {' | '.join(rows)} | paper (sim) |", "|---|" + "---|" * (len(rows) + 1),
         line("overall: target lifted 10 cm for 1 s", "is_success", pct),
         line("localized and identified (paper's overall)", "localized_and_identified", pct,

@@ -25,6 +25,8 @@ JOINT_STEPS = 30
 ROBOT_KEYS = ("tip_pos", "contact", "contact_area", "joints")
 # The recording predates scenarios; its world is what scenario="ideal" reproduces.
 SCENARIO = {"scenario": "ideal"}
+# ... and the low grasp (tactofind_policies.grasping): its policy is the high_grasp variant.
+POLICY_VARIANT = "high_grasp"
 
 
 def plain(value):
@@ -44,7 +46,7 @@ def scripted_episode(task: str, seed: int) -> dict:
     from tactofind_policies import scripted_policy
 
     env = gym.make(f"TactoFind/{task}", **SCENARIO)
-    policy = scripted_policy(env)
+    policy = scripted_policy(env, POLICY_VARIANT)
     obs, _ = env.reset(seed=seed)
     actions, rewards = [], []
     while True:
