@@ -7,7 +7,8 @@ and read observations only; the env is consulted once, for the layout of its act
 
 from __future__ import annotations
 
-VARIANTS = ("tactofind", "particle_filter", "no_relocalization", "geometric", "high_grasp")
+VARIANTS = ("tactofind", "particle_filter", "no_relocalization", "geometric", "high_grasp",
+            "k_by_groups")
 
 
 def scripted_policy(env, variant: str = "tactofind"):
@@ -18,6 +19,8 @@ def scripted_policy(env, variant: str = "tactofind"):
     - ``geometric``: identification by the non-learned radial-histogram matcher.
     - ``high_grasp``: Grasp-v0 and Retrieve-v0 with release 0.2's grasp height (level 3; in
       Retrieve 40 % of the tapped height) instead of the low cage (tactofind_policies.grasping).
+    - ``k_by_groups``: Localize-v0 with K hidden, answered as the number of groups of occupied
+      cells (release 0.2) instead of splitting groups by area (tactofind_policies.localization).
 
     The paper's noisy-contact ablation is the env's ``sensor_noise`` keyword under the
     ``tactofind`` policy, not a policy variant.
@@ -43,11 +46,13 @@ def scripted_policy(env, variant: str = "tactofind"):
     layout = base.action_layout
     if isinstance(base, RetrieveEnv):
         return RetrievePolicy(layout, base.taps.num_candidates, matcher, relocalize,
-                              grasp_level=None if high else DEFAULT_GRASP_LEVEL)
+                              grasp_level=None if high else DEFAULT_GRASP_LEVEL,
+                              cell_size=base.map.grid.cell_size)
     if isinstance(base, LocalizeEnv):
         if variant == "particle_filter":
             return ParticleFilterPolicy(layout, base.grid.centers, base.num_objects)
-        return GridProbePolicy(layout)
+        return GridProbePolicy(layout, base.map.grid.cell_size,
+                               split_groups=variant != "k_by_groups")
     if isinstance(base, IdentifyEnv):
         return TappingIdentifyPolicy(layout, base.num_objects, matcher, relocalize)
     if isinstance(base, GraspEnv):

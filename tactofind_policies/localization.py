@@ -10,37 +10,62 @@ from tactofind_envs.metrics import kmeans_centers
 from tactofind_policies.base import ScriptedPolicy
 
 
-def estimate_num_objects(occupied: np.ndarray) -> int:
-    """K from an occupancy map when it is not given: the number of 8-connected groups of
-    occupied cells (touching objects merge into one group, so clutter is undercounted)."""
+# One object's footprint in the probe map: 7.5 occupied 5 cm cells (0.019 m^2) on average,
+# measured on development clutter scenes (seeds from 700,000): 7.56 ± 0.80 cells per object
+# over 200 twin maps, 7.57 ± 0.96 over 30 physics maps. The probes' fingertip spread dilates
+# each object, so this is larger than the objects' own footprints.
+OBJECT_MAP_AREA = 7.5 * 0.05 ** 2  # m^2
+
+
+def estimate_num_objects(occupied: np.ndarray, cell_size: float = 0.05,
+                         split_groups: bool = True) -> int:
+    """K from an occupancy map when it is not given: each 8-connected group of occupied
+    cells counts max(1, round(its area / OBJECT_MAP_AREA)) objects (``split_groups=False``:
+    one each, release 0.2's rule and the ``k_by_groups`` variant).
+
+    Separated objects are one group each; touching objects (clutter) merge into one group,
+    which its area splits. Counting groups answered 1 for 6 touching objects (0 % clutter
+    localization). On the development clutter maps the area rule gets K exactly in 52 % of
+    200 twin scenes (K-means then localizes 43 %; 77 % with the true K) and in 33 % of 30
+    physics scenes (20 % localized): the map's area varies with the objects' sizes."""
     side = int(round(np.sqrt(len(occupied))))
-    _, count = ndimage.label(np.asarray(occupied).reshape(side, side) > 0.5,
-                             structure=np.ones((3, 3), int))
-    return max(1, int(count))
+    labels, count = ndimage.label(np.asarray(occupied).reshape(side, side) > 0.5,
+                                  structure=np.ones((3, 3), int))
+    cells = np.bincount(labels.ravel())[1:]
+    if not split_groups:
+        return max(1, int(count))
+    per_object = OBJECT_MAP_AREA / cell_size ** 2
+    return max(1, int(sum(max(1, round(n / per_object)) for n in cells)))
 
 
-def answer_k(layout: ActionLayout, segment: str, obs) -> tuple:
+def answer_k(layout: ActionLayout, segment: str, obs, cell_size: float = 0.05,
+             split_groups: bool = True) -> tuple:
     """The index tuple of a done/cluster action: () when K is given, else (k - 1,) with k
     from estimate_num_objects, capped at the layout's range."""
     if not layout.shapes[segment]:
         return ()
-    k = min(estimate_num_objects(obs["occupied"]), layout.shapes[segment][0])
+    k = min(estimate_num_objects(obs["occupied"], cell_size, split_groups),
+            layout.shapes[segment][0])
     return (k - 1,)
 
 
 class GridProbePolicy(ScriptedPolicy):
     """Probe every cell of the grid once, in order, then end (the env clusters with K-means;
-    with K hidden the answer names estimate_num_objects of the map)."""
+    with K hidden the answer names estimate_num_objects of the map, whose cells are
+    ``cell_size`` m wide: the robot's own probing grid)."""
 
-    def __init__(self, layout: ActionLayout):
+    def __init__(self, layout: ActionLayout, cell_size: float = 0.05, split_groups: bool = True):
         super().__init__()
         self.layout = layout
+        self.cell_size = cell_size
+        self.split_groups = split_groups
 
     def act(self, obs, state) -> int:
         unprobed = np.flatnonzero(obs["probed"] < 0.5)
         if len(unprobed):
             return self.layout.encode("probe", int(unprobed[0]))
-        return self.layout.encode("done", *answer_k(self.layout, "done", obs))
+        return self.layout.encode("done", *answer_k(self.layout, "done", obs, self.cell_size,
+                                                       self.split_groups))
 
 
 class ParticleFilterPolicy(ScriptedPolicy):

@@ -21,10 +21,12 @@ class RetrievePolicy(ScriptedPolicy):
     taps touched, release 0.2's rule; see tactofind_policies.grasping)."""
 
     def __init__(self, layout: ActionLayout, num_candidates: int, matcher=None,
-                 relocalize: bool = True, grasp_level: int | None = DEFAULT_GRASP_LEVEL):
+                 relocalize: bool = True, grasp_level: int | None = DEFAULT_GRASP_LEVEL,
+                 cell_size: float = 0.05):
         super().__init__()
         self.layout = layout
         self.grasp_level = grasp_level
+        self.cell_size = cell_size  # the probing grid's, for K when it is not given
         self.identify = TappingIdentifyPolicy(layout, num_candidates, matcher, relocalize)
 
     def new_state(self):
@@ -36,7 +38,7 @@ class RetrievePolicy(ScriptedPolicy):
             return self.layout.encode("probe", int(unprobed[0]))
         if not state["clustered"]:
             state["clustered"] = True
-            k_index = answer_k(self.layout, "cluster", obs)
+            k_index = answer_k(self.layout, "cluster", obs, self.cell_size)
             state["tapping"] = self.identify.new_state(k_index[0] + 1 if k_index else None)
             return self.layout.encode("cluster", *k_index)
         action = self.identify.next_tap(obs, state["tapping"])

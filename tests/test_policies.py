@@ -177,3 +177,46 @@ def test_retrieve_cli_learned_policy_runs_the_shipped_agent_or_names_what_is_mis
     assert main(args) == 0
     out = capsys.readouterr().out
     assert "grasp: lifted" in out and (tmp_path / "taps.png").exists()
+
+
+def _map(*blocks, side=9):
+    """A side x side occupancy map with the (row0, col0, rows, cols) blocks occupied."""
+    grid = np.zeros((side, side))
+    for r, c, h, w in blocks:
+        grid[r:r + h, c:c + w] = 1
+    return grid.ravel()
+
+
+def test_hidden_k_counts_separate_groups_and_splits_merged_ones_by_area():
+    from tactofind_policies.localization import estimate_num_objects
+
+    assert estimate_num_objects(_map()) == 1  # nothing found: one object somewhere
+    assert estimate_num_objects(_map((0, 0, 1, 1), (0, 4, 2, 2), (6, 6, 3, 3))) == 3
+    # Three objects' worth of touching cells (3 x 7.5): one group, three objects.
+    assert estimate_num_objects(_map((0, 0, 3, 7), (3, 0, 1, 2))) == 3
+    # The same floor area on a grid of half the cell size is the same count.
+    assert estimate_num_objects(_map((0, 0, 6, 14), (6, 0, 2, 4), side=18), cell_size=0.025) == 3
+
+
+def test_clutter_localization_answers_more_than_one_object_for_a_touching_group():
+    """Twin clutter scenes (6 touching objects, K hidden): the map is one group of cells, and
+    the scripted answer is no longer 1 object (release 0.2 counted groups: 0 % success)."""
+    env = gym.make("TactoFind/Localize-v0", scenario="clutter", fidelity="kinematic")
+    layout = env.unwrapped.action_layout
+    answers = []
+    for seed in (700_000, 700_001):
+        actions, terminated, info = _actions(env, scripted_policy(env), seed)
+        name, index = layout.decode(actions[-1])
+        assert terminated and name == "done"
+        answers.append(index[0] + 1)
+    assert min(answers) >= 4 and info["estimated_num_objects"] == answers[-1], answers
+
+
+def test_k_by_groups_keeps_release_0_2s_count():
+    from tactofind_policies.localization import estimate_num_objects
+
+    merged = _map((0, 0, 3, 7), (3, 0, 1, 2))
+    assert estimate_num_objects(merged, split_groups=False) == 1
+    env = gym.make("TactoFind/Localize-v0", scenario="clutter", fidelity="kinematic")
+    actions, _, info = _actions(env, scripted_policy(env, "k_by_groups"), 700_000)
+    assert info["estimated_num_objects"] == 1 and not info["is_success"]

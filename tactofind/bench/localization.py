@@ -33,6 +33,7 @@ ROWS = {  # name -> (num_objects, friction, policy variant, other env keywords)
     "ours, 3 objects, static": (3, 0.5, "tactofind", {"static_objects": True}),
     "ours, 3 objects, ideal": (3, 0.5, "tactofind", {"scenario": "ideal"}),
     "ours, clutter (6, K unknown)": (6, 0.5, "tactofind", {"scenario": "clutter"}),
+    "clutter, K by groups (release 0.2)": (6, 0.5, "k_by_groups", {"scenario": "clutter"}),
     "ours, hard (6, K unknown)": (6, 0.5, "tactofind", {"scenario": "hard"}),
 }
 MAIN_ROW = "ours, 3 objects (mu 0.5)"  # the per-family breakdown is of this row
@@ -76,6 +77,7 @@ def run_unit(unit: dict) -> dict:
             "displacement": float(info["displacement"]),
             "max_displacement": float(info["max_displacement"]), "tipped": int(info["tipped"]),
             "probes": int(info["probes"]), "families": list(info["families"]),
+            "estimated_num_objects": int(info.get("estimated_num_objects", num_objects)),
             "object_errors": per_object, "steps": int(steps), "wall": wall}
 
 
@@ -106,8 +108,24 @@ def render(records: list[dict], units_: list[dict]) -> list[str]:
               "one-to-one within 7.5 cm (`tactofind_envs.metrics.SUCCESS_RADIUS`). "
               "Displacement: mean horizontal motion of the objects; tipped: objects whose up "
               "axis turned more than 30 degrees."]
+    lines += hidden_k_lines(records)
     lines += family_table([r for r in records if r["row"] == MAIN_ROW], MAIN_ROW)
     return lines
+
+
+def hidden_k_lines(records: list[dict]) -> list[str]:
+    """For the rows whose scenario hides K: how often the answered K was the true one."""
+    lines = []
+    for row, (num_objects, _, _, extra) in ROWS.items():
+        got = [r for r in records if r["row"] == row and "estimated_num_objects" in r]
+        if not got or extra.get("scenario") not in ("clutter", "hard"):
+            continue
+        answered = [r["estimated_num_objects"] for r in got]
+        exact = [k == num_objects for k in answered]
+        lines.append(f"- {row}: K answered {fmt_mean_se(answered, 1, 2)} (true {num_objects}); "
+                     f"exactly in {fmt_mean_se(exact, 100, 1, '%')} of {len(got)} scenes.")
+    return ["", "K hidden (the policy answers it, `tactofind_policies.localization."
+            "estimate_num_objects`):", "", *lines] if lines else []
 
 
 def family_table(records: list[dict], row: str) -> list[str]:
