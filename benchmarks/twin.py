@@ -12,7 +12,9 @@ runs Localize-v0, Identify-v0 and Retrieve-v0 once with ``fidelity="physics"`` a
 - success of each task both ways.
 
 Scenes run in worker processes (concurrent.futures); a time budget stops handing out new
-seeds, and only seeds finished under every scenario are reported.
+seeds, and only seeds finished under every scenario are reported. Each finished scene is
+appended to ``OUT.partial.jsonl`` at once, and a rerun with the same options skips the scenes
+recorded there (``--fresh`` starts over), so 200 scenes can be gathered over several sessions:
 
     python benchmarks/twin.py --scenes 200 --workers 2 --budget-minutes 24
 """
@@ -233,9 +235,11 @@ def main() -> None:
     parser.add_argument("--out", default=str(RESULTS / "twin"))
     parser.add_argument("--render-only", action="store_true",
                         help="rewrite OUT.md from the records in OUT.json (no runs)")
+    parser.add_argument("--fresh", action="store_true",
+                        help="discard the scenes recorded in OUT.partial.jsonl")
     args = parser.parse_args()
     sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-    from tactofind.bench.common import plain, provenance
+    from tactofind.bench.common import commit, plain, provenance
     from tactofind_envs.atomic import atomic_write
 
     out = Path(args.out)
@@ -246,8 +250,13 @@ def main() -> None:
                      saved["failed"])
         return
     start = time.perf_counter()
-    jobs = [(args.seed_start + i, sc) for i in range(args.scenes) for sc in args.scenarios]
-    records: list[dict] = []
+    partial = out.with_suffix(".partial.jsonl")
+    measured_at = commit()
+    records = load_partial(partial, args.object_set, fresh=args.fresh)
+    have = {(r["seed"], r["scenario"]) for r in records}
+    jobs = [(args.seed_start + i, sc) for i in range(args.scenes) for sc in args.scenarios
+            if (args.seed_start + i, sc) not in have]
+    print(f"{len(have)} scene runs already recorded in {partial}; {len(jobs)} to run", flush=True)
     with ProcessPoolExecutor(args.workers, initializer=_init_worker) as pool:
         pending, queue = set(), list(jobs)
         while queue or pending:
@@ -259,8 +268,9 @@ def main() -> None:
                 break
             done, pending = wait(pending, return_when=FIRST_COMPLETED)
             for future in done:
-                records.append(future.result())
-                r = records[-1]
+                r = {**future.result(), "commit": measured_at}
+                records.append(r)
+                append_partial(partial, r, args.object_set)
                 if "error" in r:
                     print(f"{r['seed']} {r['scenario']}: {r['error']}", flush=True)
                     continue
@@ -270,7 +280,8 @@ def main() -> None:
             if time.perf_counter() - start >= 60 * args.budget_minutes:
                 queue.clear()
     failed = [r for r in records if "error" in r]
-    records = [r for r in records if "error" not in r]
+    requested = {(args.seed_start + i, sc) for i in range(args.scenes) for sc in args.scenarios}
+    records = [r for r in records if "error" not in r and (r["seed"], r["scenario"]) in requested]
     by_seed: dict[int, set] = {}
     for r in records:
         by_seed.setdefault(r["seed"], set()).add(r["scenario"])
@@ -282,11 +293,40 @@ def main() -> None:
     prov = provenance(f"{seeds[0] if seeds else '-'}..{seeds[-1] if seeds else '-'} "
                       f"({len(seeds)} complete of {args.scenes} requested)", wall,
                       f"{args.workers} processes (concurrent.futures)")
+    measured = sorted({r.get("commit", "unknown") for r in kept})
+    prov.append(f"- scenes measured at: {', '.join(measured) or '-'} (resumed runs keep each "
+                "scene's commit)")
     atomic_write(out.with_suffix(".json"), json.dumps(plain({
         "command": sys.argv, "scenarios": args.scenarios, "seeds": seeds, "requested": args.scenes,
         "scenario_applied": applied, "provenance": prov, "records": kept, "failed": failed}),
         indent=1) + "\n")
     _write_table(out, kept, args.scenarios, seeds, prov, args.scenes, applied, failed)
+
+
+def load_partial(path: Path, object_set, fresh: bool = False) -> list[dict]:
+    """The scene records of earlier runs with this object set (failed runs are retried)."""
+    if fresh and path.exists():
+        path.unlink()
+    if not path.exists():
+        return []
+    records = []
+    for line in path.read_text().splitlines():
+        try:
+            entry = json.loads(line)
+        except json.JSONDecodeError:  # a line cut by a kill mid-write
+            continue
+        if entry.get("object_set") == object_set and "error" not in entry["record"]:
+            records.append(entry["record"])
+    return records
+
+
+def append_partial(path: Path, record: dict, object_set) -> None:
+    """Append one scene record (it names the commit that measured it)."""
+    from tactofind.bench.common import plain
+
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with path.open("a") as f:
+        f.write(json.dumps(plain({"object_set": object_set, "record": record})) + "\n")
 
 
 def _write_table(out: Path, kept, scenarios, seeds, prov, requested, applied, failed) -> None:

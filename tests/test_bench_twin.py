@@ -1,0 +1,31 @@
+"""benchmarks/twin.py keeps every finished scene, so a stopped run resumes where it was."""
+
+from __future__ import annotations
+
+import importlib.util
+import json
+from pathlib import Path
+
+TWIN = Path(__file__).resolve().parents[1] / "benchmarks" / "twin.py"
+
+
+def _twin():
+    spec = importlib.util.spec_from_file_location("twin_benchmark", TWIN)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_partial_records_resume_per_object_set_and_skip_cut_lines_and_errors(tmp_path):
+    twin = _twin()
+    path = tmp_path / "twin.partial.jsonl"
+    twin.append_partial(path, {"seed": 1, "scenario": "paper", "commit": "abc"}, None)
+    twin.append_partial(path, {"seed": 2, "scenario": "paper", "error": "boom"}, None)
+    twin.append_partial(path, {"seed": 3, "scenario": "ideal"}, "primitives")
+    with path.open("a") as f:
+        f.write('{"object_set": null, "record": {"seed": 4')  # killed mid-write
+    got = twin.load_partial(path, None)
+    assert [(r["seed"], r["scenario"], r["commit"]) for r in got] == [(1, "paper", "abc")]
+    assert [r["seed"] for r in twin.load_partial(path, "primitives")] == [3]
+    assert twin.load_partial(path, None, fresh=True) == [] and not path.exists()
+    assert json.loads(json.dumps(got))  # records stay JSON
