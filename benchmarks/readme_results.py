@@ -43,6 +43,8 @@ LINES = [
      ("ours, mu 0.25", "ours, mu 0.1"), (("is_success", 100, 1, "%"),), "65.3 % / 53.8 %"),
     ("full retrieval: localized and identified / target lifted and held", "retrieval", "ours",
      (("localized_and_identified", 100, 1, "%"), ("is_success", 100, 1, "%")), "76.8 % / -"),
+    ("full retrieval, release 0.2's grasp height (ablation): target lifted and held", "retrieval",
+     "high grasp (release 0.2)", (("is_success", 100, 1, "%"),), "-"),
 ]
 
 
