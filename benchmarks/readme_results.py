@@ -120,6 +120,7 @@ def rl_lines(results: Path) -> list[str]:
         training = (f"{cfg['algo']}, {cfg['steps']:,} {cfg['fidelity']} steps, "
                     f"{len(cfg['seeds'])} seed(s); {cfg['control']} control"
                     + "".join(f"; {k} {v}" for k, v in sorted(cfg["env_kwargs"].items()))
+                    + "".join(f"; {k} {v}" for k, v in sorted(cfg["hyperparams"].items()))
                     + ("; candidate actions" if cfg.get("actions", "env") == "candidate" else "")
                     + (f"; warm start {cfg['warm_start']} episodes" if cfg.get("warm_start")
                        else "")
