@@ -33,7 +33,7 @@ LINES = [
     ("localization, 3 objects, friction 0.25 / 0.1: success", "table_v_rows/localization",
      ("ours, 3 objects, mu 0.25", "ours, 3 objects, mu 0.1"), (("is_success", 100, 1, "%"),),
      "82.6 % / 17.3 %"),
-    ("localization in clutter (6 touching objects, K unknown): success", "localization",
+    ("localization in clutter (6 touching objects, K unknown): success", "clutter_rows/localization",
      "ours, clutter (6, K unknown)", (("is_success", 100, 1, "%"),), "-"),
     ("identification, 1 of 5 novel objects (moving / static)", "interaction",
      ("ours (moving objects)", ("table_ii_rows/interaction", "ours (static objects)")),
