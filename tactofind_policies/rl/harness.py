@@ -120,7 +120,8 @@ class RLConfig:
     def identity(self) -> dict:
         """What a checkpoint must match to be resumed (budgets and evaluation may change)."""
         keep = ("task", "algo", "control", "n_envs", "object_set", "max_episode_steps",
-                "env_kwargs", "fidelity", "hyperparams", "similarity", "actions", "warm_start", "keep_clone")
+                "env_kwargs", "fidelity", "hyperparams", "similarity", "actions", "warm_start",
+                "keep_clone")
         identity = {k: getattr(self, k) for k in keep}
         for key, default in (("actions", "env"), ("warm_start", 0), ("keep_clone", 0.0)):
             if identity[key] == default:  # checkpoints written before the field still resume
@@ -344,7 +345,7 @@ def train_seed(job: tuple) -> dict:
         resumed = run.load(algorithm(cfg.algo), env) if run else None
         model, curve = resumed if resumed else (make_agent(cfg, env, seed), [])
         callbacks = []
-        if cfg.warm_start:
+        if cfg.warm_start and (not resumed or cfg.keep_clone):
             from tactofind_policies.rl import warm_start as ws
 
             # Demonstrations come from fixed seeds: a resumed run regenerates the same ones.

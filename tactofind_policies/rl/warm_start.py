@@ -3,12 +3,12 @@
 A fresh Identify-v0 agent with candidate actions declares at once half the time (half its
 actions are declares), so its episodes last about two steps, resets dominate the cost, and
 declaring at random (1 in 5) is the best it finds: the run of issue 13 collapsed there. The
-usual remedy in robot learning is to start from demonstrations. ``warm_start(model, cfg)``
+usual remedy in robot learning is to start from demonstrations. ``teacher_data(cfg, episodes)``
 runs the scripted teacher (``teacher_action``: tap the first unfinished candidate, then declare
-the most similar one: the paper's method in candidate actions) on ``episodes`` training scenes,
-fits the policy to its choices (cross-entropy under the action masks, declares weighted as much
-as all taps together) and the value head to the
-episodes' discounted returns, and leaves the rest to PPO, which may then learn to stop earlier.
+the most similar one: the paper's method in candidate actions) on ``episodes`` training scenes;
+``behaviour_clone(model, data)`` fits the policy to its choices (cross-entropy under the action
+masks, declares weighted as much as all taps together) and the value head to the episodes'
+discounted returns, and leaves the rest to PPO, which may then learn to stop earlier.
 
 Demonstration scenes are resets seeded ``WARM_START_SEED_BASE + i``: development seeds, below
 the published ones (1,000,000 and up).
