@@ -254,8 +254,8 @@ def main() -> None:
     measured_at = commit()
     records = load_partial(partial, args.object_set, fresh=args.fresh)
     have = {(r["seed"], r["scenario"]) for r in records}
-    jobs = [(args.seed_start + i, sc) for i in range(args.scenes) for sc in args.scenarios
-            if (args.seed_start + i, sc) not in have]
+    requested = [(args.seed_start + i, sc) for i in range(args.scenes) for sc in args.scenarios]
+    jobs = [job for job in requested if job not in have]
     print(f"{len(have)} scene runs already recorded in {partial}; {len(jobs)} to run", flush=True)
     with ProcessPoolExecutor(args.workers, initializer=_init_worker) as pool:
         pending, queue = set(), list(jobs)
@@ -280,8 +280,8 @@ def main() -> None:
             if time.perf_counter() - start >= 60 * args.budget_minutes:
                 queue.clear()
     failed = [r for r in records if "error" in r]
-    requested = {(args.seed_start + i, sc) for i in range(args.scenes) for sc in args.scenarios}
-    records = [r for r in records if "error" not in r and (r["seed"], r["scenario"]) in requested]
+    wanted = set(requested)
+    records = [r for r in records if "error" not in r and (r["seed"], r["scenario"]) in wanted]
     by_seed: dict[int, set] = {}
     for r in records:
         by_seed.setdefault(r["seed"], set()).add(r["scenario"])

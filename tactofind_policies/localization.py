@@ -31,9 +31,9 @@ def estimate_num_objects(occupied: np.ndarray, cell_size: float = 0.05,
     side = int(round(np.sqrt(len(occupied))))
     labels, count = ndimage.label(np.asarray(occupied).reshape(side, side) > 0.5,
                                   structure=np.ones((3, 3), int))
-    cells = np.bincount(labels.ravel())[1:]
     if not split_groups:
         return max(1, int(count))
+    cells = np.bincount(labels.ravel())[1:]
     per_object = OBJECT_MAP_AREA / cell_size ** 2
     return max(1, int(sum(max(1, round(n / per_object)) for n in cells)))
 
