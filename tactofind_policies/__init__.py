@@ -12,7 +12,8 @@ VARIANTS = ("tactofind", "particle_filter", "no_relocalization", "geometric", "h
 
 
 def scripted_policy(env, variant: str = "tactofind"):
-    """The paper's policy (``"tactofind"``) or a baseline for ``env``'s task (primitive control).
+    """The paper's policy (``"tactofind"``) or a baseline for ``env``'s task (primitive control;
+    Grasp-v0 also joint control).
 
     - ``particle_filter``: Localize-v0 only, Murali et al. (2018)-style probing.
     - ``no_relocalization``: tapping without moving the hand to follow the object.
@@ -21,6 +22,9 @@ def scripted_policy(env, variant: str = "tactofind"):
       Retrieve 40 % of the tapped height) instead of the low cage (tactofind_policies.grasping).
     - ``k_by_groups``: Localize-v0 with K hidden, answered as the number of groups of occupied
       cells (release 0.2) instead of splitting groups by area (tactofind_policies.localization).
+
+    Grasp-v0 in ``control="joint"`` gets the same caging grasp as setpoint deltas
+    (``tactofind_policies.joint_grasp.JointCagingGraspPolicy``).
 
     The paper's noisy-contact ablation is the env's ``sensor_noise`` keyword under the
     ``tactofind`` policy, not a policy variant.
@@ -39,7 +43,13 @@ def scripted_policy(env, variant: str = "tactofind"):
         raise ValueError(f"variant={variant!r} is not one of {VARIANTS}")
     base = env.unwrapped
     if getattr(base, "control", "primitive") != "primitive":
-        raise ValueError("scripted policies drive control='primitive' envs")
+        if isinstance(base, GraspEnv) and variant in ("tactofind", "high_grasp"):
+            from tactofind_policies.joint_grasp import JointCagingGraspPolicy
+
+            return JointCagingGraspPolicy(HIGH_GRASP_LEVEL if variant == "high_grasp"
+                                          else DEFAULT_GRASP_LEVEL)
+        raise ValueError("scripted policies drive control='primitive' envs (Grasp-v0 also "
+                         "control='joint': tactofind_policies.joint_grasp)")
     matcher = RadialHistogramMatcher() if variant == "geometric" else None
     relocalize = variant != "no_relocalization"
     high = variant == "high_grasp"

@@ -49,6 +49,10 @@ def table_lines(results: dict) -> list[str]:
     scripted = results["scripted"]
     rows.append(("scripted: tactofind", "primitive",
                  [summarize([e], metrics) for e in scripted], f"{len(scripted)} ep"))
+    joint = results.get("scripted_joint")
+    if joint:  # the same grasp as setpoint deltas: the warm start's teacher
+        rows.append(("scripted: tactofind, as setpoint deltas", "joint",
+                     [summarize([e], metrics) for e in joint], f"{len(joint)} ep"))
     for name, control, summaries, n in rows:
         cells = [name, control, _fmt([s["is_success"] for s in summaries], fmt=".1f", percent=True),
                  _fmt([s["return"] for s in summaries]),

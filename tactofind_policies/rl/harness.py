@@ -93,10 +93,11 @@ class RLConfig:
         if self.actions == "candidate" and (self.task != "Identify-v0" or self.control != "primitive"):
             raise ValueError("actions='candidate' is for Identify-v0 in primitive control, "
                              f"not {self.task} in {self.control} control")
-        if self.warm_start < 0 or (self.warm_start and (self.actions != "candidate"
-                                                         or self.algo != "maskable_ppo")):
+        if self.warm_start < 0 or (self.warm_start and not self.has_teacher):
             raise ValueError(f"warm_start={self.warm_start}: demonstration episodes (>= 0) "
-                             "need actions='candidate' and algo='maskable_ppo'")
+                             "need a teacher: Identify-v0 with actions='candidate' and "
+                             "algo='maskable_ppo', or Grasp-v0 with control='joint' and "
+                             "algo='ppo'")
         if self.keep_clone < 0 or (self.keep_clone and not self.warm_start):
             raise ValueError(f"keep_clone={self.keep_clone}: a cloning weight (>= 0) kept "
                              "during RL needs the warm start's demonstrations (warm_start > 0)")
@@ -108,6 +109,13 @@ class RLConfig:
         # Whole evaluation rounds: one episode per worker per evaluate_policy call.
         self.eval_episodes = -(-self.eval_episodes // self.n_envs) * self.n_envs
         self.curve_episodes = -(-self.curve_episodes // self.n_envs) * self.n_envs
+
+    @property
+    def has_teacher(self) -> bool:
+        """Is there a scripted teacher to clone (rl.warm_start.teacher_for)?"""
+        candidate = self.actions == "candidate" and self.algo == "maskable_ppo"
+        joint_grasp = self.task == "Grasp-v0" and self.control == "joint" and self.algo == "ppo"
+        return candidate or joint_grasp
 
     @property
     def env_id(self) -> str:
@@ -395,6 +403,19 @@ def evaluate_scripted(cfg: RLConfig) -> list[dict]:
         eval_env.close()
 
 
+def evaluate_joint_teacher(cfg: RLConfig) -> list[dict]:
+    """Joint-control Grasp-v0: the scripted grasp as setpoint deltas (the warm start's
+    teacher, tactofind_policies.joint_grasp) on the evaluation seeds of the learned agents."""
+    from tactofind_policies.joint_grasp import JointCagingGraspPolicy
+
+    eval_env = make_vec(cfg, control="joint")
+    try:
+        return evaluate_episodes(JointCagingGraspPolicy(), eval_env, cfg.eval_episodes,
+                                 seed_base=cfg.eval_seed_base)
+    finally:
+        eval_env.close()
+
+
 def _serial_map(fn, items):
     for i, item in enumerate(items):
         yield i, fn(item)
@@ -420,6 +441,8 @@ def train_and_evaluate(cfg: RLConfig, map_fn=None) -> dict:
         results["learned"][seed] = done[seed]["learned"]
         results["models"][seed] = done[seed].get("model")
     results["scripted"] = evaluate_scripted(cfg)
+    if cfg.task == "Grasp-v0" and cfg.control == "joint":
+        results["scripted_joint"] = evaluate_joint_teacher(cfg)
     results["metrics"] = METRICS[cfg.task]
     results["wall"] = time.perf_counter() - start
     return results

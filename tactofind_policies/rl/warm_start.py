@@ -20,6 +20,14 @@ drifted from it to a policy worse by its own reward (twin return 0.47 against th
 after every PPO update it takes ``CLONE_BATCHES`` cloning steps on the demonstrations at
 ``weight`` times PPO's learning rate, the weight halving every ``half_life`` env steps, so the
 teacher anchors the early updates and RL owns the late ones.
+
+Joint-control Grasp-v0 (PPO, continuous actions) clones the same way from
+``tactofind_policies.joint_grasp.JointCagingGraspPolicy``, the caging grasp as setpoint deltas:
+``teacher_for(cfg)`` picks the teacher. For continuous actions the cloning loss is the squared
+error of the policy's mean action to the teacher's (every sample weighted alike); the Gaussian's
+spread is left to PPO (set it with ``log_std_init``), since the likelihood would shrink it to
+nothing and leave RL no exploration. A sample agrees when each action component is within
+``AGREE_TOLERANCE``.
 """
 
 from __future__ import annotations
@@ -32,6 +40,7 @@ BATCH = 256
 LEARNING_RATE = 1e-3  # PPO's 3e-4 over these few hundred steps left the answer at chance
 CLONE_BATCHES = 8  # cloning minibatches after each PPO update (PPO itself takes 5 x 8)
 CLONE_HALF_LIFE = 200_000  # env steps over which the kept cloning weight halves
+AGREE_TOLERANCE = 0.1  # continuous actions: largest component difference that still agrees
 
 
 def teacher_action(obs: dict, mask: np.ndarray) -> int:
@@ -44,15 +53,29 @@ def teacher_action(obs: dict, mask: np.ndarray) -> int:
     return int(unfinished[0]) if len(unfinished) else n + int(np.argmax(obs[KEY]))
 
 
-def demonstrations(env, episodes: int, gamma: float, seed_base: int = WARM_START_SEED_BASE):
-    """The teacher's (observations, actions, masks, discounted returns) over ``episodes``."""
+def teacher_for(cfg):
+    """The run's teacher, ``(obs, mask or None) -> action``: candidate tapping for Identify-v0,
+    the joint-control caging grasp for Grasp-v0."""
+    if cfg.task == "Grasp-v0" and cfg.control == "joint":
+        from tactofind_policies.joint_grasp import JointCagingGraspPolicy
+
+        policy = JointCagingGraspPolicy()
+        return lambda obs, mask: policy.act(obs, None)
+    return teacher_action
+
+
+def demonstrations(env, episodes: int, gamma: float, seed_base: int = WARM_START_SEED_BASE,
+                   teacher=teacher_action):
+    """The teacher's (observations, actions, masks or None, discounted returns) over
+    ``episodes``; masks where the env has them (``action_masks()``)."""
+    masked = hasattr(env, "action_masks")
     observations, actions, masks, returns = [], [], [], []
     for i in range(episodes):
         obs, _ = env.reset(seed=seed_base + i)
         rewards, done = [], False
         while not done:
-            mask = env.action_masks()
-            action = teacher_action(obs, mask)
+            mask = env.action_masks() if masked else None
+            action = teacher(obs, mask)
             observations.append(obs)
             actions.append(action)
             masks.append(mask)
@@ -65,7 +88,15 @@ def demonstrations(env, episodes: int, gamma: float, seed_base: int = WARM_START
             discounted.append(total)
         returns.extend(reversed(discounted))
     stacked = {k: np.stack([o[k] for o in observations]) for k in observations[0]}
-    return stacked, np.array(actions), np.stack(masks), np.array(returns, np.float32)
+    return (stacked, np.array(actions), np.stack(masks) if masked else None,
+            np.array(returns, np.float32))
+
+
+def sample_weights(actions: np.ndarray, masks: np.ndarray | None) -> np.ndarray:
+    """Per-sample cloning weights: ``declare_weights`` for candidate actions, else ones."""
+    if masks is None:
+        return np.ones(len(actions), np.float32)
+    return declare_weights(actions, masks.shape[1] // 2)
 
 
 def declare_weights(actions: np.ndarray, n_candidates: int) -> np.ndarray:
@@ -78,16 +109,23 @@ def declare_weights(actions: np.ndarray, n_candidates: int) -> np.ndarray:
 
 def clone_step(policy, data, weights, idx, value_weight: float = 0.5) -> float:
     """One gradient step of the weighted cross-entropy to the teacher on samples ``idx``
-    (plus ``value_weight`` x the value head's squared error to the returns); returns the
-    policy loss."""
+    (continuous actions: the mean action's squared error), plus ``value_weight`` x the value
+    head's squared error to the returns; returns the policy loss."""
     import torch
 
     observations, actions, masks, returns = data
     obs, _ = policy.obs_to_tensor({k: v[idx] for k, v in observations.items()})
-    values, log_prob, _ = policy.evaluate_actions(
-        obs, torch.as_tensor(actions[idx]), action_masks=torch.as_tensor(masks[idx]))
+    chosen = torch.as_tensor(actions[idx])
     w = torch.as_tensor(weights[idx])
-    policy_loss = -(w * log_prob).sum() / w.sum()
+    if masks is None:  # the mean action to the teacher's; the exploration noise stays PPO's
+        distribution = policy.get_distribution(obs)
+        values = policy.predict_values(obs)
+        error = ((distribution.distribution.mean - chosen) ** 2).sum(dim=1)
+        policy_loss = (w * error).sum() / w.sum()
+    else:
+        values, log_prob, _ = policy.evaluate_actions(
+            obs, chosen, action_masks=torch.as_tensor(masks[idx]))
+        policy_loss = -(w * log_prob).sum() / w.sum()
     loss = policy_loss
     if value_weight:
         loss = loss + value_weight * torch.nn.functional.mse_loss(
@@ -100,13 +138,17 @@ def clone_step(policy, data, weights, idx, value_weight: float = 0.5) -> float:
 
 
 def agreement(policy, data) -> np.ndarray:
-    """Per sample: does the policy's deterministic choice equal the teacher's?"""
+    """Per sample: does the policy's deterministic choice equal the teacher's (continuous
+    actions: every component within AGREE_TOLERANCE)?"""
     import torch
 
     observations, actions, masks, _ = data
     policy.set_training_mode(False)
     with torch.no_grad():
         obs, _ = policy.obs_to_tensor(observations)
+        if masks is None:
+            chosen = policy.get_distribution(obs).get_actions(deterministic=True).cpu().numpy()
+            return np.abs(chosen - actions).max(axis=1) <= AGREE_TOLERANCE
         chosen = policy.get_distribution(obs, action_masks=masks).get_actions(deterministic=True)
     return chosen.cpu().numpy() == actions
 
@@ -129,11 +171,11 @@ class _LearningRate:
 
 def behaviour_clone(model, data, epochs: int = EPOCHS, batch: int = BATCH, seed: int = 0,
                     learning_rate: float = LEARNING_RATE) -> dict:
-    """Fit a MaskablePPO model's policy to the demonstrated actions and its value head to
-    their returns; returns the final epoch's mean policy loss and the policy's agreement."""
+    """Fit a (Maskable)PPO model's policy to the demonstrated actions and its value head to
+    their returns; returns the final epoch's mean policy loss and the policy's agreement
+    (candidate actions: also on the declares alone)."""
     _, actions, masks, _ = data
-    n_candidates = masks.shape[1] // 2
-    weights = declare_weights(actions, n_candidates)
+    weights = sample_weights(actions, masks)
     policy = model.policy
     policy.set_training_mode(True)
     rng = np.random.default_rng(seed)
@@ -144,10 +186,11 @@ def behaviour_clone(model, data, epochs: int = EPOCHS, batch: int = BATCH, seed:
             losses = [clone_step(policy, data, weights, order[start:start + batch])
                       for start in range(0, n, batch)]
     same = agreement(policy, data)
-    declares = actions >= n_candidates
-    return {"samples": n, "policy_loss": float(np.mean(losses)),
-            "agreement": float(np.mean(same)),
-            "declare_agreement": float(np.mean(same[declares])) if declares.any() else None}
+    out = {"samples": n, "policy_loss": float(np.mean(losses)), "agreement": float(np.mean(same))}
+    if masks is not None:
+        declares = actions >= masks.shape[1] // 2
+        out["declare_agreement"] = float(np.mean(same[declares])) if declares.any() else None
+    return out
 
 
 def clone_weight(weight: float, steps: int, half_life: int = CLONE_HALF_LIFE) -> float:
@@ -163,7 +206,7 @@ def keep_clone_callback(data, weight: float, half_life: int = CLONE_HALF_LIFE,
     from stable_baselines3.common.callbacks import BaseCallback
 
     _, actions, masks, _ = data
-    weights = declare_weights(actions, masks.shape[1] // 2)
+    weights = sample_weights(actions, masks)
     rng = np.random.default_rng(seed)
 
     class KeepClone(BaseCallback):
@@ -192,6 +235,6 @@ def teacher_data(cfg, episodes: int, gamma: float):
 
     env = env_factory(cfg, fidelity=cfg.fidelity)()
     try:
-        return demonstrations(env, episodes, gamma=gamma)
+        return demonstrations(env, episodes, gamma=gamma, teacher=teacher_for(cfg))
     finally:
         env.close()
