@@ -131,13 +131,16 @@ def test_no_relocalization_variant_never_relocalizes():
     assert "tap" in names and "relocalize" not in names, names
 
 
-def test_scripted_policy_rejects_unknown_variant_and_joint_control():
+def test_scripted_policy_rejects_unknown_variant_and_joint_control_beyond_grasp():
     env = gym.make("TactoFind/Grasp-v0", object_set="primitives")
     with pytest.raises(ValueError, match="variant"):
         scripted_policy(env, "nonsense")
-    joint = gym.make("TactoFind/Grasp-v0", object_set="primitives", control="joint")
+    joint = gym.make("TactoFind/Identify-v0", object_set="primitives", control="joint")
     with pytest.raises(ValueError, match="primitive"):
         scripted_policy(joint)
+    grasp = gym.make("TactoFind/Grasp-v0", object_set="primitives", control="joint")
+    with pytest.raises(ValueError, match="primitive"):
+        scripted_policy(grasp, "geometric")  # not a grasp variant
 
 
 def test_particle_filter_estimates_inside_the_bin():

@@ -107,3 +107,16 @@ def test_bench_rl_command_writes_its_report(tmp_path):
     text = (tmp_path / "rl_localize_primitive_maskable_ppo.md").read_text()
     assert "- run: `tactofind bench rl" in text and "- workers: local process pool, 1 worker" in text
     assert (tmp_path / "rl_localize_primitive_maskable_ppo.json").is_file()
+
+
+def test_joint_grasp_harness_warm_starts_and_reports_the_joint_teacher(tmp_path):
+    """Grasp-v0 in joint control: cloned from the setpoint-delta grasp, kept during RL, and
+    the report scores that teacher on the same seeds beside the primitive grasp."""
+    cfg = RLConfig(task="Grasp-v0", algo="ppo", control="joint", steps=64, seeds=(0,),
+                   eval_episodes=1, n_envs=1, curve_points=0, object_set="primitives",
+                   max_episode_steps=40, log_dir=None, progress=False, warm_start=1,
+                   keep_clone=1.0, hyperparams={"n_steps": 32, "batch_size": 32, "n_epochs": 1})
+    results = train_and_evaluate(cfg)
+    assert [e["seed"] for e in results["scripted_joint"]] == [e["seed"] for e in results["learned"][0]]
+    text = write_report(results, tmp_path, ["- run: smoke"]).read_text()
+    assert "| scripted: tactofind, as setpoint deltas | joint |" in text
