@@ -17,10 +17,14 @@ represent it exactly. The phase shows in the readings:
 | otherwise | move over the center (1 cm per step), turn to the wall-safe yaw, descend to the grasp height |
 
 The grasp height is ``DEFAULT_GRASP_LEVEL``'s, the primitive grasp's (tips 1.5 cm above the
-table). Measured on development scenes (Grasp-v0 seeds 600,000..600,019) it lifts 70 % where
-the primitive grasp lifts 85 %: the primitive re-centers on the contacts between closings and
-reads its squeeze from its own setpoints, which a joint-control observation does not carry.
-The parameters were set on those development seeds only.
+table). Measured on development scenes (Grasp-v0 seeds 600,000..600,079) it lifts 64 % (51 of
+80) where the primitive grasp lifts 84 % (67). The primitive remembers what a memoryless rule
+cannot: it re-centers on the three contacts and closes again, and counts its squeeze on its own
+setpoints, which a joint-control observation does not carry. Failures are mostly objects that
+roll or slide out of the squeeze, and tall objects on which the palm lands before the tips
+reach the grasp height. Variants tried on the same scenes (squeezing only the light tips,
+capping the squeeze, holding after a 15 cm lift) lifted 64 % as well. The parameters were set
+on development seeds only.
 """
 
 from __future__ import annotations
