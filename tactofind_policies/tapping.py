@@ -1,4 +1,5 @@
-"""Radial tapping of one object at a random pose: the rollouts the touch encoder learns from."""
+"""Radial tapping of one object at a random pose, alone or among distractors: the rollouts the
+touch encoder learns from."""
 
 from __future__ import annotations
 
@@ -27,13 +28,17 @@ class TapRecord:
 
 
 def tap_object(asset, seed: int, friction: float = 0.5, static_objects: bool = False,
-               sensor_noise: float = 0.0, relocalize: bool = True, gamma: float = GAMMA) -> TapRecord:
-    """Place ``asset`` alone in the bin at a random resting pose (seeded) and tap it up."""
-    settings = WorldSettings(num_objects=1, friction=friction, static_objects=static_objects,
-                             sensor_noise=sensor_noise)
-    world = PhysicsWorld(settings, (asset,))
+               sensor_noise: float = 0.0, relocalize: bool = True, gamma: float = GAMMA,
+               distractors: tuple = ()) -> TapRecord:
+    """Place ``asset`` in the bin at a random resting pose (seeded), with ``distractors``
+    (other assets) placed around it as in a task's bin, and tap ``asset`` up. The world is
+    the paper's (``WorldSettings`` defaults: latency, no force guard) but for the keywords."""
+    assets = (asset, *distractors)
+    settings = WorldSettings(num_objects=len(assets), friction=friction,
+                             static_objects=static_objects, sensor_noise=sensor_noise)
+    world = PhysicsWorld(settings, assets)
     rng, _ = seeding.np_random(int(seed))
-    world.reset(rng)
+    world.reset(rng, {"objects": [a.name for a in assets]} if distractors else None)
     start = world.initial_object_positions[0, :2] + rng.normal(0, LOCALIZATION_NOISE, 2)
     buffer = tap_object_up(world, TapBuffer(center=start), relocalize, gamma)
     points, finger, tap = buffer.sequence()

@@ -181,3 +181,45 @@ def test_cli_eval_runs_baseline(tmp_path, capsys):
                            "--candidates", "3", "--trials", "40"])
     assert a.func(a) == 0
     assert "3 candidates" in capsys.readouterr().out
+
+
+def test_multi_object_rollouts_tap_among_distractors_drawn_by_the_rollout_seed(tmp_path):
+    """num_objects=3: each rollout's tap function gets 2 distractors of the split, never the
+    tapped object itself, the same ones for the same rollout seed."""
+    from tactofind_policies.encoder.data import distractors_for
+
+    assets = make_assets(5)
+    seen = []
+
+    def tap_among(asset, seed, distractors=(), **kw):
+        seen.append((asset.name, seed, tuple(d.name for d in distractors)))
+        return fake_tap(asset, seed, **kw)
+
+    tapping = {"num_objects": 3}
+    generate(tmp_path / "a", poses=2, jobs=1, objects=assets, tap_fn=tap_among,
+             tapping=tapping, progress=False)
+    assert len(seen) == 10
+    for name, _, others in seen:
+        assert len(others) == 2 and name not in others and len(set(others)) == 2
+    first = list(seen)
+    seen.clear()
+    generate(tmp_path / "b", poses=2, jobs=1, objects=assets, tap_fn=tap_among,
+             tapping=tapping, progress=False)
+    assert sorted(seen) == sorted(first)
+    by_name = {a.name: a for a in assets}
+    with pytest.raises(ValueError, match="num_objects=6 needs 5 distractors"):
+        distractors_for(by_name, "shape_000", 0, 5)
+    with pytest.raises(ValueError, match="num_objects must be an integer >= 1"):
+        generate(tmp_path / "c", poses=1, objects=assets, tap_fn=tap_among,
+                 tapping={"num_objects": 0}, progress=False)
+
+
+def test_tapping_an_object_among_distractors_in_physics():
+    """A real rollout: the tapped object shares the paper world's bin with two others."""
+    from tactofind_envs.primitives import default_primitives
+    from tactofind_policies.tapping import tap_object
+
+    target, *others = default_primitives()[:3]
+    record = tap_object(target, seed=3, distractors=tuple(others))
+    assert record.object_name == target.name and len(record.points) > 5
+    assert np.isfinite(record.displacement)

@@ -12,7 +12,8 @@ def _data(args) -> int:
     from .data import generate
 
     tapping = {"friction": args.friction, "static_objects": args.static_objects,
-               "sensor_noise": args.sensor_noise, "relocalize": not args.no_relocalize}
+               "sensor_noise": args.sensor_noise, "relocalize": not args.no_relocalize,
+               "num_objects": args.num_objects}
     make_pool = getattr(args, "make_pool", None)  # set by the application (tactofind.jobs)
     if make_pool is None:
         if args.backend != "local" or args.address:
@@ -105,6 +106,8 @@ def add_subcommand(subparsers) -> None:
     p.add_argument("--sensor-noise", type=float, default=0.0)
     p.add_argument("--static-objects", action="store_true", help="objects cannot move")
     p.add_argument("--no-relocalize", action="store_true", help="disable hand relocalization")
+    p.add_argument("--num-objects", type=int, default=1,
+                   help="objects in the bin: the tapped one and N-1 distractors of the split")
     p.add_argument("--object-set", default=None, help="folder of your own meshes")
     p.set_defaults(func=_data)
 

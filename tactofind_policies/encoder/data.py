@@ -23,7 +23,9 @@ from tqdm import tqdm
 from .dataset import TouchSequence, shard_complete, shard_name, write_manifest, write_shard
 
 DEFAULT_TAPPING = {"friction": 0.5, "static_objects": False, "sensor_noise": 0.0,
-                   "relocalize": True}
+                   "relocalize": True, "num_objects": 1}
+# num_objects > 1: the tapped object shares the bin with num_objects - 1 distractors drawn
+# from the same split by the rollout's seed (``distractors_for``), as in Identify-v0's bins.
 
 # Per-process state of the default pool, set by _init_worker (fork inherits injected callables).
 _STATE: dict = {}
@@ -77,9 +79,23 @@ def _run_job(job: tuple[str, int, int]) -> tuple[TouchSequence, str | None]:
     return _tap(_STATE["assets"], _STATE["tap_fn"], _STATE["tapping"], job)
 
 
+def distractors_for(assets: dict, name: str, seed: int, count: int) -> tuple:
+    """``count`` other assets of the split, drawn without replacement by ``seed``."""
+    others = sorted(n for n in assets if n != name)
+    if count > len(others):
+        raise ValueError(f"num_objects={count + 1} needs {count} distractors; the split has "
+                         f"{len(others)} other objects")
+    picks = np.random.default_rng(seed).choice(len(others), count, replace=False)
+    return tuple(assets[others[i]] for i in picks)
+
+
 def _tap(assets: dict, tap_fn, tapping: dict, job) -> tuple[TouchSequence, str | None]:
     name, pose, seed = job
+    tapping = dict(tapping)
+    num_objects = int(tapping.pop("num_objects", 1))
     try:
+        if num_objects > 1:
+            tapping["distractors"] = distractors_for(assets, name, seed, num_objects - 1)
         rec = tap_fn(assets[name], seed=seed, **tapping)
         seq = TouchSequence(
             np.asarray(rec.points, np.float32).reshape(-1, 3),
@@ -121,6 +137,8 @@ def generate(
     if jobs < 1:
         raise ValueError(f"jobs must be >= 1, got {jobs}")
     tapping = {**DEFAULT_TAPPING, **(tapping or {})}
+    if not isinstance(tapping["num_objects"], int) or tapping["num_objects"] < 1:
+        raise ValueError(f"num_objects must be an integer >= 1, got {tapping['num_objects']!r}")
     split_dir = Path(out) / split
     split_dir.mkdir(parents=True, exist_ok=True)
     for stale in [*split_dir.glob(".tmp-*"), *split_dir.glob(".*.tmp*")]:  # left by a kill
