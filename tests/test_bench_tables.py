@@ -81,3 +81,16 @@ def test_readme_results_table_is_the_scripts_output(tmp_path):
                    check=True, capture_output=True, cwd=root)
     assert copy.read_text() == (root / "README.md").read_text(), \
         "README's results table differs from `python benchmarks/readme_results.py`"
+
+
+def test_encoder_trial_among_distractors_scores_every_embedder():
+    """The encoder table's crowded row: one trial of five val candidates, each tapped among
+    two other val objects, scored by the shipped encoder and the baseline alike."""
+    from tactofind.bench import encoder
+
+    record = encoder.run_unit({"row": "ours, each tapped among 2 distractors", "seed": 650_000,
+                               "weights": {}})
+    assert len(record["candidates"]) == 5 and record["target"] in record["candidates"]
+    for key in ("is_success", "is_success_3", "baseline_is_success", "baseline_is_success_3"):
+        assert isinstance(record[key], bool)
+    assert record["contacts"] > 5 and record["displacement"] >= 0

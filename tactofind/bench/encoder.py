@@ -3,7 +3,8 @@
 A scene is one trial of the paper's protocol, run in the simulator: five distinct objects of the
 novel ``val`` split; the target is tapped alone in the bin at one random pose (the touch
 "outside the bin") and every candidate at another random pose, by the radial-tapping policy with
-the row's tapping options. The trial succeeds for an embedder when the target's candidate has
+the row's tapping options (the last row taps each object among two other ``val`` objects, never
+candidates of the trial, as in a task's bin). The trial succeeds for an embedder when the target's candidate has
 the highest cosine similarity to the query; the 3-candidate trial keeps the target and the first
 two other candidates. Every embedder (the shipped encoder, the radial-histogram baseline and any
 ``weights`` given as ``NAME=PATH``) scores the same rollouts.
@@ -20,15 +21,17 @@ from tactofind.bench.common import fmt_mean_se, single_threaded
 NAME = "encoder"
 CANDIDATES = 5
 CONFIG = {"object_split": "val", "candidates": CANDIDATES}
-ROWS = {  # tapping options of tactofind_policies.tapping.tap_object
+ROWS = {  # tapping options of tactofind_policies.tapping.tap_object ("distractors": a count)
     "ours": {},
     "no relocalization": {"relocalize": False},
     "noisy sensors": {"sensor_noise": 1.0},
+    "ours, each tapped among 2 distractors": {"distractors": 2},
 }
 PAPER = {  # val 5 objects, val 3 objects (Table III: transformer + InfoNCE; Table II: ablations)
     "ours": ("69.8 ± 1.2 %", "80.3 ± 1.0 %"),
     "no relocalization": ("58.5 ± 1.4 %", "-"),
     "noisy sensors": ("54.4 ± 1.4 %", "-"),
+    "ours, each tapped among 2 distractors": ("-", "-"),
 }
 _CACHE: dict = {}  # per worker process: the object set and the embedders
 
@@ -68,10 +71,18 @@ def run_unit(unit: dict) -> dict:
     seeds = rng.integers(0, 2**31, size=CANDIDATES + 1)  # query, then one per candidate
     order = rng.permutation(CANDIDATES)  # candidate slot -> object; chosen[0] is the target
     answer = int(np.flatnonzero(order == 0)[0])
-    options = ROWS[unit["row"]]
+    options = dict(ROWS[unit["row"]])
+    crowd = int(options.pop("distractors", 0))
+    others = [o for o in objects if o not in chosen]  # distractors are never candidates
+
+    def tap(asset, seed: int):
+        picks = np.random.default_rng(seed).choice(len(others), crowd, replace=False)
+        return tap_object(asset, seed=seed, distractors=tuple(others[i] for i in picks),
+                          **options)
+
     start = time.perf_counter()
-    query = tap_object(chosen[0], seed=int(seeds[0]), **options)
-    cands = [tap_object(chosen[o], seed=int(seeds[1 + o]), **options) for o in order]
+    query = tap(chosen[0], int(seeds[0]))
+    cands = [tap(chosen[o], int(seeds[1 + o])) for o in order]
     three = sorted([answer] + [j for j in range(CANDIDATES) if j != answer][:2])
     record = {"row": unit["row"], "seed": unit["seed"], "target": chosen[0].name,
               "candidates": [c.object_name for c in cands], "answer": answer,
