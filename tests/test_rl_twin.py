@@ -37,8 +37,8 @@ def test_observation_mask_forbids_probed_cells():
 
 
 def test_missing_agent_is_named():
-    with pytest.raises(FileNotFoundError, match="Grasp-v0"):
-        learned_policy("TactoFind/Grasp-v0", control="joint")
+    with pytest.raises(FileNotFoundError, match="Retrieve-v0.*shipped: .*grasp_joint"):
+        learned_policy("TactoFind/Retrieve-v0", control="joint")
 
 
 @pytest.mark.parametrize("name", shipped_agents())
