@@ -154,3 +154,15 @@ def test_render_only_merges_the_records_of_split_runs(tmp_path):
     md = render_table(table, tmp_path / "a", (tmp_path / "b",), measured_at="abc1234").read_text()
     assert md.startswith("# fake: 5 records")
     assert "r: 5 scenes, seeds 0..11" in md and "measured at abc1234" in md
+
+
+def test_a_run_on_other_units_keeps_the_records_already_there(tmp_path):
+    """Two runs into one folder (other seeds here; other --rows in practice): the second's
+    report shows its own units, and the JSON still holds the first run's records."""
+    out = tmp_path / "out"
+    run_table(fake_table(tmp_path), 3, 0, LocalPool(1), out, progress=False)
+    second = run_table(fake_table(tmp_path), 2, 10, LocalPool(1), out, progress=False)
+    assert [r["seed"] for r in second["records"]] == [10, 11]
+    assert "# fake: 2 records" in second["markdown"].read_text()
+    kept = json.loads((out / "fake.json").read_text())["records"]
+    assert sorted(r["seed"] for r in kept.values()) == [0, 1, 2, 10, 11]

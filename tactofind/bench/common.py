@@ -224,8 +224,12 @@ class RecordStore:
         self._saved_at = time.monotonic()
 
     def finish(self, keys: list[str]) -> None:
-        """Write the complete records of this run's units and drop the journal."""
-        self.save(keys)
+        """Write the records (this run's units, ``keys``, first; then every other record of
+        the same configuration, such as another ``--rows`` run into the same folder) and drop
+        the journal. Records of other units are kept: a run on some rows must not erase the
+        rows an earlier run measured there."""
+        others = sorted(k for k in self.records if k not in set(keys))
+        self.save([*keys, *others])
         self.journal.unlink(missing_ok=True)
 
 
