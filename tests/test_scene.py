@@ -14,6 +14,7 @@ import pytest
 
 from tactofind_envs import constants as C
 from tactofind_envs import scene
+from tactofind_envs.controllers import PhysicsError
 from tactofind_envs.primitives import default_primitives
 from tactofind_envs.tasks.localize import LocalizeEnv
 
@@ -202,3 +203,17 @@ def test_joint_step_advances_dt_of_physics_with_contacts(kwargs):
         touched += int(obs["contact"].any())
     assert touched > 0, "the hand never touched anything"
     env.close()
+
+
+@pytest.mark.xfail(strict=True, raises=PhysicsError,
+                   reason="known bug (session 6): in the hard scenario's light objects, seed "
+                          "1,000,018 of Retrieve-v0 (val) makes MuJoCo's solver diverge "
+                          "(mjWARN_BADQACC on the 49 g target bottle) while the target is "
+                          "presented, and the reset raises PhysicsError")
+def test_hard_scenario_light_bottle_presents_without_diverging():
+    import gymnasium as gym
+
+    import tactofind_envs  # noqa: F401
+
+    env = gym.make("TactoFind/Retrieve-v0", scenario="hard", object_split="val")
+    env.reset(seed=1_000_018)
