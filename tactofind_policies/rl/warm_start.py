@@ -148,6 +148,8 @@ def agreement(policy, data) -> np.ndarray:
         obs, _ = policy.obs_to_tensor(observations)
         if masks is None:
             chosen = policy.get_distribution(obs).get_actions(deterministic=True).cpu().numpy()
+            space = policy.action_space  # the env clips: a mean past the bound acts at it
+            chosen = np.clip(chosen, space.low, space.high)
             return np.abs(chosen - actions).max(axis=1) <= AGREE_TOLERANCE
         chosen = policy.get_distribution(obs, action_masks=masks).get_actions(deterministic=True)
     return chosen.cpu().numpy() == actions
