@@ -63,7 +63,7 @@ def load(results: Path, table: str) -> tuple[dict, str]:
 
 
 def cell(records: dict, row: str, metrics) -> tuple[str, int]:
-    got = [r for r in records.values() if r["row"] == row]
+    got = [r for r in records.values() if r["row"] == row and "physics_error" not in r]
     if not got:
         return "not run", 0
     parts = [fmt_mean_se([r[key] for r in got if r.get(key) is not None], scale, digits, unit)

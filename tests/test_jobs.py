@@ -35,12 +35,14 @@ def kill_once(unit):
             "center_error": 0.01 * unit["seed"], "wall": 0.05}
 
 
-def fake_table(tmp_path, victim=-1, fail_at=None):
-    """A table module of cheap units; ``victim`` kills its worker once, ``fail_at`` raises."""
+def fake_table(tmp_path, victim=-1, fail_at=None, diverge_at=None):
+    """A table module of cheap units; ``victim`` kills its worker once, ``fail_at`` raises,
+    ``diverge_at`` raises the simulator's PhysicsError."""
 
     def units(scenes, seed_start):
         return [{"row": "r", "seed": s, "victim": victim, "marker": str(tmp_path / "marker"),
-                 "fail_at": fail_at} for s in range(seed_start, seed_start + scenes)]
+                 "fail_at": fail_at, "diverge_at": diverge_at}
+                for s in range(seed_start, seed_start + scenes)]
 
     def render(records, units_):
         return [f"# fake: {len(records)} records",
@@ -52,6 +54,10 @@ def fake_table(tmp_path, victim=-1, fail_at=None):
 def unit_fn(unit):
     if unit["fail_at"] is not None and unit["seed"] == unit["fail_at"]:
         raise RuntimeError("stop here")
+    if unit.get("diverge_at") == unit["seed"]:
+        from tactofind_envs.controllers import PhysicsError
+
+        raise PhysicsError("MuJoCo warning mjWARN_BADQACC at t=0.058s")
     return kill_once(unit)
 
 
@@ -166,3 +172,20 @@ def test_a_run_on_other_units_keeps_the_records_already_there(tmp_path):
     assert "# fake: 2 records" in second["markdown"].read_text()
     kept = json.loads((out / "fake.json").read_text())["records"]
     assert sorted(r["seed"] for r in kept.values()) == [0, 1, 2, 10, 11]
+
+
+def test_a_scene_whose_simulation_diverges_is_kept_named_and_left_out_of_the_table(tmp_path):
+    """A PhysicsError ends that scene only: the run finishes, the JSON keeps the scene with
+    its error (a resumed run does not retry it), and the report leaves it out and names it.
+    Any other exception still stops the run (test_interrupted_run_resumes_from_its_records)."""
+    out = tmp_path / "out"
+    result = run_table(fake_table(tmp_path, diverge_at=2), 4, 0, LocalPool(1), out,
+                       progress=False)
+    assert [r["seed"] for r in result["records"]] == [0, 1, 2, 3]
+    assert "BADQACC" in result["records"][2]["physics_error"]
+    text = (out / "fake.md").read_text()
+    assert "# fake: 3 records" in text
+    assert "left out, the simulation diverged (PhysicsError): 1 scene(s): r seed 2" in text
+    again = run_table(fake_table(tmp_path, diverge_at=2), 4, 0, LocalPool(1), out,
+                      progress=False)
+    assert again["ran"] == 0

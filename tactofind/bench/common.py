@@ -144,9 +144,28 @@ class Timed:
         self.fn = fn
 
     def __call__(self, unit: dict) -> dict:
+        from tactofind_envs.controllers import PhysicsError
+
         start = time.process_time()
-        record = self.fn(unit)
+        try:
+            record = self.fn(unit)
+        except PhysicsError as error:  # the simulator diverged: kept, counted and named
+            record = {"row": unit["row"], "seed": unit["seed"], "physics_error": str(error)}
         return {**record, "cpu": time.process_time() - start}
+
+
+def measured(records: list[dict]) -> list[dict]:
+    """The records a table reports: those whose scene did not end in a PhysicsError."""
+    return [r for r in records if "physics_error" not in r]
+
+
+def physics_error_lines(records: list[dict]) -> list[str]:
+    """A provenance line naming the scenes left out because the simulation diverged."""
+    failed = [r for r in records if "physics_error" in r]
+    if not failed:
+        return []
+    return [f"- left out, the simulation diverged (PhysicsError): {len(failed)} scene(s): "
+            + "; ".join(f"{r['row']} seed {r['seed']} ({r['physics_error']})" for r in failed)]
 
 
 def unit_key(unit: dict) -> str:
@@ -253,9 +272,9 @@ def render_table(table, out: str | Path, sources: tuple = (), measured_at: str |
         counts.setdefault(record["row"], []).append(record["seed"])
     seeds = "; ".join(f"{row}: {len(s)} scenes, seeds {min(s)}..{max(s)}" for row, s in counts.items())
     wall = sum(r.get("wall", 0.0) for r in records)
-    lines = table.render(records, []) + ["", *provenance(
+    lines = table.render(measured(records), []) + ["", *provenance(
         seeds, wall, "rendered from the records of earlier runs (wall time: their sum)",
-        getattr(table, "EXTRA_PACKAGES", ()))]
+        getattr(table, "EXTRA_PACKAGES", ())), *physics_error_lines(records)]
     if measured_at:
         lines = [f"{line}; the records were measured at {measured_at}" if line.startswith("- commit:")
                  else line for line in lines]
@@ -292,10 +311,10 @@ def run_table(table, scenes: int, seed_start: int, pool, out: str | Path, progre
     records = [store.records[k] for k in keys]
     seeds = f"{seed_start}..{seed_start + scenes - 1} per row"
     resumed = len(units) - len(todo)
-    lines = table.render(records, units) + ["", *provenance(
+    lines = table.render(measured(records), units) + ["", *provenance(
         seeds, wall, pool.describe() + (f"; {resumed} of {len(units)} scenes resumed from "
                                         "earlier records" if resumed else ""),
-        getattr(table, "EXTRA_PACKAGES", ()))]
+        getattr(table, "EXTRA_PACKAGES", ())), *physics_error_lines(records)]
     md = atomic_write(out / f"{table.NAME}.md", "\n".join(lines) + "\n")
     return {"markdown": md, "json": store.path, "records": records, "ran": len(todo), "wall": wall}
 
