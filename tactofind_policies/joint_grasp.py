@@ -11,10 +11,13 @@ represent it exactly. The phase shows in the readings:
 
 | readings | action |
 |---|---|
-| every tip in contact | squeeze all J1 by ``SQUEEZE`` until every tip's contact area reaches ``LIFT_AREA`` (the area grows with the grip force), then lift at ``LIFT_STEP`` per step |
-| some tip in contact, or the mount at the grasp height | close each finger not in contact by 0.1 rad per step (a touching finger holds); all closed without caging: open and rise 1 cm, then try again |
+| every tip touching | squeeze (J1 + ``SQUEEZE``) until every contact area reaches ``LIFT_AREA``, then lift |
+| a tip touching, or at the grasp height | close each free finger 0.1 rad; none caged: open, rise 1 cm |
 | fingers not open | open them |
-| otherwise | move over the center (1 cm per step), turn to the wall-safe yaw, descend to the grasp height |
+| otherwise | over the center (1 cm per step), to the wall-safe yaw, down to the grasp height |
+
+The contact area grows with the grip force; the lift is ``LIFT_STEP`` per step; a finger that
+touches holds while the others close; after a failed cage the approach starts again.
 
 The grasp height is ``DEFAULT_GRASP_LEVEL``'s, the primitive grasp's (tips 1.5 cm above the
 table). Measured on development scenes (Grasp-v0 seeds 600,000..600,079) it lifts 64 % (51 of

@@ -2,19 +2,12 @@
 
 from __future__ import annotations
 
-import importlib.util
-from pathlib import Path
-
 import pytest
-
-SCRIPT = Path(__file__).resolve().parents[1] / "benchmarks" / "identify_tap_budget.py"
+from benchmark_script import load_benchmark
 
 
 def _budget():
-    spec = importlib.util.spec_from_file_location("tap_budget_benchmark", SCRIPT)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    return load_benchmark("identify_tap_budget")
 
 
 def test_the_answer_is_read_after_the_share_of_the_full_taps():

@@ -2,18 +2,13 @@
 
 from __future__ import annotations
 
-import importlib.util
 import json
-from pathlib import Path
 
-TWIN = Path(__file__).resolve().parents[1] / "benchmarks" / "twin.py"
+from benchmark_script import load_benchmark
 
 
 def _twin():
-    spec = importlib.util.spec_from_file_location("twin_benchmark", TWIN)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    return load_benchmark("twin")
 
 
 def test_partial_records_resume_per_object_set_and_skip_cut_lines_and_errors(tmp_path):

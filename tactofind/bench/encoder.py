@@ -4,8 +4,8 @@ A scene is one trial of the paper's protocol, run in the simulator: five distinc
 novel ``val`` split; the target is tapped alone in the bin at one random pose (the touch
 "outside the bin") and every candidate at another random pose, by the radial-tapping policy with
 the row's tapping options (the last row taps each object among two other ``val`` objects, never
-candidates of the trial, as in a task's bin). The trial succeeds for an embedder when the target's candidate has
-the highest cosine similarity to the query; the 3-candidate trial keeps the target and the first
+candidates of the trial, as in a task's bin). The trial succeeds for an embedder when the target's
+candidate has the highest cosine similarity to the query; the 3-candidate trial keeps the target and the first
 two other candidates. Every embedder (the shipped encoder, the radial-histogram baseline and any
 ``weights`` given as ``NAME=PATH``) scores the same rollouts.
 """
