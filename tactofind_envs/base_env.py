@@ -90,6 +90,7 @@ class TactoFindEnv(gym.Env, EzPickle):
     | poses | "stable" | "stable": compact resting poses; "any": every resting pose (lying cylinders, tall slender objects) |
     | known_num_objects | True | K is given (observation ``num_objects``); False hides it (the answer then names K) |
     | static_objects | False | objects fixed in place (the paper's static-object ablation) |
+    | integrator | "implicitfast" | MuJoCo integrator: "implicitfast", or "implicit" (Coriolis forces integrated; about 30 % fewer steps/s) for light objects, which can spin up and diverge under implicitfast |
     | control | "primitive" | "primitive" macro actions or "joint" setpoint deltas |
     | render_mode | None | "rgb_array" or "human" |
     | frame_skip | 20 | physics substeps per joint-control step (50 ms) |
@@ -106,6 +107,7 @@ class TactoFindEnv(gym.Env, EzPickle):
     | min_gap, clustered, poses | 0.01 m, no, stable | 0.03 m, no, stable | 0, yes, any | 0, yes, any |
     | known_num_objects, num_objects | yes, task's | yes, task's | no, 6 | no, 6 |
     | mass_range | None | None | None | 0.02-0.1 kg |
+    | integrator | implicitfast | implicitfast | implicitfast | implicit |
     | contact_miss_rate, false_contact_rate, tip_position_noise | 0, 0, 0 | 0, 0, 0 | 0, 0, 0 | 0.05, 0.01, 3 mm |
 
     ``ideal`` is the world of release 0.1 (it reproduces its tables, except that force-guard

@@ -47,6 +47,13 @@ class PhysicsError(RuntimeError):
     """The simulation became invalid (MuJoCo warning or non-finite state)."""
 
 
+def _integrator_hint(model: mujoco.MjModel) -> str:
+    """What to try when a world under implicitfast diverges (light objects spinning up)."""
+    if model.opt.integrator != mujoco.mjtIntegrator.mjINT_IMPLICITFAST:
+        return ""
+    return "; with light objects try integrator='implicit' (the 'hard' scenario's)"
+
+
 @dataclass
 class ContactResult:
     """Outcome of a guarded move: which fingers touched, and where the tips were then."""
@@ -144,10 +151,12 @@ class Controller:
         counts = self.data.warning.number
         if counts[_WARNINGS].any():
             first = _WARNINGS[np.flatnonzero(counts[_WARNINGS])[0]]
-            raise PhysicsError(f"MuJoCo warning {mujoco.mjtWarning(first).name} at t={self.data.time:.3f}s")
+            raise PhysicsError(f"MuJoCo warning {mujoco.mjtWarning(first).name} at "
+                               f"t={self.data.time:.3f}s{_integrator_hint(self.model)}")
         # a NaN or inf anywhere makes the sums non-finite (cheaper than two isfinite scans)
         if not np.isfinite(self.data.qpos.sum() + self.data.qvel.sum()):
-            raise PhysicsError(f"non-finite state at t={self.data.time:.3f}s")
+            raise PhysicsError(f"non-finite state at t={self.data.time:.3f}s"
+                               f"{_integrator_hint(self.model)}")
 
     def step_setpoints(self, delta: np.ndarray, nstep: int) -> None:
         """Joint control: move the 13 setpoints (mount x, y, z, yaw, nine finger joints) by

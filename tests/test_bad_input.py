@@ -27,9 +27,10 @@ FAST = dict(object_set="primitives")
         ({"mass_range": (-0.2, 0.5)}, ["mass_range", "0"]),
         ({"mass_range": (0.5, 0.2)}, ["mass_range", "0.5"]),
         ({"sensor_noise": -1.0}, ["sensor_noise", "0"]),
+        ({"integrator": "rk4"}, ["integrator", "implicitfast", "implicit"]),
     ],
     ids=["control", "friction", "friction-nan", "too-many", "zero-objects", "zero-mass",
-         "negative-mass", "mass-order", "noise"],
+         "negative-mass", "mass-order", "noise", "integrator"],
 )
 def test_bad_kwargs_raise_value_error(task_id, kwargs, words):
     with pytest.raises(ValueError) as info:

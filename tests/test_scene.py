@@ -14,7 +14,6 @@ import pytest
 
 from tactofind_envs import constants as C
 from tactofind_envs import scene
-from tactofind_envs.controllers import PhysicsError
 from tactofind_envs.primitives import default_primitives
 from tactofind_envs.tasks.localize import LocalizeEnv
 
@@ -205,15 +204,29 @@ def test_joint_step_advances_dt_of_physics_with_contacts(kwargs):
     env.close()
 
 
-@pytest.mark.xfail(strict=True, raises=PhysicsError,
-                   reason="known bug (session 6): in the hard scenario's light objects, seed "
-                          "1,000,018 of Retrieve-v0 (val) makes MuJoCo's solver diverge "
-                          "(mjWARN_BADQACC on the 49 g target bottle) while the target is "
-                          "presented, and the reset raises PhysicsError")
-def test_hard_scenario_light_bottle_presents_without_diverging():
+def test_hard_scenario_light_objects_present_without_diverging():
+    """Regression (found on table seed 1,000,018): a 49 g bottle lying on its side, parked
+    while the target is presented, spun up under implicitfast until MuJoCo diverged. The hard
+    scenario integrates Coriolis forces, so the reset succeeds and the bin comes to rest."""
     import gymnasium as gym
+    import mujoco
 
     import tactofind_envs  # noqa: F401
 
-    env = gym.make("TactoFind/Retrieve-v0", scenario="hard", object_split="val")
+    env = gym.make("TactoFind/Retrieve-v0", scenario="hard", object_split="val").unwrapped
+    assert env.config["integrator"] == "implicit"
     env.reset(seed=1_000_018)
+    world = env.world
+    assert world.model.opt.integrator == mujoco.mjtIntegrator.mjINT_IMPLICIT
+    object_dofs = np.concatenate([np.arange(o.dof, o.dof + 6) for o in world.scene.objects])
+    assert np.abs(world.data.qvel[object_dofs]).max() < 0.05, "the bin is not at rest"
+    env.close()
+
+
+def test_integrator_keyword_reaches_the_model():
+    import mujoco
+
+    env = LocalizeEnv(object_set="primitives", integrator="implicit")
+    env.reset(seed=3)
+    assert env.world.model.opt.integrator == mujoco.mjtIntegrator.mjINT_IMPLICIT
+    assert LocalizeEnv(object_set="primitives").config["integrator"] == "implicitfast"

@@ -21,6 +21,8 @@ from tactofind_envs.world.base import GraspResult, ProbeResult, TapResult, World
 from tactofind_envs.world.sensing import SensingModel
 from tactofind_envs.world.settings import WorldSettings
 
+INTEGRATORS = {"implicitfast": mujoco.mjtIntegrator.mjINT_IMPLICITFAST,
+               "implicit": mujoco.mjtIntegrator.mjINT_IMPLICIT}
 SETTLE_SECONDS = 0.3  # objects settle this long after placement, before the episode starts
 PLACEMENT_REDRAWS = 20  # draws of a new object set when one does not fit in the bin
 # Joint control: largest change of each setpoint per env step (action 1.0).
@@ -57,6 +59,7 @@ class PhysicsWorld(World):
             return
         self.scene = scene.compile_scene(assets, static=self.settings.static_objects)
         self.model = self.scene.model
+        self.model.opt.integrator = INTEGRATORS[self.settings.integrator]
         self.data = mujoco.MjData(self.model)
         self.hand = Hand(self.model)
         self.objects = list(assets)

@@ -18,6 +18,7 @@
 | mass_range (kg) | None | None | None | (0.02, 0.1) |
 | overtravel_budget (m) | 0.002 | None (nominal speeds) | 0.002 | 0.002 |
 | candidate_center_noise (m) | measured paper error | 1.25 (1 cm per axis) | as paper | as paper |
+| integrator | "implicitfast" | "implicitfast" | "implicitfast" | "implicit" (light objects) |
 
 ``paper`` is the TactoFind paper's simulated world: the arm stops on fingertip contact or the
 table only, a camera-based tip reports touch 30 ms late, pair friction follows the object's.
@@ -60,6 +61,7 @@ PAPER = {
     # this (m): the paper world's measured 3-object localization error
     # (benchmarks/results/localization.md, scripted, scenario "paper").
     "candidate_center_noise": PAPER_LOCALIZATION_ERROR,
+    "integrator": "implicitfast",
 }
 
 _CLUTTER = {"num_objects": 6, "min_gap": 0.0, "clustered": True, "poses": "any",
@@ -73,8 +75,10 @@ SCENARIOS = {
               # 1 cm of Gaussian noise per axis, as release 0.1 had: mean distance 1 cm x sqrt(pi/2)
               "candidate_center_noise": 0.01 * math.sqrt(math.pi / 2)},
     "clutter": _CLUTTER,
+    # 20-100 g objects diverge under implicitfast (a lying bottle spins up while it waits
+    # outside the bin: 6 of the first 153 table scenes), so "hard" integrates Coriolis forces.
     "hard": {**_CLUTTER, "mass_range": (0.02, 0.1), "contact_miss_rate": 0.05,
-             "false_contact_rate": 0.01, "tip_position_noise": 0.003},
+             "false_contact_rate": 0.01, "tip_position_noise": 0.003, "integrator": "implicit"},
 }
 
 

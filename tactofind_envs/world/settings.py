@@ -44,6 +44,11 @@ def _check_mass_range(mass_range):
 
 
 POSES = ("stable", "any")
+# MuJoCo integrators a world may use. implicitfast drops the Coriolis derivatives: fast, but a
+# light (< ~0.1 kg) object rolling on its side can spin up until the solver diverges; implicit
+# keeps them (measured on a resting 3-object scene: 24.5k
+# steps/s against 34.6k, about 30 % fewer).
+INTEGRATORS = ("implicitfast", "implicit")
 
 
 def _check_optional(name: str, value, low: float, high: float | None = None):
@@ -80,6 +85,7 @@ class WorldSettings:
     known_num_objects: bool = True
     candidate_center_noise: float = 0.016
     overtravel_budget: float | None = 0.002
+    integrator: str = "implicitfast"
 
     def __post_init__(self):
         n = self.num_objects
@@ -110,6 +116,8 @@ class WorldSettings:
                   check_range("tip_position_noise", self.tip_position_noise, 0.0, 0.02))
         set_field(self, "tip_friction", _check_optional("tip_friction", self.tip_friction, 0.01, 5.0))
         set_field(self, "min_gap", check_range("min_gap", self.min_gap, 0.0, 0.1))
+        if self.integrator not in INTEGRATORS:
+            raise ValueError(f"integrator={self.integrator!r} is not one of {INTEGRATORS}")
         if self.poses not in POSES:
             raise ValueError(f"poses={self.poses!r} is not one of {POSES}")
         set_field(self, "clustered", bool(self.clustered))
