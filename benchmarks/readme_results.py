@@ -6,7 +6,7 @@ Replaces the lines between ``<!-- results:start -->`` and ``<!-- results:end -->
 table computed from the per-scene records of the localization, interaction and retrieval
 tables, then learned against scripted from the `tactofind bench rl` reports (``rl_*.json``) of
 real budgets (at least 100k training steps). Each figure names its row, its scene count and the
-commit the records were measured at.
+commit the records were measured at (stamped on each record; older records: the file's).
 """
 
 from __future__ import annotations
@@ -71,6 +71,13 @@ def cell(records: dict, row: str, metrics) -> tuple[str, int]:
     return " / ".join(parts), len(got)
 
 
+def row_commit(records: dict, row: str, file_commit: str) -> str:
+    """The commit(s) a row's records carry; records from before they were stamped: the
+    results file's."""
+    stamped = sorted({r["commit"] for r in records.values() if r["row"] == row and "commit" in r})
+    return ", ".join(stamped) if stamped else file_commit
+
+
 def table_lines(results: Path) -> list[str]:
     lines = ["| what | ours (scenes) | paper (sim) | file |", "|---|---|---|---|"]
     for label, table, rows, metrics, paper in LINES:
@@ -80,6 +87,7 @@ def table_lines(results: Path) -> list[str]:
         for source, row in rows:
             records, commit = load(results, source)
             cells.append(cell(records, row, metrics))
+            commit = row_commit(records, row, commit)
             link = f"[{source}.md](benchmarks/results/{source}.md)" + (
                 f", measured at {commit}" if commit else "")
             if link not in links:

@@ -189,3 +189,23 @@ def test_a_scene_whose_simulation_diverges_is_kept_named_and_left_out_of_the_tab
     again = run_table(fake_table(tmp_path, diverge_at=2), 4, 0, LocalPool(1), out,
                       progress=False)
     assert again["ran"] == 0
+
+
+def test_records_carry_the_commit_they_were_measured_at(tmp_path):
+    """Every new record is stamped with the commit it ran at, so a report resumed across
+    commits, or rendered from several runs, says which records came from where."""
+    from tactofind.bench.common import commit, measured_at_summary
+
+    out = tmp_path / "out"
+    first = run_table(fake_table(tmp_path), 2, 0, LocalPool(1), out, progress=False)
+    assert [r["commit"] for r in first["records"]] == [commit()] * 2
+    data = json.loads((out / "fake.json").read_text())
+    data["records"]["r|0"]["commit"] = "abc1234"  # as if measured at an earlier commit
+    (out / "fake.json").write_text(json.dumps(data))
+    resumed = run_table(fake_table(tmp_path), 3, 0, LocalPool(1), out, progress=False)
+    assert resumed["ran"] == 1
+    both = ", ".join(sorted(["abc1234", commit()]))
+    assert f"the records were measured at {both}" in resumed["markdown"].read_text()
+    assert measured_at_summary([{"row": "a", "commit": "x"}, {"row": "b", "commit": "y"},
+                                {"row": "c"}]) == "x (rows: a); y (rows: b); unrecorded (rows: c)"
+    assert measured_at_summary([{"row": "a"}]) == ""

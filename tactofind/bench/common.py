@@ -34,7 +34,9 @@ from scipy import stats
 from tactofind_envs.atomic import atomic_write
 from tactofind_policies.base import run_episode  # the one episode loop
 
-TIMING_FIELDS = ("wall", "cpu")  # fields that may differ between runs of the same seeds
+# Fields that may differ between runs of the same seeds: timings, and the commit a record was
+# measured at (``run_table`` stamps it on every new record).
+TIMING_FIELDS = ("wall", "cpu", "commit")
 PACKAGES = ("mujoco", "gymnasium", "numpy", "scipy", "scikit-learn", "torch")
 SAVE_EVERY_S = 5.0
 UNIT_SELECTORS = ("rows",)  # run_table options that choose units without changing records
@@ -152,6 +154,27 @@ class Timed:
         except PhysicsError as error:  # the simulator diverged: kept, counted and named
             record = {"row": unit["row"], "seed": unit["seed"], "physics_error": str(error)}
         return {**record, "cpu": time.process_time() - start}
+
+
+def measured_at_summary(records: list[dict]) -> str:
+    """The commits the records were measured at, per row when rows differ ("" when none
+    carries one: records written before release 0.2 stamped them)."""
+    by_commit: dict[str, list[str]] = {}
+    for row in dict.fromkeys(r["row"] for r in records):
+        commits = sorted({r.get("commit", "unrecorded") for r in records if r["row"] == row})
+        by_commit.setdefault(", ".join(commits), []).append(row)
+    if set(by_commit) <= {"unrecorded"}:
+        return ""
+    if len(by_commit) == 1:
+        return next(iter(by_commit))
+    return "; ".join(f"{commits} (rows: {', '.join(rows)})" for commits, rows in by_commit.items())
+
+
+def _with_measured_at(lines: list[str], measured_at: str) -> list[str]:
+    if not measured_at:
+        return lines
+    return [f"{line}; the records were measured at {measured_at}" if line.startswith("- commit:")
+            else line for line in lines]
 
 
 def measured(records: list[dict]) -> list[dict]:
@@ -275,9 +298,7 @@ def render_table(table, out: str | Path, sources: tuple = (), measured_at: str |
     lines = table.render(measured(records), []) + ["", *provenance(
         seeds, wall, "rendered from the records of earlier runs (wall time: their sum)",
         getattr(table, "EXTRA_PACKAGES", ())), *physics_error_lines(records)]
-    if measured_at:
-        lines = [f"{line}; the records were measured at {measured_at}" if line.startswith("- commit:")
-                 else line for line in lines]
+    lines = _with_measured_at(lines, measured_at or measured_at_summary(records))
     return atomic_write(out / f"{table.NAME}.md", "\n".join(lines) + "\n")
 
 
@@ -297,11 +318,12 @@ def run_table(table, scenes: int, seed_start: int, pool, out: str | Path, progre
     keys = [unit_key(u) for u in units]
     todo = [u for u, k in zip(units, keys, strict=True) if k not in store.records]
     start = time.perf_counter()
+    run_at = commit()
     bar = tqdm(total=len(units), initial=len(units) - len(todo), desc=table.NAME, unit="scene",
                disable=not progress)
     try:
         for i, record in pool.imap_unordered(Timed(table.run_unit), todo):
-            store.add(unit_key(todo[i]), record)
+            store.add(unit_key(todo[i]), {**record, "commit": run_at})
             bar.update(1)
     finally:
         bar.close()
@@ -315,6 +337,8 @@ def run_table(table, scenes: int, seed_start: int, pool, out: str | Path, progre
         seeds, wall, pool.describe() + (f"; {resumed} of {len(units)} scenes resumed from "
                                         "earlier records" if resumed else ""),
         getattr(table, "EXTRA_PACKAGES", ())), *physics_error_lines(records)]
+    if resumed:  # resumed records may come from an earlier commit
+        lines = _with_measured_at(lines, measured_at_summary(records))
     md = atomic_write(out / f"{table.NAME}.md", "\n".join(lines) + "\n")
     return {"markdown": md, "json": store.path, "records": records, "ran": len(todo), "wall": wall}
 
