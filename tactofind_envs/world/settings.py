@@ -46,8 +46,8 @@ def _check_mass_range(mass_range):
 POSES = ("stable", "any")
 # MuJoCo integrators a world may use. implicitfast drops the Coriolis derivatives: fast, but a
 # light (< ~0.1 kg) object rolling on its side can spin up until the solver diverges; implicit
-# keeps them (measured on a resting 3-object scene: 24.5k
-# steps/s against 34.6k, about 30 % fewer).
+# keeps them, at 15-20 % fewer steps/s
+# (benchmarks/results/integrators.md).
 INTEGRATORS = ("implicitfast", "implicit")
 
 
