@@ -90,7 +90,7 @@ class TactoFindEnv(gym.Env, EzPickle):
     | poses | "stable" | "stable": compact resting poses; "any": every resting pose (lying cylinders, tall slender objects) |
     | known_num_objects | True | K is given (observation ``num_objects``); False hides it (the answer then names K) |
     | static_objects | False | objects fixed in place (the paper's static-object ablation) |
-    | integrator | "implicitfast" | MuJoCo integrator: "implicitfast", or "implicit" (Coriolis forces integrated; 15-20 % fewer steps/s, benchmarks/results/integrators.md) for light objects, which can spin up and diverge under implicitfast |
+    | integrator | "implicitfast" | MuJoCo integrator: "implicitfast", or "implicit" (Coriolis forces integrated; 15-30 % fewer steps/s, benchmarks/results/integrators.md) for light objects, which can spin up and diverge under implicitfast |
     | control | "primitive" | "primitive" macro actions or "joint" setpoint deltas |
     | render_mode | None | "rgb_array" or "human" |
     | frame_skip | 20 | physics substeps per joint-control step (50 ms) |

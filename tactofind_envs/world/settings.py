@@ -46,7 +46,7 @@ def _check_mass_range(mass_range):
 POSES = ("stable", "any")
 # MuJoCo integrators a world may use. implicitfast drops the Coriolis derivatives: fast, but a
 # light (< ~0.1 kg) object rolling on its side can spin up until the solver diverges; implicit
-# keeps them, at 15-20 % fewer steps/s
+# keeps them, at 15-30 % fewer steps/s
 # (benchmarks/results/integrators.md).
 INTEGRATORS = ("implicitfast", "implicit")
 
