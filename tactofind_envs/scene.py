@@ -105,6 +105,10 @@ def quat_mul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return out
 
 
+class PlacementError(ValueError):
+    """Random placement found no spot for an object clear of the others (a redraw may)."""
+
+
 @dataclass(frozen=True)
 class Placement:
     pos: np.ndarray  # (3,) world position of the object's origin
@@ -177,7 +181,7 @@ def sample_placements(
                 placements.append(Placement(pos, quat, pose.radius_xy, pose.height, anchor))
                 break
         else:
-            raise ValueError(
+            raise PlacementError(
                 f"num_objects={len(assets)}: could not place object {asset.name!r} clear of "
                 f"the others after {max_tries} tries; use fewer or smaller objects"
             )

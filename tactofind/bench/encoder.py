@@ -61,6 +61,25 @@ def _objects(split: str) -> list:
     return _CACHE[split]
 
 
+DISTRACTOR_DRAWS = 20  # draws of other distractors when the drawn ones do not fit around it
+
+
+def tap_among(tap_object, asset, seed: int, others: list, crowd: int, options: dict):
+    """``tap_object`` of ``asset`` among ``crowd`` distractors drawn from ``others`` (seeded);
+    when they cannot be placed clear of each other, the next draw of the same generator."""
+    from tactofind_envs.scene import PlacementError
+
+    rng = np.random.default_rng(seed)
+    for draw in range(DISTRACTOR_DRAWS):
+        picks = rng.choice(len(others), crowd, replace=False)
+        try:
+            return tap_object(asset, seed=seed, distractors=tuple(others[i] for i in picks),
+                              **options)
+        except PlacementError:
+            if not crowd or draw == DISTRACTOR_DRAWS - 1:
+                raise
+
+
 def run_unit(unit: dict) -> dict:
     from tactofind_policies.tapping import tap_object
 
@@ -76,9 +95,7 @@ def run_unit(unit: dict) -> dict:
     others = [o for o in objects if o not in chosen]  # distractors are never candidates
 
     def tap(asset, seed: int):
-        picks = np.random.default_rng(seed).choice(len(others), crowd, replace=False)
-        return tap_object(asset, seed=seed, distractors=tuple(others[i] for i in picks),
-                          **options)
+        return tap_among(tap_object, asset, seed, others, crowd, options)
 
     start = time.perf_counter()
     query = tap(chosen[0], int(seeds[0]))
