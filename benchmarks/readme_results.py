@@ -45,6 +45,16 @@ LINES = [
      (("localized_and_identified", 100, 1, "%"), ("is_success", 100, 1, "%")), "76.8 % / -"),
     ("full retrieval, release 0.2's grasp height (ablation): target lifted and held", "retrieval",
      "high grasp (release 0.2)", (("is_success", 100, 1, "%"),), "-"),
+    ("full retrieval in the scenarios ideal / clutter / hard: target lifted and held",
+     "retrieval", ("ours, ideal", "ours, clutter (6, K unknown)", "ours, hard (6, K unknown)"),
+     (("is_success", 100, 1, "%"),), "-"),
+    ("touch encoder, one trial of 5 / 3 novel candidates (Table III)", "encoder", "ours",
+     (("is_success", 100, 1, "%"), ("is_success_3", 100, 1, "%")), "69.8 % / 80.3 %"),
+    ("same trials, radial-histogram baseline", "encoder", "ours",
+     (("baseline_is_success", 100, 1, "%"), ("baseline_is_success_3", 100, 1, "%")), "-"),
+    ("touch encoder, each object tapped among 2 distractors: 5 / 3 candidates", "encoder",
+     "ours, each tapped among 2 distractors",
+     (("is_success", 100, 1, "%"), ("is_success_3", 100, 1, "%")), "-"),
 ]
 
 
@@ -83,15 +93,17 @@ def table_lines(results: Path) -> list[str]:
     for label, table, rows, metrics, paper in LINES:
         rows = (rows,) if isinstance(rows, str) else rows
         rows = [(table, row) if isinstance(row, str) else row for row in rows]
-        cells, links = [], []
+        cells, commits = [], {}  # source -> the commits of its rows, in row order
         for source, row in rows:
             records, commit = load(results, source)
             cells.append(cell(records, row, metrics))
             commit = row_commit(records, row, commit)
-            link = f"[{source}.md](benchmarks/results/{source}.md)" + (
-                f", measured at {commit}" if commit else "")
-            if link not in links:
-                links.append(link)
+            seen = commits.setdefault(source, [])
+            if commit and commit not in seen:
+                seen.append(commit)
+        links = [f"[{source}.md](benchmarks/results/{source}.md)"
+                 + (f", measured at {', '.join(seen)}" if seen else "")
+                 for source, seen in commits.items()]
         ours = " / ".join(text for text, _ in cells)
         counts = ", ".join(str(n) for _, n in cells)
         lines.append(f"| {label} | {ours} ({counts}) | {paper} | {'; '.join(links)} |")
