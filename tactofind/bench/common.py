@@ -157,8 +157,8 @@ class Timed:
 
 
 def measured_at_summary(records: list[dict]) -> str:
-    """The commits the records were measured at, per row when rows differ ("" when none
-    carries one: records written before release 0.2 stamped them)."""
+    """The commits the records were measured at, per row when rows differ; "" when none
+    carries one (records written before run_table stamped them)."""
     by_commit: dict[str, list[str]] = {}
     for row in dict.fromkeys(r["row"] for r in records):
         commits = sorted({r.get("commit", "unrecorded") for r in records if r["row"] == row})
