@@ -84,6 +84,7 @@ class TactoFindEnv(gym.Env, EzPickle):
     | force_guard_noise | 1.0 | sigma (N) of the wrist-load estimate per reading |
     | contact_miss_rate | 0.0 | chance per reading (30 Hz frame, per tip) that a real contact goes unreported |
     | false_contact_rate | 0.0 | chance per reading that a contact is reported that is not there |
+    | contact_debounce | 1 | readings (30 Hz frames) a tip's contact must hold without a break before a guarded move stops on it (1..5; 1: the first); rejects lone false contacts, delays every stop by (n - 1) frames |
     | tip_position_noise | 0.0 | sigma (m) per axis of reported fingertip positions |
     | min_gap | 0.01 | m between objects' footprint circles (0: objects may touch) |
     | clustered | False | objects placed in touching groups |

@@ -81,7 +81,8 @@ class StopRule:
     ``force_guard`` (N or None): stop when the estimated vertical load on the mount exceeds it;
     the estimate is the constraint force on the mount's z slide plus Gaussian noise of
     ``force_guard_noise`` N per reading. ``stop_deceleration`` (m/s^2, ``math.inf`` for an
-    instant stop) once a stop is known.
+    instant stop) once a stop is known; ``contact_latency`` (s) from a touch to its stop being
+    known (the sensing latency plus any debounce, tactofind_envs.world.sensing.stop_delay).
     """
 
     force_guard: float | None = None

@@ -15,17 +15,13 @@ import pytest  # noqa: E402
 
 from tactofind_envs import constants as C  # noqa: E402
 from tactofind_envs import scene  # noqa: E402
-from tactofind_envs.controllers import Controller, StopRule  # noqa: E402
+from tactofind_envs.controllers import Controller  # noqa: E402
 from tactofind_envs.hand import Hand  # noqa: E402
 from tactofind_envs.primitives import PrimitiveAsset  # noqa: E402
 from tactofind_envs.scene import Placement  # noqa: E402
+from tactofind_envs.world.physics import stop_rule  # noqa: E402
 from tactofind_envs.world.sensing import SensingModel  # noqa: E402
 from tactofind_envs.world.settings import WorldSettings  # noqa: E402
-
-
-def stop_rule(settings: WorldSettings) -> StopRule:
-    return StopRule(settings.force_guard, settings.force_guard_noise, settings.stop_deceleration,
-                    settings.contact_latency, settings.overtravel_budget)
 
 
 class Rig:

@@ -28,9 +28,11 @@ FAST = dict(object_set="primitives")
         ({"mass_range": (0.5, 0.2)}, ["mass_range", "0.5"]),
         ({"sensor_noise": -1.0}, ["sensor_noise", "0"]),
         ({"integrator": "rk4"}, ["integrator", "implicitfast", "implicit"]),
+        ({"contact_debounce": 0}, ["contact_debounce", "1..5"]),
+        ({"contact_debounce": 1.5}, ["contact_debounce", "integer"]),
     ],
     ids=["control", "friction", "friction-nan", "too-many", "zero-objects", "zero-mass",
-         "negative-mass", "mass-order", "noise", "integrator"],
+         "negative-mass", "mass-order", "noise", "integrator", "debounce", "debounce-float"],
 )
 def test_bad_kwargs_raise_value_error(task_id, kwargs, words):
     with pytest.raises(ValueError) as info:

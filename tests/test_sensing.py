@@ -22,10 +22,11 @@ from tactofind_policies.base import run_episode
 FAST = dict(object_set="primitives")
 
 
-def _overtravel(latency: float, decel: float, speed: float = 0.1) -> float:
+def _overtravel(latency: float, decel: float, speed: float = 0.1, debounce: int = 1) -> float:
     """Setpoint travel from the first real touch to rest, descending onto a fixed box."""
     rig = Rig([PRESS_BOX], static=True, positions=[(0.0, 0.0)], scenario="paper",
-              contact_latency=latency, stop_deceleration=decel, overtravel_budget=None)
+              contact_latency=latency, stop_deceleration=decel, overtravel_budget=None,
+              contact_debounce=debounce)
     first = {}
 
     def watch():
@@ -43,6 +44,24 @@ def test_latency_delays_the_stop_as_set(latency, decel):
     v = 0.1
     expected = v * latency + v * v / (2 * decel)
     assert _overtravel(latency, decel, v) == pytest.approx(expected, abs=5e-4)
+
+
+def test_debounce_delays_the_stop_by_whole_frames():
+    v, latency, decel, debounce = 0.1, 0.03, 2.0, 2
+    frame = _sensing().frame * 0.0025  # s per camera frame as the model steps it
+    expected = v * (latency + (debounce - 1) * frame) + v * v / (2 * decel)
+    assert _overtravel(latency, decel, v, debounce) == pytest.approx(expected, abs=5e-4)
+
+
+def test_guarded_speed_cap_counts_the_debounce():
+    fast = Rig([PRESS_BOX], static=True, positions=[(0.0, 0.0)], scenario="paper")
+    slow = Rig([PRESS_BOX], static=True, positions=[(0.0, 0.0)], scenario="paper",
+               contact_debounce=3)
+    v = slow.controller.stop.capped(0.15)
+    assert v < fast.controller.stop.capped(0.15)
+    delay = slow.settings.contact_latency + 2 / 30.0
+    assert v * delay + v * v / (2 * slow.settings.stop_deceleration) == pytest.approx(
+        slow.settings.overtravel_budget)
 
 
 def test_instant_stop_without_latency_holds_where_it_touched():
@@ -102,6 +121,38 @@ def test_false_contacts_occur_at_their_rate():
     got = _reported_fraction(_sensing(false_contact_rate=rate), force=0.0)
     readings = 60000 * 3 / _sensing().frame
     assert got == pytest.approx(rate, abs=4 * np.sqrt(rate * (1 - rate) / readings))
+
+
+def test_debounce_passes_false_contacts_only_in_runs_of_frames():
+    rate = 0.3
+    got = _reported_fraction(_sensing(false_contact_rate=rate, contact_debounce=2), force=0.0)
+    readings = 60000 * 3 / _sensing().frame
+    # a frame counts when it and the frame before are both false: rate squared
+    assert got == pytest.approx(rate**2, abs=4 * np.sqrt(rate**2 * (1 - rate**2) / readings))
+
+
+@pytest.mark.parametrize("debounce", [1, 2, 3])
+def test_debounce_reports_a_steady_contact_after_n_minus_1_frames(debounce):
+    model = _sensing(contact_debounce=debounce)
+    model.begin()
+    stream = np.array([model.read(np.ones(3), lambda: None)[0] for _ in range(5 * model.frame)])
+    first = np.argmax(stream.all(axis=1))
+    assert stream[first:].all() and first == (debounce - 1) * model.frame
+
+
+def _mid_air_stops(debounce: int, seeds=range(8)) -> int:
+    """Descents over the empty table, with 2 % false contacts per reading, that stop early."""
+    stops = 0
+    for seed in seeds:
+        rig = Rig([PRESS_BOX], static=True, positions=[(0.15, 0.15)], scenario="paper",
+                  seed=seed, false_contact_rate=0.02, contact_debounce=debounce)
+        stops += rig.controller.descend().stopped_on_contact
+    return stops
+
+
+def test_debounce_lets_descents_through_false_contacts():
+    assert _mid_air_stops(1) >= 6  # nearly every descent stops on a false contact
+    assert _mid_air_stops(2) <= 2  # two false frames in a row: rate squared per frame
 
 
 def test_readings_change_once_per_camera_frame():

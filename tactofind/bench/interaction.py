@@ -27,6 +27,7 @@ ROWS = {  # name -> (policy variant, env kwargs)
     "ours, ideal": ("tactofind", {"scenario": "ideal"}),
     "ours, clutter (6, touching)": ("tactofind", {"scenario": "clutter"}),
     "ours, hard (6, touching)": ("tactofind", {"scenario": "hard"}),
+    "hard, contact debounce 2": ("tactofind", {"scenario": "hard", "contact_debounce": 2}),
 }
 PAPER = {  # accuracy (5 objects, val), successful taps
     "ours (moving objects)": "69.8 ± 1.2 % | 228.4 ± 0.7",

@@ -35,6 +35,8 @@ ROWS = {  # name -> (num_objects, friction, policy variant, other env keywords)
     "ours, clutter (6, K unknown)": (6, 0.5, "tactofind", {"scenario": "clutter"}),
     "clutter, K by groups (release 0.2)": (6, 0.5, "k_by_groups", {"scenario": "clutter"}),
     "ours, hard (6, K unknown)": (6, 0.5, "tactofind", {"scenario": "hard"}),
+    # controller ablation: a contact must hold over 2 readings (lone false contacts pass)
+    "hard, contact debounce 2": (6, 0.5, "tactofind", {"scenario": "hard", "contact_debounce": 2}),
 }
 MAIN_ROW = "ours, 3 objects (mu 0.5)"  # the per-family breakdown is of this row
 COLUMNS = (("is_success", 100, 1, "%"), ("success_3cm", 100, 1, "%"), ("center_error", 100, 1, "cm"),

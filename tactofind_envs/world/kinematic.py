@@ -120,11 +120,11 @@ class KinematicWorld(PhysicsWorld):
     the hand's parts other than the tips, except as a force-guard stop in a probe; contact
     latency, stop deceleration and overtravel (stops are geometric, at first contact); the
     force guard's noise; contact misses, false contacts and touch-force noise
-    (``sensor_noise``, ``contact_miss_rate``, ``false_contact_rate``; the inherited robot
-    readings keep ``tip_position_noise``); friction, mass, squeeze force and contact area
-    (areas read NOMINAL_CONTACT_AREA on touching tips, 0 elsewhere); collisions during
-    unguarded moves (lateral moves, lifts, finger opening pass through objects); a guarded
-    approach that also moves sideways is checked at its end point only.
+    (``sensor_noise``, ``contact_miss_rate``, ``false_contact_rate``, so ``contact_debounce``
+    changes nothing; the inherited robot readings keep ``tip_position_noise``); friction,
+    mass, squeeze force and contact area (areas read NOMINAL_CONTACT_AREA on touching tips, 0
+    elsewhere); collisions during unguarded moves (lateral moves, lifts, finger opening pass
+    through objects); a guarded approach that also moves sideways is checked at its end point only.
     ``joint_step`` raises: the twin serves primitive control only.
     """
 

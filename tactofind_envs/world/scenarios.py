@@ -8,6 +8,7 @@
 | force_guard_noise (N) | 1.0 | 0 (exact constraint force) | 1.0 | 1.0 |
 | contact_miss_rate | 0 | 0 | 0 | 0.05 |
 | false_contact_rate | 0 | 0 | 0 | 0.01 |
+| contact_debounce (readings) | 1 | 1 | 1 | 1 |
 | tip_position_noise (m) | 0 | 0 | 0 | 0.003 |
 | tip_friction | None (= friction) | 1.0 | None | None |
 | min_gap (m) | 0.01 | 0.03 | 0 | 0 |
@@ -48,6 +49,7 @@ PAPER = {
     "force_guard_noise": 1.0,
     "contact_miss_rate": 0.0,
     "false_contact_rate": 0.0,
+    "contact_debounce": 1,
     "tip_position_noise": 0.0,
     "tip_friction": None,
     "min_gap": 0.01,

@@ -11,6 +11,11 @@ fallible. Per physics substep the touch force of each tip is classified:
   frame (SENSOR_RATE_HZ); in each frame and for each tip, with probability
   ``contact_miss_rate`` a real contact goes unreported for that frame, and with probability
   ``false_contact_rate`` a contact is reported that is not there.
+- **Debounce** (the controller's filter, ``contact_debounce`` readings, default 1 = none): a
+  tip's contact counts only once it has been reported without a break over that many
+  consecutive readings, i.e. for (n - 1) camera frames after its first report. A lone false
+  frame then never stops a move (two in a row do, at the rate squared); every real stop comes
+  (n - 1) frames later, and a missed frame inside the run restarts it.
 - **Latency.** A reading reaches the controller ``contact_latency`` seconds after the moment
   it describes; the arm keeps moving meanwhile. The reported fingertip positions are those the
   robot logged at that moment (its encoders are timestamped), plus Gaussian
@@ -42,6 +47,8 @@ class SensingModel:
         self.tip_noise = float(settings.tip_position_noise)
         self.delay = int(round(settings.contact_latency / dt))
         self.frame = max(1, int(round(1.0 / (SENSOR_RATE_HZ * dt))))
+        # substeps a reported contact must hold: the first report plus (n - 1) whole frames
+        self.confirm = (int(settings.contact_debounce) - 1) * self.frame + 1
         self.fallible = self.miss_rate > 0 or self.false_rate > 0
         self.rng: np.random.Generator | None = None
         self.begin()
@@ -65,6 +72,7 @@ class SensingModel:
         self._substep = 0
         self._missed = np.zeros(C.NUM_FINGERS, bool)
         self._false = np.zeros(C.NUM_FINGERS, bool)
+        self._held = np.zeros(C.NUM_FINGERS, int)  # substeps each tip's report has held
 
     def read(self, force: np.ndarray, tips):
         """One substep of a guarded move: classify now, deliver the reading made ``delay``
@@ -77,6 +85,9 @@ class SensingModel:
                 self._missed = self.rng.random(C.NUM_FINGERS) < self.miss_rate
                 self._false = self.rng.random(C.NUM_FINGERS) < self.false_rate
             reading = (reading & ~self._missed) | self._false
+        if self.confirm > 1:
+            self._held = np.where(reading, self._held + 1, 0)
+            reading = self._held >= self.confirm
         self._substep += 1
         if self.delay == 0:
             return reading, None
@@ -84,3 +95,9 @@ class SensingModel:
         if len(self._pending) <= self.delay:
             return np.zeros(C.NUM_FINGERS, bool), None
         return self._pending.popleft()
+
+
+def stop_delay(settings) -> float:
+    """Seconds from a touch to the controller knowing it (no misses): the latency plus the
+    debounce's whole frames. Guarded speeds are capped with it (StopRule.capped)."""
+    return settings.contact_latency + (settings.contact_debounce - 1) / SENSOR_RATE_HZ

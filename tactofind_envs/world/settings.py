@@ -59,6 +59,17 @@ def _check_rate(name: str, value) -> float:
     return check_range(name, value, 0.0, 1.0)
 
 
+MAX_DEBOUNCE = 5  # readings; 5 camera frames are 0.13 s of extra delay on every stop
+
+
+def _check_debounce(value) -> int:
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) \
+            or not 1 <= value <= MAX_DEBOUNCE:
+        raise ValueError(f"contact_debounce={value!r}; valid: an integer 1..{MAX_DEBOUNCE} "
+                         "(consecutive readings a contact must hold before a move stops on it)")
+    return int(value)
+
+
 @dataclass(frozen=True)
 class WorldSettings:
     """The world's settings (see TactoFindEnv's keyword table and world/scenarios.py)."""
@@ -77,6 +88,7 @@ class WorldSettings:
     force_guard_noise: float = 1.0
     contact_miss_rate: float = 0.0
     false_contact_rate: float = 0.0
+    contact_debounce: int = 1
     tip_position_noise: float = 0.0
     tip_friction: float | None = None
     min_gap: float = 0.01
@@ -112,6 +124,7 @@ class WorldSettings:
                   check_range("force_guard_noise", self.force_guard_noise, 0.0, 10.0))
         set_field(self, "contact_miss_rate", _check_rate("contact_miss_rate", self.contact_miss_rate))
         set_field(self, "false_contact_rate", _check_rate("false_contact_rate", self.false_contact_rate))
+        set_field(self, "contact_debounce", _check_debounce(self.contact_debounce))
         set_field(self, "tip_position_noise",
                   check_range("tip_position_noise", self.tip_position_noise, 0.0, 0.02))
         set_field(self, "tip_friction", _check_optional("tip_friction", self.tip_friction, 0.01, 5.0))
