@@ -9,7 +9,6 @@ from tactofind_envs.actions import ActionLayout
 from tactofind_envs.metrics import kmeans_centers
 from tactofind_policies.base import ScriptedPolicy
 
-
 # One object's footprint in the probe map: 7.5 occupied 5 cm cells (0.019 m^2) on average,
 # measured on development clutter scenes (seeds from 700,000): 7.56 ± 0.80 cells per object
 # over 200 twin maps, 7.57 ± 0.96 over 30 physics maps. The probes' fingertip spread dilates
