@@ -21,28 +21,27 @@ from tactofind_envs.atomic import atomic_write
 
 START, END = "<!-- results:start -->", "<!-- results:end -->"
 # (label, table, rows, metrics as (record key, scale, digits, unit), paper's figure); a table is
-# a results file without .json, in a sub-folder when its rows were run apart (table_v_rows/);
-# a row given as (table, row) comes from that other table
+# a results file without .json; a row given as (table, row) comes from that other table
 LINES = [
-    ("localization, 1 object: success / center error / displacement", "table_v_rows/localization",
+    ("localization, 1 object: success / center error / displacement", "localization",
      "ours, 1 object", (("is_success", 100, 1, "%"), ("center_error", 100, 1, "cm"),
                         ("displacement", 100, 2, "cm")), "99.2 % / 3.2 cm / 1.8 cm"),
     ("localization, 3 objects", "localization", "ours, 3 objects (mu 0.5)",
      (("is_success", 100, 1, "%"), ("center_error", 100, 1, "cm"),
       ("displacement", 100, 2, "cm")), "91.3 % / 3.6 cm / 1.7 cm"),
-    ("localization, 3 objects, friction 0.25 / 0.1: success", "table_v_rows/localization",
+    ("localization, 3 objects, friction 0.25 / 0.1: success", "localization",
      ("ours, 3 objects, mu 0.25", "ours, 3 objects, mu 0.1"), (("is_success", 100, 1, "%"),),
      "82.6 % / 17.3 %"),
     ("localization, 3 objects, ideal scenario / static objects: success", "localization",
      ("ours, 3 objects, ideal", "ours, 3 objects, static"), (("is_success", 100, 1, "%"),),
      "- / -"),
-    ("localization in clutter (6 touching objects, K unknown): success", "clutter_rows/localization",
+    ("localization in clutter (6 touching objects, K unknown): success", "localization",
      "ours, clutter (6, K unknown)", (("is_success", 100, 1, "%"),), "-"),
     ("identification, 1 of 5 novel objects (moving / static)", "interaction",
-     ("ours (moving objects)", ("table_ii_rows/interaction", "ours (static objects)")),
+     ("ours (moving objects)", "ours (static objects)"),
      (("is_success", 100, 1, "%"),),
      "69.8 % / 86.2 %"),
-    ("identification, friction 0.25 / 0.1", "table_v_rows/interaction",
+    ("identification, friction 0.25 / 0.1", "interaction",
      ("ours, mu 0.25", "ours, mu 0.1"), (("is_success", 100, 1, "%"),), "65.3 % / 53.8 %"),
     ("identification in the scenarios ideal / clutter / hard (6 touching objects)", "interaction",
      ("ours, ideal", "ours, clutter (6, touching)", "ours, hard (6, touching)"),
