@@ -51,6 +51,8 @@ LINES = [
      (("is_success", 100, 1, "%"),), "-"),
     ("localization in the hard scenario (clutter, light objects, fallible sensor): success",
      "localization", "ours, hard (6, K unknown)", (("is_success", 100, 1, "%"),), "-"),
+    ("same, contact confirmed over 2 readings (`contact_debounce=2`, ablation): success",
+     "localization", "hard, contact debounce 2", (("is_success", 100, 1, "%"),), "-"),
     ("full retrieval: localized and identified / target lifted and held", "retrieval", "ours",
      (("localized_and_identified", 100, 1, "%"), ("is_success", 100, 1, "%")), "76.8 % / -"),
     ("full retrieval, release 0.2's grasp height (ablation): target lifted and held", "retrieval",
