@@ -49,6 +49,8 @@ LINES = [
     ("identification in the scenarios ideal / clutter / hard (6 touching objects)", "interaction",
      ("ours, ideal", "ours, clutter (6, touching)", "ours, hard (6, touching)"),
      (("is_success", 100, 1, "%"),), "-"),
+    ("identification, hard, contact confirmed over 2 readings (ablation)", "interaction",
+     "hard, contact debounce 2", (("is_success", 100, 1, "%"),), "-"),
     ("localization in the hard scenario (clutter, light objects, fallible sensor): success",
      "localization", "ours, hard (6, K unknown)", (("is_success", 100, 1, "%"),), "-"),
     ("same, contact confirmed over 2 readings (`contact_debounce=2`, ablation): success",
