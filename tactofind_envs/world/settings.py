@@ -62,11 +62,10 @@ def _check_rate(name: str, value) -> float:
 MAX_DEBOUNCE = 5  # readings; 5 camera frames are 0.13 s of extra delay on every stop
 
 
-def _check_debounce(value) -> int:
-    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) \
-            or not 1 <= value <= MAX_DEBOUNCE:
-        raise ValueError(f"contact_debounce={value!r}; valid: an integer 1..{MAX_DEBOUNCE} "
-                         "(consecutive readings a contact must hold before a move stops on it)")
+def check_count(name: str, value, high: int, meaning: str = "") -> int:
+    """``value`` as an int in 1..high (bools refused), or a ValueError naming the parameter."""
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or not 1 <= value <= high:
+        raise ValueError(f"{name}={value!r}; valid: an integer 1..{high}{meaning}")
     return int(value)
 
 
@@ -100,9 +99,7 @@ class WorldSettings:
     integrator: str = "implicitfast"
 
     def __post_init__(self):
-        n = self.num_objects
-        if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or not 1 <= n <= MAX_NUM_OBJECTS:
-            raise ValueError(f"num_objects={n!r}; valid: an integer 1..{MAX_NUM_OBJECTS}")
+        n = check_count("num_objects", self.num_objects, MAX_NUM_OBJECTS)
         friction = check_range("friction", self.friction, 0.0, 5.0)
         if friction <= 0:
             raise ValueError(f"friction={self.friction} must be positive (valid: 0 < friction <= 5)")
@@ -110,7 +107,7 @@ class WorldSettings:
         if not isinstance(skip, (int, np.integer)) or not 1 <= skip <= C.TOUCH_HISTORY:
             raise ValueError(f"frame_skip={skip!r}; valid: an integer 1..{C.TOUCH_HISTORY}")
         set_field = object.__setattr__  # normalise the validated values of a frozen dataclass
-        set_field(self, "num_objects", int(n))
+        set_field(self, "num_objects", n)
         set_field(self, "friction", friction)
         set_field(self, "mass_range", _check_mass_range(self.mass_range))
         set_field(self, "sensor_noise", check_range("sensor_noise", self.sensor_noise, 0.0, 10.0))
@@ -124,7 +121,9 @@ class WorldSettings:
                   check_range("force_guard_noise", self.force_guard_noise, 0.0, 10.0))
         set_field(self, "contact_miss_rate", _check_rate("contact_miss_rate", self.contact_miss_rate))
         set_field(self, "false_contact_rate", _check_rate("false_contact_rate", self.false_contact_rate))
-        set_field(self, "contact_debounce", _check_debounce(self.contact_debounce))
+        set_field(self, "contact_debounce", check_count(
+            "contact_debounce", self.contact_debounce, MAX_DEBOUNCE,
+            " (consecutive readings a contact must hold before a move stops on it)"))
         set_field(self, "tip_position_noise",
                   check_range("tip_position_noise", self.tip_position_noise, 0.0, 0.02))
         set_field(self, "tip_friction", _check_optional("tip_friction", self.tip_friction, 0.01, 5.0))
