@@ -141,6 +141,10 @@ class LearnedPolicy:
         return (np.array([action]) if batched else np.array(action)), None
 
     def _predict(self, observation, state, episode_start, deterministic, action_masks):
+        # An agent trained before a key was added to its task acts on the keys it knows.
+        known = getattr(getattr(self.model, "observation_space", None), "spaces", None)
+        if known is not None:
+            observation = {k: v for k, v in observation.items() if k in known}
         if not self.masked:
             return self.model.predict(observation, state, episode_start, deterministic)
         if action_masks is None:

@@ -238,3 +238,37 @@ def test_joint_space_is_box_minus_one_one(task_id):
     assert set(ROBOT_KEYS) <= set(obs)
     assert obs["contact"].shape == (C.NUM_FINGERS,)
     env.close()
+
+
+def test_retrieve_last_primitive_tells_a_tap_from_the_relocalization_after_it():
+    """After a touched tap the contact reading stays on through the relocalization that follows;
+    only ``last_primitive`` tells the two apart. An invalid action clears it; joint control has
+    no such key."""
+    from tactofind_envs.tasks.retrieve import PRIMITIVES
+    from tactofind_policies import scripted_policy
+
+    env = _make("TactoFind/Retrieve-v0", "primitive", fidelity="kinematic")
+    layout = env.unwrapped.action_layout
+    obs, _ = env.reset(seed=3)
+    assert not obs["last_primitive"].any()
+    policy, seen = scripted_policy(env), {}
+    for _ in range(200):
+        action = int(policy.predict(obs)[0])
+        name = layout.decode(action)[0]
+        previous = obs
+        obs, _, terminated, _, _ = env.step(action)
+        assert obs["last_primitive"].tolist() == [float(p == name) for p in PRIMITIVES]
+        if name == "relocalize" and "relocalize" not in seen:
+            seen["relocalize"] = True
+            assert previous["contact"].any() and (obs["contact"] == previous["contact"]).all()
+            assert previous["last_primitive"][PRIMITIVES.index("tap")] == 1.0
+        if terminated:
+            break
+    assert seen, "the scripted pipeline never relocalized"
+    env.reset(seed=3)
+    obs, *_ = env.step(layout.encode("tap", 0, 0))  # before any cluster: invalid, a no-op
+    assert not obs["last_primitive"].any()
+    joint = _make("TactoFind/Retrieve-v0", "joint")
+    assert "last_primitive" not in joint.observation_space.spaces
+    env.close()
+    joint.close()

@@ -63,7 +63,8 @@ def test_joint_grasp_warm_start_clones_the_mean_action_and_leaves_the_spread_to_
     vec = make_vec(cfg)
     model = make_agent(cfg, vec, seed=0)
     data = teacher_data(cfg, 2, gamma=model.gamma)
-    observations, actions, masks, returns = data
+    observations, actions, masks, returns, decisive = data
+    assert not decisive.any()  # no single setpoint step decides the grasp
     assert masks is None and actions.shape[1] == 13 and len(returns) == len(actions)
     before = float(np.mean(agreement(model.policy, data)))
     stats = behaviour_clone(model, data, epochs=400)  # 179 samples: many passes

@@ -58,6 +58,17 @@ def test_shipped_agents_load_act_and_fit_the_action_space(name):
     env.close()
 
 
+def test_an_agent_acts_on_the_keys_it_was_trained_with_and_ignores_newer_ones():
+    policy = learned_policy("TactoFind/Localize-v0")
+    env = gym.make("TactoFind/Localize-v0", **policy.info.get("env_kwargs", {}))
+    obs, _ = env.reset(seed=1_000_000)
+    env.close()
+    action, _ = policy.predict(obs, deterministic=True)
+    newer, _ = policy.predict({**obs, "a_key_added_later": np.ones(4, np.float32)},
+                              deterministic=True)
+    assert int(newer) == int(action)
+
+
 def test_shipped_agents_are_small_and_say_how_they_were_trained():
     from tactofind_policies.learned import AGENTS_DIR
 

@@ -96,8 +96,9 @@ def add_subcommand(subparsers) -> None:
                     help="candidate: Identify-v0 agents choose which candidate to tap and when "
                          "to declare, the paper's rule picks the level (rl.candidate_tapping)")
     rl.add_argument("--warm-start", type=int, default=0, metavar="EPISODES",
-                    help="with --actions candidate: clone the scripted method on this many "
-                         "demonstration episodes before RL (rl.warm_start)")
+                    help="clone the scripted method on this many demonstration episodes "
+                         "before RL (rl.warm_start): Identify-v0 with --actions candidate, "
+                         "Retrieve-v0 (maskable_ppo), joint-control Grasp-v0 (ppo)")
     rl.add_argument("--keep-clone", type=float, default=0.0, metavar="WEIGHT",
                     help="with --warm-start: keep cloning the demonstrations during RL at this "
                          "weight x the learning rate, halving every 200k steps (rl.warm_start)")

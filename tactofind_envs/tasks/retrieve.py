@@ -15,6 +15,8 @@ from tactofind_envs.tapping import MAX_LEVELS
 from tactofind_envs.tasks.grasp import GRASP_LEVELS
 from tactofind_envs.tasks.identify import present_target
 
+PRIMITIVES = ("probe", "cluster", "tap", "relocalize", "grasp")  # last_primitive's order
+
 
 class RetrieveEnv(TactoFindEnv):
     """Retrieve the target from a bin of ``num_objects`` (default 3) unknown, movable objects.
@@ -50,8 +52,12 @@ class RetrieveEnv(TactoFindEnv):
     ``Dict`` of flat ``Box``: the robot keys (tip_pos, contact, contact_area, joints), the map
     keys of Localize-v0 (probed, occupied, contact_height), the tap keys of Identify-v0
     (target_points, target_mask, candidate_points, candidate_mask, candidate_centers,
-    candidate_taps) and ``clustered`` (1) and ``num_objects`` (1, only with ``known_num_objects=True``). With K
-    unknown there are 8 candidate slots; those past the last clustering's k stay empty.
+    candidate_taps), ``clustered`` (1), in primitive control ``last_primitive`` (5: one-hot of
+    the last action carried out, in the order probe, cluster, tap, relocalize, grasp; zeros
+    after reset and after an invalid action; a robot knows its last command, and without it
+    "just tapped and touched" and "just relocalized" look alike) and ``num_objects`` (1, only
+    with ``known_num_objects=True``). With K unknown there are 8 candidate slots; those past
+    the last clustering's k stay empty.
 
     ## Rewards
     ``reward_success`` ``success_reward`` (1) when the target is retrieved; ``reward_time``
@@ -84,7 +90,8 @@ class RetrieveEnv(TactoFindEnv):
       ``identified`` and ``localized_and_identified``; joint control's 1200-step limit now
       truncates (it terminated before).
     - v0, 0.2 (unreleased): the paper's world by default (TactoFindEnv, "Scenarios");
-      observation key ``candidate_taps`` (Identify-v0's) added.
+      observation key ``candidate_taps`` (Identify-v0's) added; then ``last_primitive``
+      (a memoryless agent could not tell whether its last tap or a relocalization came last).
     """
 
     supports_kinematic = True
@@ -103,13 +110,15 @@ class RetrieveEnv(TactoFindEnv):
         self.map = OccupancyMap(ProbeGrid(grid_size))
         self.taps = TapMemory(k)
         self.check = GraspCheck()
+        last = ({"last_primitive": spaces.Box(0.0, 1.0, (len(PRIMITIVES),), np.float32)}
+                if self.control == "primitive" else {})
         self.observation_space = spaces.Dict({
             **robot_observation_space(), **self.map.space(), **self.taps.space(),
-            "clustered": spaces.Box(0.0, 1.0, (1,), np.float32),
+            "clustered": spaces.Box(0.0, 1.0, (1,), np.float32), **last,
             **num_objects_space(self.settings),
         })
         if self.control == "primitive":
-            self.action_layout = ActionLayout([
+            self.action_layout = ActionLayout([  # segments named as in PRIMITIVES
                 ("probe", {"cell": self.map.grid.num_cells}),
                 ("cluster", {} if known else {"k_minus_1": k}),
                 ("tap", {"candidate": k, "level": MAX_LEVELS}),
@@ -137,6 +146,7 @@ class RetrieveEnv(TactoFindEnv):
                                 "success_3cm": False, "estimated_num_objects": 0}
         self._contact = np.zeros(C.NUM_FINGERS, bool)
         self._area = None
+        self.last_primitive = None
         return {}
 
     def _task_masks(self):
@@ -147,11 +157,15 @@ class RetrieveEnv(TactoFindEnv):
         })
 
     def _task_observation(self):
-        return {
+        obs = {
             **self.robot_observation(self._contact, self._area), **self.map.observation(),
             **self.taps.observation(), "clustered": np.array([float(self.clustered)], np.float32),
             **self.num_objects_observation(),
         }
+        if self.control == "primitive":
+            obs["last_primitive"] = np.array([name == self.last_primitive for name in PRIMITIVES],
+                                             np.float32)
+        return obs
 
     def _cluster(self, k: int) -> None:
         centers = self.map.cluster(k)
@@ -172,8 +186,10 @@ class RetrieveEnv(TactoFindEnv):
             return info, self._joint_step(action)
         if not self.action_masks()[action]:
             info["reward_invalid"] = -self.invalid_action_cost
+            self.last_primitive = None
             return info, None
         name, index = self.action_layout.decode(action)
+        self.last_primitive = name
         if name == "probe":
             result = self.world.probe(self.grid.centers[index[0]])
             self._contact, self._area = result.contact, result.area

@@ -96,6 +96,7 @@ class RLConfig:
         if self.warm_start < 0 or (self.warm_start and not self.has_teacher):
             raise ValueError(f"warm_start={self.warm_start}: demonstration episodes (>= 0) "
                              "need a teacher: Identify-v0 with actions='candidate' and "
+                             "algo='maskable_ppo', Retrieve-v0 in primitive control with "
                              "algo='maskable_ppo', or Grasp-v0 with control='joint' and "
                              "algo='ppo'")
         if self.keep_clone < 0 or (self.keep_clone and not self.warm_start):
@@ -115,7 +116,9 @@ class RLConfig:
         """Is there a scripted teacher to clone (rl.warm_start.teacher_for)?"""
         candidate = self.actions == "candidate" and self.algo == "maskable_ppo"
         joint_grasp = self.task == "Grasp-v0" and self.control == "joint" and self.algo == "ppo"
-        return candidate or joint_grasp
+        pipeline = (self.task == "Retrieve-v0" and self.control == "primitive"
+                    and self.actions == "env" and self.algo == "maskable_ppo")
+        return candidate or joint_grasp or pipeline
 
     @property
     def env_id(self) -> str:

@@ -28,9 +28,17 @@ error of the policy's mean action to the teacher's (every sample weighted alike)
 spread is left to PPO (set it with ``log_std_init``), since the likelihood would shrink it to
 nothing and leave RL no exploration. A sample agrees when each action component is within
 ``AGREE_TOLERANCE``.
+
+Retrieve-v0 in the env's own actions (MaskablePPO) clones the whole scripted pipeline
+(``tactofind_policies.retrieval.RetrievePolicy``: probe every cell, cluster, tap, grasp). Its
+run without a warm start learned to probe and grasp without tapping (17 % against the
+pipeline's 54 %). Its deciding actions, weighted like Identify's declares, are the cluster
+(the K answer) and the grasp (which candidate, at which height).
 """
 
 from __future__ import annotations
+
+from typing import NamedTuple
 
 import numpy as np
 
@@ -53,25 +61,91 @@ def teacher_action(obs: dict, mask: np.ndarray) -> int:
     return int(unfinished[0]) if len(unfinished) else n + int(np.argmax(obs[KEY]))
 
 
-def teacher_for(cfg):
-    """The run's teacher, ``(obs, mask or None) -> action``: candidate tapping for Identify-v0,
-    the joint-control caging grasp for Grasp-v0."""
-    if cfg.task == "Grasp-v0" and cfg.control == "joint":
+class Demonstrations(NamedTuple):
+    """The teacher's samples: observations (dict of stacked arrays), actions, action masks
+    (None for continuous actions), discounted returns and ``decisive`` (bool per sample: does
+    this action decide the episode's outcome, as a declare does?)."""
+
+    observations: dict
+    actions: np.ndarray
+    masks: np.ndarray | None
+    returns: np.ndarray
+    decisive: np.ndarray
+
+
+class CandidateTeacher:
+    """``teacher_action`` as a teacher; its decisive actions are the declares."""
+
+    def __call__(self, obs: dict, mask: np.ndarray) -> int:
+        return teacher_action(obs, mask)
+
+    def decides(self, action: int, mask: np.ndarray) -> bool:
+        return int(action) >= len(mask) // 2
+
+
+class ScriptedTeacher:
+    """A stateful scripted policy (``predict()``) as a teacher in the env's own actions,
+    restarted every episode; ``decisions`` name the decisive actions of ``layout``."""
+
+    def __init__(self, policy, layout, decisions: tuple[str, ...] = ()):
+        self.policy, self.layout, self.decisions = policy, layout, tuple(decisions)
+
+    def reset(self) -> None:
+        self.policy.reset()
+
+    def __call__(self, obs: dict, mask) -> int:
+        action, _ = self.policy.predict(obs)
+        return int(action)
+
+    def decides(self, action: int, mask) -> bool:
+        return self.layout.decode(int(action))[0] in self.decisions
+
+
+class JointGraspTeacher:
+    """The joint-control caging grasp (continuous setpoint deltas): no action decides alone."""
+
+    def __init__(self):
         from tactofind_policies.joint_grasp import JointCagingGraspPolicy
 
-        policy = JointCagingGraspPolicy()
-        return lambda obs, mask: policy.act(obs, None)
-    return teacher_action
+        self.policy = JointCagingGraspPolicy()
+
+    def __call__(self, obs: dict, mask) -> np.ndarray:
+        return self.policy.act(obs, None)
+
+    def decides(self, action, mask) -> bool:
+        return False
+
+
+RETRIEVE_DECISIONS = ("cluster", "grasp")  # Retrieve-v0's actions weighted like declares
+
+
+def teacher_for(cfg, env=None):
+    """The run's teacher, called ``(obs, mask or None) -> action``, with ``decides(action,
+    mask)`` and optionally ``reset()``: candidate tapping for Identify-v0, the joint-control
+    caging grasp for Grasp-v0, the scripted pipeline for Retrieve-v0 (built for ``env``)."""
+    if cfg.task == "Grasp-v0" and cfg.control == "joint":
+        return JointGraspTeacher()
+    if cfg.task == "Retrieve-v0":
+        from tactofind_policies import scripted_policy
+
+        if env is None:
+            raise ValueError("the Retrieve-v0 teacher is built for an env: pass env=")
+        return ScriptedTeacher(scripted_policy(env), env.unwrapped.action_layout,
+                               RETRIEVE_DECISIONS)
+    return CandidateTeacher()
 
 
 def demonstrations(env, episodes: int, gamma: float, seed_base: int = WARM_START_SEED_BASE,
-                   teacher=teacher_action):
-    """The teacher's (observations, actions, masks or None, discounted returns) over
-    ``episodes``; masks where the env has them (``action_masks()``)."""
+                   teacher=None) -> Demonstrations:
+    """The teacher's ``Demonstrations`` over ``episodes`` (default teacher: candidate
+    tapping); masks where the env has them (``action_masks()``)."""
+    teacher = CandidateTeacher() if teacher is None else teacher
     masked = hasattr(env, "action_masks")
-    observations, actions, masks, returns = [], [], [], []
+    observations, actions, masks, returns, decisive = [], [], [], [], []
     for i in range(episodes):
         obs, _ = env.reset(seed=seed_base + i)
+        if hasattr(teacher, "reset"):
+            teacher.reset()
         rewards, done = [], False
         while not done:
             mask = env.action_masks() if masked else None
@@ -79,6 +153,7 @@ def demonstrations(env, episodes: int, gamma: float, seed_base: int = WARM_START
             observations.append(obs)
             actions.append(action)
             masks.append(mask)
+            decisive.append(teacher.decides(action, mask))
             obs, reward, terminated, truncated, _ = env.step(action)
             rewards.append(float(reward))
             done = terminated or truncated
@@ -88,23 +163,17 @@ def demonstrations(env, episodes: int, gamma: float, seed_base: int = WARM_START
             discounted.append(total)
         returns.extend(reversed(discounted))
     stacked = {k: np.stack([o[k] for o in observations]) for k in observations[0]}
-    return (stacked, np.array(actions), np.stack(masks) if masked else None,
-            np.array(returns, np.float32))
+    return Demonstrations(stacked, np.array(actions), np.stack(masks) if masked else None,
+                          np.array(returns, np.float32), np.array(decisive, bool))
 
 
-def sample_weights(actions: np.ndarray, masks: np.ndarray | None) -> np.ndarray:
-    """Per-sample cloning weights: ``declare_weights`` for candidate actions, else ones."""
-    if masks is None:
-        return np.ones(len(actions), np.float32)
-    return declare_weights(actions, masks.shape[1] // 2)
-
-
-def declare_weights(actions: np.ndarray, n_candidates: int) -> np.ndarray:
-    """Per-sample weights: one declare per episode against tens of taps, so declares are
-    weighted as much as all taps together, or the answer, the decision that scores, is the
-    part a clone gets wrong."""
-    declares = actions >= n_candidates
-    return np.where(declares, (~declares).sum() / max(1, declares.sum()), 1.0).astype(np.float32)
+def sample_weights(decisive: np.ndarray) -> np.ndarray:
+    """Per-sample cloning weights: one decision per episode against tens of taps or probes,
+    so the decisive samples weigh as much as all others together, or the decision that
+    scores is the part a clone gets wrong. Without decisive samples all weigh alike."""
+    decisive = np.asarray(decisive, bool)
+    heavy = (~decisive).sum() / max(1, decisive.sum())
+    return np.where(decisive, heavy, 1.0).astype(np.float32)
 
 
 def clone_step(policy, data, weights, idx, value_weight: float = 0.5) -> float:
@@ -113,7 +182,7 @@ def clone_step(policy, data, weights, idx, value_weight: float = 0.5) -> float:
     head's squared error to the returns; returns the policy loss."""
     import torch
 
-    observations, actions, masks, returns = data
+    observations, actions, masks, returns, _ = data
     obs, _ = policy.obs_to_tensor({k: v[idx] for k, v in observations.items()})
     chosen = torch.as_tensor(actions[idx])
     w = torch.as_tensor(weights[idx])
@@ -142,7 +211,7 @@ def agreement(policy, data) -> np.ndarray:
     actions: every component within AGREE_TOLERANCE)?"""
     import torch
 
-    observations, actions, masks, _ = data
+    observations, actions, masks, _, _ = data
     policy.set_training_mode(False)
     with torch.no_grad():
         obs, _ = policy.obs_to_tensor(observations)
@@ -175,9 +244,9 @@ def behaviour_clone(model, data, epochs: int = EPOCHS, batch: int = BATCH, seed:
                     learning_rate: float = LEARNING_RATE) -> dict:
     """Fit a (Maskable)PPO model's policy to the demonstrated actions and its value head to
     their returns; returns the final epoch's mean policy loss and the policy's agreement
-    (candidate actions: also on the declares alone)."""
-    _, actions, masks, _ = data
-    weights = sample_weights(actions, masks)
+    (and on the decisive samples alone, where there are some)."""
+    actions, decisive = data.actions, data.decisive
+    weights = sample_weights(decisive)
     policy = model.policy
     policy.set_training_mode(True)
     rng = np.random.default_rng(seed)
@@ -189,9 +258,8 @@ def behaviour_clone(model, data, epochs: int = EPOCHS, batch: int = BATCH, seed:
                       for start in range(0, n, batch)]
     same = agreement(policy, data)
     out = {"samples": n, "policy_loss": float(np.mean(losses)), "agreement": float(np.mean(same))}
-    if masks is not None:
-        declares = actions >= masks.shape[1] // 2
-        out["declare_agreement"] = float(np.mean(same[declares])) if declares.any() else None
+    if decisive.any():
+        out["decision_agreement"] = float(np.mean(same[decisive]))
     return out
 
 
@@ -207,8 +275,8 @@ def keep_clone_callback(data, weight: float, half_life: int = CLONE_HALF_LIFE,
     The step count is the model's, so a resumed run continues the decay."""
     from stable_baselines3.common.callbacks import BaseCallback
 
-    _, actions, masks, _ = data
-    weights = sample_weights(actions, masks)
+    actions = data.actions
+    weights = sample_weights(data.decisive)
     rng = np.random.default_rng(seed)
 
     class KeepClone(BaseCallback):
@@ -237,6 +305,6 @@ def teacher_data(cfg, episodes: int, gamma: float):
 
     env = env_factory(cfg, fidelity=cfg.fidelity)()
     try:
-        return demonstrations(env, episodes, gamma=gamma, teacher=teacher_for(cfg))
+        return demonstrations(env, episodes, gamma=gamma, teacher=teacher_for(cfg, env))
     finally:
         env.close()
