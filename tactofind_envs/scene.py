@@ -119,14 +119,15 @@ class Placement:
 
 
 def check_fits(assets: Sequence, num_objects: int, gap: float = 0.01) -> None:
-    """Raise ValueError when even the num_objects most compact objects, each in its most
-    compact resting pose, cannot fit in the bin (an area bound for random placement)."""
+    """Raise PlacementError (a ValueError) when even the num_objects most compact objects,
+    each in its most compact resting pose, cannot fit in the bin (an area bound for random
+    placement); other objects may."""
     free_side = 2 * (C.BIN_HALF_SIZE - WALL_CLEARANCE)
     radii = sorted(min(p.radius_xy for p in a.stable_poses) for a in assets)
     needed = sum(math.pi * (r + gap / 2) ** 2 for r in radii[:num_objects])
     # Random sequential placement of discs rarely exceeds ~50 % coverage.
     if needed > 0.5 * free_side**2:
-        raise ValueError(
+        raise PlacementError(
             f"num_objects={num_objects} objects of these sizes do not fit in the "
             f"{2 * C.BIN_HALF_SIZE:.2f} m bin; use fewer objects (their footprints need "
             f"{needed:.3f} m^2 of the {0.5 * free_side ** 2:.3f} m^2 usable)"

@@ -96,29 +96,3 @@ def test_encoder_trial_among_distractors_scores_every_embedder():
     assert record["contacts"] > 5 and record["displacement"] >= 0
 
 
-def test_distractors_that_do_not_fit_are_drawn_again():
-    """The crowded encoder row: when the drawn distractors cannot be placed around the
-    candidate, the same seeded generator draws others (the first draw is kept otherwise)."""
-    import numpy as np
-
-    from tactofind.bench import encoder
-    from tactofind_envs.scene import PlacementError
-
-    calls = []
-
-    def tap_object(asset, seed, distractors, **options):
-        calls.append(distractors)
-        if len(calls) == 1:
-            raise PlacementError("could not place")
-        return "tapped"
-
-    others = list("abcdefgh")
-    assert encoder.tap_among(tap_object, "x", 7, others, 2, {}) == "tapped"
-    first = tuple(others[i] for i in np.random.default_rng(7).choice(len(others), 2, replace=False))
-    assert len(calls) == 2 and calls[0] == first and calls[1] != calls[0]
-
-    def never_fits(asset, seed, distractors, **options):
-        raise PlacementError("could not place")
-
-    with pytest.raises(PlacementError):  # after DISTRACTOR_DRAWS draws, the error stands
-        encoder.tap_among(never_fits, "x", 7, others, 2, {})

@@ -17,6 +17,7 @@ from tactofind_policies.encoder.dataset import (
     load_split,
     read_shard,
     shard_complete,
+    shard_name,
     write_shard,
 )
 from tactofind_policies.encoder.evaluate import evaluate, flatten, make_trials
@@ -208,7 +209,7 @@ def test_multi_object_rollouts_tap_among_distractors_drawn_by_the_rollout_seed(t
     assert sorted(seen) == sorted(first)
     by_name = {a.name: a for a in assets}
     with pytest.raises(ValueError, match="num_objects=6 needs 5 distractors"):
-        distractors_for(by_name, "shape_000", 0, 5)
+        distractors_for(by_name, "shape_000", 5)
     with pytest.raises(ValueError, match="num_objects must be an integer >= 1"):
         generate(tmp_path / "c", poses=1, objects=assets, tap_fn=tap_among,
                  tapping={"num_objects": 0}, progress=False)
@@ -223,3 +224,61 @@ def test_tapping_an_object_among_distractors_in_physics():
     record = tap_object(target, seed=3, distractors=tuple(others))
     assert record.object_name == target.name and len(record.points) > 5
     assert np.isfinite(record.displacement)
+
+
+def test_distractors_that_do_not_fit_are_drawn_again():
+    """Dataset rollouts and the crowded encoder row: when the drawn distractors cannot be placed
+    around the tapped object, the same seeded generator draws others (the first draw is kept
+    otherwise)."""
+    import numpy as np
+
+    from tactofind_envs.scene import PlacementError
+    from tactofind_policies.encoder.data import tap_among
+
+    calls = []
+
+    def tap_object(asset, seed, distractors, **options):
+        calls.append(distractors)
+        if len(calls) == 1:
+            raise PlacementError("could not place")
+        return "tapped"
+
+    others = list("abcdefgh")
+    assert tap_among(tap_object, "x", 7, others, 2, {}) == "tapped"
+    first = tuple(others[i] for i in np.random.default_rng(7).choice(len(others), 2, replace=False))
+    assert len(calls) == 2 and calls[0] == first and calls[1] != calls[0]
+
+    def never_fits(asset, seed, distractors, **options):
+        raise PlacementError("could not place")
+
+    with pytest.raises(PlacementError):  # after DISTRACTOR_DRAWS draws, the error stands
+        tap_among(never_fits, "x", 7, others, 2, {})
+
+
+def test_a_rerun_retries_the_failed_rollouts_and_keeps_the_others(tmp_path):
+    """A rollout that raised is stored empty (NaN displacement); the next run of the same split
+    redoes only those poses, with the same seeds, and the shard then holds every pose."""
+    from tactofind_policies.encoder.data import failed
+
+    assets = make_assets(3)
+    calls, broken = [], {"shape_001"}
+
+    def flaky(asset, seed, **kw):
+        calls.append((asset.name, seed))
+        if asset.name in broken:
+            raise RuntimeError("a transient failure")
+        return fake_tap(asset, seed, **kw)
+
+    first = generate(tmp_path, poses=2, jobs=1, objects=assets, tap_fn=flaky, progress=False)
+    assert first["failed_rollouts"] == 2
+    shard = tmp_path / "train" / shard_name("shape_001")
+    assert [failed(s) for s in read_shard(shard)] == [True, True]
+    seeds = sorted(seed for name, seed in calls if name == "shape_001")
+    calls.clear()
+    broken.clear()
+    second = generate(tmp_path, poses=2, jobs=1, objects=assets, tap_fn=flaky, progress=False)
+    assert second["rollouts"] == 2 and second["failed_rollouts"] == 0
+    assert sorted(seed for _, seed in calls) == seeds  # only the failed ones, same seeds
+    assert not any(failed(s) for s in read_shard(shard)) and len(read_shard(shard)) == 2
+    assert generate(tmp_path, poses=2, jobs=1, objects=assets, tap_fn=flaky,
+                    progress=False)["rollouts"] == 0  # nothing left to do

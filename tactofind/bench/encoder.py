@@ -61,26 +61,8 @@ def _objects(split: str) -> list:
     return _CACHE[split]
 
 
-DISTRACTOR_DRAWS = 20  # draws of other distractors when the drawn ones do not fit around it
-
-
-def tap_among(tap_object, asset, seed: int, others: list, crowd: int, options: dict):
-    """``tap_object`` of ``asset`` among ``crowd`` distractors drawn from ``others`` (seeded);
-    when they cannot be placed clear of each other, the next draw of the same generator."""
-    from tactofind_envs.scene import PlacementError
-
-    rng = np.random.default_rng(seed)
-    for draw in range(DISTRACTOR_DRAWS):
-        picks = rng.choice(len(others), crowd, replace=False)
-        try:
-            return tap_object(asset, seed=seed, distractors=tuple(others[i] for i in picks),
-                              **options)
-        except PlacementError:
-            if not crowd or draw == DISTRACTOR_DRAWS - 1:
-                raise
-
-
 def run_unit(unit: dict) -> dict:
+    from tactofind_policies.encoder.data import tap_among
     from tactofind_policies.tapping import tap_object
 
     single_threaded()

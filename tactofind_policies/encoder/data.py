@@ -6,7 +6,14 @@ in any order (the ``tactofind`` command passes ``tactofind.jobs``' process pool 
 job's seed is a hash of
 (base seed, object name, pose index), so a sequence does not depend on scheduling, on the number
 of workers or on which objects were generated before; each object's poses go to one shard,
-written atomically once all of its poses are done, and a rerun skips complete shards (resume).
+written atomically once all of its poses are done, and a rerun skips complete shards (resume)
+and retries the rollouts of a shard that failed (empty, NaN displacement), keeping the others.
+
+Distractors (``num_objects`` > 1) are drawn from the split by the rollout's seed
+(``tap_among``); when they cannot be placed around the tapped object (``PlacementError``), the
+same generator draws others, as a task's bin redraws its objects. Without redraws a large
+tapped object failed with almost every draw: in 5-object bins 20 % of the train rollouts and 47 %
+of the val ones failed, most of them the largest objects'.
 """
 
 from __future__ import annotations
@@ -20,12 +27,20 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
-from .dataset import TouchSequence, shard_complete, shard_name, write_manifest, write_shard
+from .dataset import (
+    TouchSequence,
+    read_shard,
+    shard_complete,
+    shard_name,
+    write_manifest,
+    write_shard,
+)
 
 DEFAULT_TAPPING = {"friction": 0.5, "static_objects": False, "sensor_noise": 0.0,
                    "relocalize": True, "num_objects": 1}
 # num_objects > 1: the tapped object shares the bin with num_objects - 1 distractors drawn
-# from the same split by the rollout's seed (``distractors_for``), as in Identify-v0's bins.
+# from the same split by the rollout's seed (``tap_among``), as in Identify-v0's bins.
+DISTRACTOR_DRAWS = 20  # draws of other distractors when the drawn ones do not fit around it
 
 # Per-process state of the default pool, set by _init_worker (fork inherits injected callables).
 _STATE: dict = {}
@@ -79,14 +94,35 @@ def _run_job(job: tuple[str, int, int]) -> tuple[TouchSequence, str | None]:
     return _tap(_STATE["assets"], _STATE["tap_fn"], _STATE["tapping"], job)
 
 
-def distractors_for(assets: dict, name: str, seed: int, count: int) -> tuple:
-    """``count`` other assets of the split, drawn without replacement by ``seed``."""
+def distractors_for(assets: dict, name: str, count: int) -> list:
+    """The split's other assets, in name order, that ``count`` distractors are drawn from."""
     others = sorted(n for n in assets if n != name)
     if count > len(others):
         raise ValueError(f"num_objects={count + 1} needs {count} distractors; the split has "
                          f"{len(others)} other objects")
-    picks = np.random.default_rng(seed).choice(len(others), count, replace=False)
-    return tuple(assets[others[i]] for i in picks)
+    return [assets[n] for n in others]
+
+
+def tap_among(tap_fn, asset, seed: int, others: list, count: int, options: dict):
+    """``tap_fn`` of ``asset`` among ``count`` distractors drawn from ``others`` without
+    replacement by ``seed``; when they cannot be placed clear of each other
+    (``PlacementError``), the same generator's next draw, up to ``DISTRACTOR_DRAWS``."""
+    from tactofind_envs.scene import PlacementError
+
+    rng = np.random.default_rng(seed)
+    for draw in range(DISTRACTOR_DRAWS):
+        picks = rng.choice(len(others), count, replace=False)
+        try:
+            return tap_fn(asset, seed=seed, distractors=tuple(others[i] for i in picks),
+                          **options)
+        except PlacementError:
+            if not count or draw == DISTRACTOR_DRAWS - 1:
+                raise
+
+
+def failed(sequence: TouchSequence) -> bool:
+    """Did this rollout fail (an error, recorded as an empty sequence with NaN displacement)?"""
+    return len(sequence.points) == 0 and not np.isfinite(sequence.displacement)
 
 
 def _tap(assets: dict, tap_fn, tapping: dict, job) -> tuple[TouchSequence, str | None]:
@@ -95,8 +131,10 @@ def _tap(assets: dict, tap_fn, tapping: dict, job) -> tuple[TouchSequence, str |
     num_objects = int(tapping.pop("num_objects", 1))
     try:
         if num_objects > 1:
-            tapping["distractors"] = distractors_for(assets, name, seed, num_objects - 1)
-        rec = tap_fn(assets[name], seed=seed, **tapping)
+            others = distractors_for(assets, name, num_objects - 1)
+            rec = tap_among(tap_fn, assets[name], seed, others, num_objects - 1, tapping)
+        else:
+            rec = tap_fn(assets[name], seed=seed, **tapping)
         seq = TouchSequence(
             np.asarray(rec.points, np.float32).reshape(-1, 3),
             np.asarray(rec.finger, np.int64).reshape(-1),
@@ -148,10 +186,17 @@ def generate(
     if not assets:
         raise ValueError(f"object split {split!r} has no objects")
     family = {a.name: str(getattr(a, "family", "")) for a in assets}
-    todo = [a.name for a in assets if not shard_complete(split_dir / shard_name(a.name), poses)]
-    work = [(n, p, job_seed(seed, n, p)) for n in todo for p in range(poses)]
+    buffers: dict[str, list[TouchSequence]] = {}  # per object to (re)write: sequences kept
+    work = []
+    for a in assets:
+        path = split_dir / shard_name(a.name)
+        kept = read_shard(path) if shard_complete(path, poses) else None
+        redo = range(poses) if kept is None else [s.pose for s in kept if failed(s)]
+        if redo:
+            buffers[a.name] = [s for s in kept or [] if not failed(s)]
+            work += [(a.name, p, job_seed(seed, a.name, p)) for p in redo]
+    todo = list(buffers)
     start = time.perf_counter()
-    buffers: dict[str, list[TouchSequence]] = {n: [] for n in todo}
     errors: list[str] = []
     init = (assets, tap_fn, tapping)
     bar = tqdm(total=len(work), desc=f"tapping {split}", unit="roll", disable=not progress)
