@@ -282,3 +282,23 @@ def test_a_rerun_retries_the_failed_rollouts_and_keeps_the_others(tmp_path):
     assert not any(failed(s) for s in read_shard(shard)) and len(read_shard(shard)) == 2
     assert generate(tmp_path, poses=2, jobs=1, objects=assets, tap_fn=flaky,
                     progress=False)["rollouts"] == 0  # nothing left to do
+
+
+def test_several_dataset_roots_pool_each_objects_sequences(tmp_path):
+    """Training data from two roots (tapping alone, tapping among distractors): every object's
+    sequences of both, so a positive pair may span the two conditions; val pooled alike."""
+    from tactofind_policies.encoder.train import resolve_split
+
+    assets = make_assets(3)
+    generate(tmp_path / "alone", poses=2, jobs=1, seed=1, objects=assets, tap_fn=fake_tap,
+             progress=False)
+    generate(tmp_path / "crowd", poses=3, jobs=1, seed=2, objects=assets, tap_fn=fake_tap,
+             progress=False)
+    pooled = resolve_split([tmp_path / "alone", tmp_path / "crowd"], "train")
+    assert pooled.objects == sorted(a.name for a in assets)
+    assert all(len(seqs) == 5 for seqs in pooled.by_object.values())
+    assert len(pooled.manifest["pooled"]) == 2
+    assert resolve_split([tmp_path / "alone", tmp_path / "crowd"], "val") is None  # none had one
+    generate(tmp_path / "crowd", split="val", poses=2, jobs=1, objects=assets, tap_fn=fake_tap,
+             progress=False)
+    assert len(resolve_split([tmp_path / "alone", tmp_path / "crowd"], "val")) == 6

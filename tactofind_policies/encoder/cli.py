@@ -44,13 +44,14 @@ def _train(args) -> int:
         from .weights import DEFAULT_WEIGHTS
 
         out = DEFAULT_WEIGHTS
-    summary = train(args.data, cfg, logdir=logdir, out=out, resume=args.resume)
+    data = args.data[0] if len(args.data) == 1 else list(args.data)
+    summary = train(data, cfg, logdir=logdir, out=out, resume=args.resume)
     if args.ship:
         from .dataset import save_sample
         from .train import resolve_split
         from .weights import WEIGHTS_DIR
 
-        val = resolve_split(args.data, "val")
+        val = resolve_split(data, "val")
         if val is not None:  # the excerpt the shipped-weights test scores
             save_sample(val, WEIGHTS_DIR / "val_sample.json")
     keep = ("weights", "steps", "train_seconds", "final_loss", "val_accuracy_5",
@@ -112,7 +113,9 @@ def add_subcommand(subparsers) -> None:
     p.set_defaults(func=_data)
 
     p = sub.add_parser("train", help="contrastive training on a dataset (TensorBoard logs)")
-    p.add_argument("--data", required=True, help="dataset root (with train/ and maybe val/)")
+    p.add_argument("--data", required=True, nargs="+",
+                   help="dataset root (with train/ and maybe val/); several roots are pooled "
+                        "object by object (e.g. tapping alone and among distractors)")
     p.add_argument("--arch", default="transformer", choices=["transformer", "lstm"])
     p.add_argument("--loss", default="infonce", choices=["infonce", "triplet"])
     p.add_argument("--minutes", type=float, default=20.0, help="wall-clock training budget")

@@ -50,8 +50,19 @@ class TrainConfig:
     model: dict = field(default_factory=dict)
 
 
-def resolve_split(data: str | Path, split: str) -> TouchDataset | None:
-    """``data/split`` if it exists, else ``data`` itself for the train split, else None."""
+def resolve_split(data, split: str) -> TouchDataset | None:
+    """``data/split`` if it exists, else ``data`` itself for the train split, else None.
+    Several roots (a list) pool their sequences object by object: tapping alone and among
+    distractors, say, so a positive pair can span both conditions, as a query tapped alone
+    and its candidate tapped in the bin do in Identify-v0."""
+    if isinstance(data, (list, tuple)):
+        found = [d for d in (resolve_split(root, split) for root in data) if d is not None]
+        if not found:
+            return None
+        pooled = TouchDataset.from_sequences(
+            [s for d in found for seqs in d.by_object.values() for s in seqs])
+        pooled.manifest = {"pooled": [d.manifest for d in found]}
+        return pooled
     data = Path(data)
     if (data / split).is_dir():
         return load_split(data, split)
@@ -96,9 +107,10 @@ def _lr_factor(cfg: TrainConfig, step: int, frac: float) -> float:
     return warm * (0.05 + 0.95 * 0.5 * (1.0 + math.cos(math.pi * min(1.0, frac))))
 
 
-def train(data: str | Path, cfg: TrainConfig, logdir: str | Path = "runs/encoder",
+def train(data, cfg: TrainConfig, logdir: str | Path = "runs/encoder",
           out: str | Path | None = None, resume: bool = False, progress: bool = True) -> dict:
-    """Train (or resume) per ``cfg``; writes weights to ``out`` and returns a summary."""
+    """Train (or resume) per ``cfg`` on ``data`` (a dataset root, or a list of roots pooled by
+    ``resolve_split``); writes weights to ``out`` and returns a summary."""
     from torch.utils.tensorboard import SummaryWriter
 
     torch.set_num_threads(max(1, cfg.threads))
