@@ -278,6 +278,8 @@ def test_a_rerun_retries_the_failed_rollouts_and_keeps_the_others(tmp_path):
     broken.clear()
     second = generate(tmp_path, poses=2, jobs=1, objects=assets, tap_fn=flaky, progress=False)
     assert second["rollouts"] == 2 and second["failed_rollouts"] == 0
+    assert second["total_seconds"] == pytest.approx(first["total_seconds"] + second["seconds"],
+                                                    abs=0.02)  # a resumed run adds up
     assert sorted(seed for _, seed in calls) == seeds  # only the failed ones, same seeds
     assert not any(failed(s) for s in read_shard(shard)) and len(read_shard(shard)) == 2
     assert generate(tmp_path, poses=2, jobs=1, objects=assets, tap_fn=flaky,

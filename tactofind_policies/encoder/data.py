@@ -231,7 +231,7 @@ def generate(
     previous = split_dir / "manifest.json"
     total = elapsed
     used = int(workers) if (map_fn is not None and workers) else jobs
-    if previous.is_file() and todo != [a.name for a in assets]:  # a resumed run: add up
+    if previous.is_file() and len(work) < len(assets) * poses:  # a resumed run: add up
         total += float(json.loads(previous.read_text()).get("total_seconds", 0.0))
     summary = {
         "split": split, "poses": poses, "seed": seed, "jobs": used, "tapping": tapping,
