@@ -31,6 +31,8 @@ def test_units_are_row_seed_pairs():
         units = table_module(name).units(3, 50)
         assert {u["seed"] for u in units} == {50, 51, 52}
         assert len({(u["row"], u["seed"]) for u in units}) == len(units)
+        first = next(iter(table_module(name).ROWS))  # every table takes --rows
+        assert {u["row"] for u in table_module(name).units(2, 50, rows=(first,))} == {first}
 
 
 def test_mean_se_is_scipy_sem():

@@ -16,7 +16,7 @@ import time
 
 import numpy as np
 
-from tactofind.bench.common import fmt_mean_se, single_threaded
+from tactofind.bench.common import fmt_mean_se, select_rows, single_threaded
 
 NAME = "encoder"
 CANDIDATES = 5
@@ -36,9 +36,10 @@ PAPER = {  # val 5 objects, val 3 objects (Table III: transformer + InfoNCE; Tab
 _CACHE: dict = {}  # per worker process: the object set and the embedders
 
 
-def units(scenes: int, seed_start: int, weights: dict | None = None) -> list[dict]:
+def units(scenes: int, seed_start: int, weights: dict | None = None,
+          rows: tuple | None = None) -> list[dict]:
     return [{"row": row, "seed": seed, "weights": dict(weights or {})}
-            for seed in range(seed_start, seed_start + scenes) for row in ROWS]
+            for seed in range(seed_start, seed_start + scenes) for row in select_rows(ROWS, rows)]
 
 
 def _embedders(weights: dict) -> dict:
