@@ -98,3 +98,25 @@ def test_encoder_trial_among_distractors_scores_every_embedder():
     assert record["contacts"] > 5 and record["displacement"] >= 0
 
 
+
+
+def test_encoder_table_shows_a_dash_where_a_row_was_not_measured_with_an_embedder():
+    """Rows re-measured with new shipped weights sit beside rows kept under the old weights'
+    name: each embedder gets its columns, and a row without it reads "-" there."""
+    from tactofind.bench import encoder
+
+    def record(row, seed, **scores):
+        base = {"row": row, "seed": seed, "contacts": 10.0, "displacement": 0.01}
+        return {**base, **{k: v for name, ok in scores.items()
+                           for k, v in ((f"{name}is_success", ok), (f"{name}is_success_3", ok))}}
+
+    records = [record("ours", 0, **{"": True, "old_": False, "baseline_": True}),
+               record("ours", 1, **{"": False, "old_": False, "baseline_": True}),
+               record("noisy sensors", 0, **{"old_": True, "baseline_": False})]
+    lines = encoder.render(records, [])
+    header = next(line for line in lines if line.startswith("| tapping"))
+    assert "shipped encoder, 5 objects" in header and "old, 5 objects" in header
+    ours = next(line for line in lines if line.startswith("| ours |"))
+    noisy = next(line for line in lines if line.startswith("| noisy sensors |"))
+    assert ours.split(" | ")[1].startswith("50.0") and ours.split(" | ")[3].startswith("0.0")
+    assert noisy.split(" | ")[1:3] == ["-", "-"] and noisy.split(" | ")[3].startswith("100.0")

@@ -108,9 +108,11 @@ def run_unit(unit: dict) -> dict:
 
 
 def render(records: list[dict], units_: list[dict]) -> list[str]:
-    names = [k[: -len("_is_success")] for k in (records[0] if records else {})
-             if k.endswith("_is_success")]
-    has_encoder = bool(records) and "is_success" in records[0]
+    # Embedders in order of first appearance; a row may lack one (measured before it existed,
+    # or with other shipped weights, kept under their commit's name): its cells read "-".
+    names = list(dict.fromkeys(k[: -len("_is_success")] for r in records for k in r
+                               if k.endswith("_is_success")))
+    has_encoder = any("is_success" in r for r in records)
     columns = (["encoder"] if has_encoder else []) + names
     label = {"encoder": "shipped encoder", "baseline": "radial-histogram baseline"}
     head = ["tapping", *[f"{label.get(c, c)}, {k} objects" for c in columns for k in (5, 3)],
@@ -126,6 +128,9 @@ def render(records: list[dict], units_: list[dict]) -> list[str]:
         cells = [row]
         for c in columns:
             prefix = "" if c == "encoder" else f"{c}_"
+            if not all(f"{prefix}is_success" in r for r in got):
+                cells += ["-", "-"]
+                continue
             cells += [fmt_mean_se([r[f"{prefix}is_success"] for r in got], 100, 1, "%"),
                       fmt_mean_se([r[f"{prefix}is_success_3"] for r in got], 100, 1, "%")]
         cells += [fmt_mean_se([r["contacts"] for r in got], 1, 1),
