@@ -139,4 +139,10 @@ def render(records: list[dict], units_: list[dict]) -> list[str]:
         lines.append("| " + " | ".join(cells) + " |")
     lines += ["", "Mean ± standard error over trials. Each trial taps the target once and each "
               f"of its {CANDIDATES} candidates once (`tactofind_policies.tapping.tap_object`)."]
+    extra = [c for c in columns if c not in label]
+    if extra:
+        lines.append(f"Columns {', '.join(extra)}: the weights given as NAME=PATH (`--weights`) "
+                     "scored on the same rollouts; a commit's name stands for the encoder shipped "
+                     "at that commit (`git show COMMIT:tactofind_policies/encoder/weights/"
+                     "encoder.pt`).")
     return lines
