@@ -12,12 +12,11 @@ observation (a probed cell is not probed again), never from the simulator.
 from __future__ import annotations
 
 import json
-import shutil
 from pathlib import Path
 
 import numpy as np
 
-from tactofind_envs.atomic import atomic_write
+from tactofind_envs.atomic import atomic_path, atomic_write
 from tactofind_policies.rl.features import KEY
 
 AGENTS_DIR = Path(__file__).with_name("agents")
@@ -45,6 +44,21 @@ def observation_mask(obs: dict, n_actions: int) -> np.ndarray | None:
     return np.concatenate([~probed, done], axis=-1)
 
 
+def save_for_inference(source: str | Path, path: Path, algo: str) -> Path:
+    """``source``'s model saved to ``path`` with a fresh optimizer: the shipped agents act,
+    and Adam's moments would double a zip (a 256 x 256 Retrieve-v0 agent: 10.3 MB, 3.4 MB
+    without). Training on from a shipped agent restarts Adam's statistics."""
+    from tactofind_policies.rl.harness import algorithm
+
+    model = algorithm(algo).load(str(source), device="cpu")
+    policy = model.policy
+    policy.optimizer = policy.optimizer_class(policy.parameters(), lr=model.lr_schedule(1),
+                                              **policy.optimizer_kwargs)
+    with atomic_path(path) as tmp:
+        model.save(tmp)
+    return path
+
+
 def ship_agent(results: dict, measured_at: str, seed: int | None = None) -> Path:
     """Copy a trained seed's model (``tactofind bench rl`` results; default: the first
     training seed, not the best one, so the choice does not peek at evaluation) into the
@@ -58,7 +72,7 @@ def ship_agent(results: dict, measured_at: str, seed: int | None = None) -> Path
         raise FileNotFoundError(f"no saved model for training seed {seed} (run with a --log-dir)")
     path = agent_path(cfg["task"], cfg["control"])
     path.parent.mkdir(parents=True, exist_ok=True)
-    shutil.copyfile(source, path)
+    save_for_inference(source, path, cfg["algo"])
     learned = summarize(results["learned"][seed], results["metrics"])
     scripted = summarize(results["scripted"], results["metrics"])
     info = {"task": cfg["task"], "control": cfg["control"], "algo": cfg["algo"],

@@ -7,6 +7,7 @@ import json
 import gymnasium as gym
 import numpy as np
 import pytest
+import torch
 
 import tactofind_envs  # noqa: F401
 from tactofind_policies import learned_policy
@@ -67,6 +68,25 @@ def test_an_agent_acts_on_the_keys_it_was_trained_with_and_ignores_newer_ones():
     newer, _ = policy.predict({**obs, "a_key_added_later": np.ones(4, np.float32)},
                               deterministic=True)
     assert int(newer) == int(action)
+
+
+def test_an_agent_saved_for_inference_acts_the_same_without_its_optimizer_moments(tmp_path):
+    from sb3_contrib import MaskablePPO
+
+    from tactofind_policies.learned import agent_path, save_for_inference
+
+    source = tmp_path / "with_moments.zip"
+    model = MaskablePPO.load(str(agent_path("TactoFind/Localize-v0")), device="cpu")
+    model.policy.optimizer.zero_grad()  # one Adam step, so the moments exist
+    sum(p.sum() for p in model.policy.parameters()).backward()
+    model.policy.optimizer.step()
+    model.save(source)
+    slim = save_for_inference(source, tmp_path / "slim.zip", "maskable_ppo")
+    assert slim.stat().st_size < 0.6 * source.stat().st_size
+    again = MaskablePPO.load(str(slim), device="cpu")
+    assert not again.policy.optimizer.state_dict()["state"]
+    for a, b in zip(model.policy.parameters(), again.policy.parameters(), strict=True):
+        assert torch.equal(a, b)
 
 
 def test_shipped_agents_are_small_and_say_how_they_were_trained():
