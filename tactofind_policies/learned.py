@@ -5,8 +5,12 @@
 ``.json`` beside it says how: algorithm, steps, seeds, fidelity, commit) and returns an object
 with Stable-Baselines3's ``predict(observation, state, episode_start, deterministic)``, so
 ``evaluate_policy`` scores learned and scripted policies with the same code. Like the scripted
-policies it reads observations only: a MaskablePPO agent gets its action mask from the
-observation (a probed cell is not probed again), never from the simulator.
+policies it reads observations only, never the simulator's state. A MaskablePPO agent takes
+the action mask its caller passes (``predict(..., action_masks=env.action_masks())``, as
+sb3-contrib's evaluation and ``tactofind retrieve`` do; the env computes it from the task's
+memory: probed cells, clusters, whether a candidate's last tap touched), else the mask the
+observation implies (Localize-v0's probed cells). The Retrieve-v0 agent needs the env's mask:
+without it, it picks actions that are no-ops and runs into the time limit.
 """
 
 from __future__ import annotations
