@@ -5,7 +5,12 @@ of issue 11, and reproduced after it unchanged. It was re-recorded once, under
 scenario="ideal", when issue 12 made force-guard stops mark no cell occupied (the sole change:
 with the old rule patched back in, the ideal world reproduced the first recording exactly).
 The scripted episodes replay release 0.2's grasp height (policy variant "high_grasp") since
-the scripted grasp moved lower: a policy change, not an env one.
+the scripted grasp moved lower: a policy change, not an env one. Two scripted episodes were
+re-recorded when the shipped touch encoder was retrained (another policy change): in
+Identify-v0 seed 0 and Retrieve-v0 seed 2 every action but the last matched the recording, and
+the last, the answer, is the encoder's choice (Identify-v0 now declares candidate 4, the target,
+not 2; Retrieve-v0 grasps another candidate and lifts object 0, not the target, where the old
+choice lifted nothing).
 Actions must match exactly; rewards and info values to 1e-9 (sums may reorder).
 """
 
