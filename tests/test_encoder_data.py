@@ -284,6 +284,14 @@ def test_a_rerun_retries_the_failed_rollouts_and_keeps_the_others(tmp_path):
     assert not any(failed(s) for s in read_shard(shard)) and len(read_shard(shard)) == 2
     assert generate(tmp_path, poses=2, jobs=1, objects=assets, tap_fn=flaky,
                     progress=False)["rollouts"] == 0  # nothing left to do
+    broken.add("shape_002")  # a shard of 2 poses, failed, retried by a run asking for 1 pose
+    generate(tmp_path / "b", poses=2, jobs=1, objects=assets, tap_fn=flaky, progress=False)
+    broken.clear()
+    again = generate(tmp_path / "b", poses=1, jobs=1, objects=assets, tap_fn=flaky,
+                     progress=False)
+    shard = tmp_path / "b" / "train" / shard_name("shape_002")
+    assert again["rollouts"] == 2 and len(read_shard(shard)) == 2
+    assert not any(failed(s) for s in read_shard(shard))
 
 
 def test_several_dataset_roots_pool_each_objects_sequences(tmp_path):

@@ -187,6 +187,7 @@ def generate(
         raise ValueError(f"object split {split!r} has no objects")
     family = {a.name: str(getattr(a, "family", "")) for a in assets}
     buffers: dict[str, list[TouchSequence]] = {}  # per object to (re)write: sequences kept
+    expected: dict[str, int] = {}  # sequences its shard will hold (a kept shard may hold more)
     work = []
     for a in assets:
         path = split_dir / shard_name(a.name)
@@ -194,6 +195,7 @@ def generate(
         redo = range(poses) if kept is None else [s.pose for s in kept if failed(s)]
         if redo:
             buffers[a.name] = [s for s in kept or [] if not failed(s)]
+            expected[a.name] = poses if kept is None else len(kept)
             work += [(a.name, p, job_seed(seed, a.name, p)) for p in redo]
     todo = list(buffers)
     start = time.perf_counter()
@@ -207,7 +209,7 @@ def generate(
             errors.append(err)
         buf = buffers[seq.object_name]
         buf.append(seq)
-        if len(buf) == poses:
+        if len(buf) == expected[seq.object_name]:
             buf.sort(key=lambda s: s.pose)
             write_shard(split_dir / shard_name(seq.object_name), buf, family[seq.object_name])
             buffers[seq.object_name] = []
