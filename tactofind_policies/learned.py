@@ -115,6 +115,8 @@ class LearnedPolicy:
 
         self.model = model
         self.info = info
+        # An agent trained before a key was added to its task acts on the keys it knows.
+        self.known_keys = getattr(getattr(model, "observation_space", None), "spaces", None)
         self.masked = type(model).__name__ == "MaskablePPO"
         uses_features = (info.get("control", "primitive") == "primitive"
                          and info.get("task") in FEATURES)
@@ -159,10 +161,8 @@ class LearnedPolicy:
         return (np.array([action]) if batched else np.array(action)), None
 
     def _predict(self, observation, state, episode_start, deterministic, action_masks):
-        # An agent trained before a key was added to its task acts on the keys it knows.
-        known = getattr(getattr(self.model, "observation_space", None), "spaces", None)
-        if known is not None:
-            observation = {k: v for k, v in observation.items() if k in known}
+        if self.known_keys is not None:
+            observation = {k: v for k, v in observation.items() if k in self.known_keys}
         if not self.masked:
             return self.model.predict(observation, state, episode_start, deterministic)
         if action_masks is None:

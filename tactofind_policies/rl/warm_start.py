@@ -23,7 +23,7 @@ teacher anchors the early updates and RL owns the late ones.
 
 Joint-control Grasp-v0 (PPO, continuous actions) clones the same way from
 ``tactofind_policies.joint_grasp.JointCagingGraspPolicy``, the caging grasp as setpoint deltas:
-``teacher_for(cfg)`` picks the teacher. For continuous actions the cloning loss is the squared
+``teacher_for(cfg, env)`` picks the teacher. For continuous actions the cloning loss is the squared
 error of the policy's mean action to the teacher's (every sample weighted alike); the Gaussian's
 spread is left to PPO (set it with ``log_std_init``), since the likelihood would shrink it to
 nothing and leave RL no exploration. A sample agrees when each action component is within
@@ -119,17 +119,16 @@ class JointGraspTeacher:
 RETRIEVE_DECISIONS = ("cluster", "grasp")  # Retrieve-v0's actions weighted like declares
 
 
-def teacher_for(cfg, env=None):
-    """The run's teacher, called ``(obs, mask or None) -> action``, with ``decides(action,
-    mask)`` and optionally ``reset()``: candidate tapping for Identify-v0, the joint-control
-    caging grasp for Grasp-v0, the scripted pipeline for Retrieve-v0 (built for ``env``)."""
+def teacher_for(cfg, env):
+    """The run's teacher for ``env`` (the run's training env), called ``(obs, mask or None) ->
+    action``, with ``decides(action, mask)`` and optionally ``reset()``: candidate tapping for
+    Identify-v0, the joint-control caging grasp for Grasp-v0, the scripted pipeline for
+    Retrieve-v0."""
     if cfg.task == "Grasp-v0" and cfg.control == "joint":
         return JointGraspTeacher()
     if cfg.task == "Retrieve-v0":
         from tactofind_policies import scripted_policy
 
-        if env is None:
-            raise ValueError("the Retrieve-v0 teacher is built for an env: pass env=")
         return ScriptedTeacher(scripted_policy(env), env.unwrapped.action_layout,
                                RETRIEVE_DECISIONS)
     return CandidateTeacher()
