@@ -8,7 +8,8 @@ fraction of a millimetre; fingers follow joint setpoints swept at a limited angu
 
 What stops a guarded move is what the robot senses: the sensing model's contact readings,
 which arrive ``contact_latency`` late (tactofind_envs.world.sensing), and optionally the arm's
-protective stop on a noisy estimate of the load on the wrist (``force_guard``). Once a stop is
+protective stop on a noisy estimate of the load on the wrist (``force_guard``), and optionally
+a stop on the fingers' own joint readings (``deflection_guard``). Once a stop is
 known the setpoint decelerates at ``stop_deceleration`` (m/s^2; fingers at that over
 FINGER_LEVER rad/s^2) and holds where it came to rest; with an infinite deceleration it holds
 where the hand is at that moment. Guarded speeds are capped so that a stop travels at most
@@ -20,6 +21,7 @@ from __future__ import annotations
 
 import functools
 import math
+from collections import deque
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -61,7 +63,7 @@ class ContactResult:
     contact: np.ndarray  # (3,) bool
     tips: np.ndarray  # (3, 3) tip positions at each finger's first contact (else at the end)
     stopped_on_contact: bool  # a fingertip touch or the mount's force guard stopped the move
-    force_stop: bool = False  # the force guard (not a fingertip) stopped it
+    force_stop: bool = False  # a guard (force or deflection), not a fingertip, stopped it
     area: np.ndarray | None = None  # (3,) contact-area proxy when the move ended, cm^2
 
 
@@ -83,6 +85,9 @@ class StopRule:
     ``force_guard_noise`` N per reading. ``stop_deceleration`` (m/s^2, ``math.inf`` for an
     instant stop) once a stop is known; ``contact_latency`` (s) from a touch to its stop being
     known (the sensing latency plus any debounce, tactofind_envs.world.sensing.stop_delay).
+    ``deflection_guard`` (rad or None): a guarded mount move also stops when a finger joint
+    reading, as late as a touch, has left its value at the start of the move by more than
+    this: a servo box or distal link, which the tips do not sense, is pressing on something.
     """
 
     force_guard: float | None = None
@@ -90,6 +95,7 @@ class StopRule:
     stop_deceleration: float = 2.0
     contact_latency: float = 0.0
     overtravel_budget: float | None = None
+    deflection_guard: float | None = None
 
     def capped(self, speed: float, lever: float = 1.0) -> float:
         """The largest guarded speed (m/s, or rad/s for a finger of ``lever`` m) whose stop
@@ -128,6 +134,7 @@ class Controller:
         self.on_substep = on_substep
         self._tips_now = functools.partial(hand.tip_positions, data)  # for the sensing log
         self.dt = model.opt.timestep
+        self._latency_steps = int(round(stop.contact_latency / self.dt))
         self.substeps = 0
         # setpoints start at the actuator targets the env put in data.ctrl
         self.mount_setpoint = self.data.ctrl[self.hand.mount_act].copy()
@@ -197,6 +204,15 @@ class Controller:
             load += self.sensing.rng.normal(0.0, self.stop.force_guard_noise)
         return load > guard
 
+    def _deflected(self, start: np.ndarray, readings: deque) -> bool:
+        """The deflection guard: a finger joint reading, ``contact_latency`` old, has left its
+        value at the start of the move by more than ``deflection_guard`` rad (a link the tips
+        do not sense is pressing on something)."""
+        readings.append(self.hand.finger_joints(self.data).reshape(-1).copy())
+        if len(readings) <= self._latency_steps:
+            return False
+        return float(np.abs(readings.popleft() - start).max()) > self.stop.deflection_guard
+
     def move_mount(
         self,
         xyz=None,
@@ -207,8 +223,8 @@ class Controller:
     ) -> ContactResult:
         """Move the mount in a straight line to (x, y, z) [and yaw] at ``speed`` m/s.
 
-        With ``guard`` the move stops when a fingertip contact (or the force guard) becomes
-        known: the setpoint decelerates to rest (StopRule) and the mount holds there. The
+        With ``guard`` the move stops when a fingertip contact (or a force or deflection
+        guard's stop) becomes known: the setpoint decelerates to rest (StopRule) and the mount holds there. The
         result's tips are the logged tip positions of the contact reading.
         """
         target = self.mount_setpoint.copy()
@@ -226,8 +242,12 @@ class Controller:
         velocity = 0.0  # speed of the setpoint along the line, ramped by MOUNT_ACCEL
         stopping = False
         force_stop = False
+        deflection = guard and self.stop.deflection_guard is not None
         if guard:
             self.sensing.begin()
+        if deflection:
+            joints_start = self.hand.finger_joints(self.data).reshape(-1).copy()
+            joint_readings: deque = deque()
         for _ in range(int(timeout / self.dt)):
             delta = target - self.mount_setpoint
             dist = math.sqrt(delta[0] ** 2 + delta[1] ** 2 + delta[2] ** 2)
@@ -246,7 +266,8 @@ class Controller:
             self.substep()
             if guard and not stopping:
                 known, tips = self._sense()
-                loaded = self._loaded()
+                loaded = self._loaded() or (deflection
+                                            and self._deflected(joints_start, joint_readings))
                 if known.any() or loaded:
                     stopping, touched, force_stop = True, known.copy(), not known.any()
                     tips_at = self.sensing.noisy_tips(tips if tips is not None

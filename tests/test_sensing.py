@@ -13,6 +13,9 @@ from conftest import PRESS_BOX, Rig
 
 import tactofind_envs
 from tactofind_envs import constants as C
+from tactofind_envs import scene
+from tactofind_envs.components import OccupancyMap, ProbeGrid
+from tactofind_envs.world.base import ProbeResult
 from tactofind_envs.world.scenarios import SCENARIOS
 from tactofind_envs.world.sensing import SensingModel
 from tactofind_envs.world.settings import WorldSettings
@@ -93,6 +96,48 @@ def test_no_force_guard_never_stops_on_load():
 def test_force_guard_stops_on_load_and_reports_no_touch():
     result = _palm_on_box(2.0)
     assert result.force_stop and not result.contact.any()
+
+
+def _descent_beside_tall_box(deflection_guard):
+    """A probe descends beside a free 10 cm box: the tips pass it, finger 1's servo boxes land
+    on its top. Returns the descent's result and how far the box moved (m)."""
+    tall = PRESS_BOX.__class__("tall_box", "box", (0.02, 0.02, 0.05), density=300)
+    rig = Rig([tall], static=False, positions=[(0.03, 0.06)], scenario="paper",
+              deflection_guard=deflection_guard)
+    rig.controller.hold(0.3)
+    start = scene.object_positions(rig.scene, rig.data)[0, :2].copy()
+    result = rig.controller.descend()
+    rig.controller.hold(0.3)
+    return result, float(np.linalg.norm(scene.object_positions(rig.scene, rig.data)[0, :2] - start))
+
+
+def test_without_deflection_guard_an_unsensed_link_knocks_the_object():
+    result, moved = _descent_beside_tall_box(None)
+    assert not result.contact.any() and not result.stopped_on_contact
+    assert moved > 0.03
+
+
+def test_deflection_guard_stops_when_a_link_presses_and_marks_nothing():
+    result, moved = _descent_beside_tall_box(0.04)
+    assert result.force_stop and not result.contact.any()
+    assert moved < 0.006
+    grid = OccupancyMap(ProbeGrid())
+    assert not grid.record_probe(40, ProbeResult(result.contact, result.tips, result.area, True,
+                                                 True, 0.06))
+
+
+def test_deflection_guard_leaves_a_free_descent_and_a_tip_touch_alone():
+    free = Rig([PRESS_BOX], static=True, positions=[(0.3, 0.3)], scenario="paper",
+               deflection_guard=0.04).controller.descend()
+    assert not free.stopped_on_contact  # reached the table
+    touch = Rig([PRESS_BOX], static=True, positions=[(0.0, 0.0)], scenario="paper",
+                deflection_guard=0.04).controller.descend()
+    assert touch.contact.any() and not touch.force_stop
+
+
+def test_deflection_guard_is_validated():
+    with pytest.raises(ValueError, match="deflection_guard"):
+        gym.make("TactoFind/Localize-v0", deflection_guard=-0.1, **FAST)
 
 
 def _sensing(**world):

@@ -110,6 +110,25 @@ def test_probe_stops_on_box_top():
     assert abs(miss.stop_height - 0.003) < 1e-6
 
 
+@pytest.mark.parametrize("deflection_guard", [None, 0.04])
+def test_probe_beside_a_tall_box_stops_on_its_servo_only_with_a_guard(deflection_guard):
+    """Finger 1's servo boxes land on the top of a 10 cm box whose side the tips pass (the
+    physics case of tests/test_sensing.py): a deflection guard stops there, without one the
+    twin lets the hand down (physics knocks the box aside)."""
+    tall = PrimitiveAsset("twin_tall_box", "box", (0.02, 0.02, 0.05))
+    env = _make("TactoFind/Localize-v0", "kinematic", object_set=[tall], num_objects=1,
+                deflection_guard=deflection_guard)
+    env.reset(seed=5)
+    world = env.unwrapped.world
+    box = world.object_positions()[0]
+    result = world.probe(box[:2] - (0.03, 0.06))
+    assert not result.contact.any()
+    if deflection_guard is None:
+        assert not result.stopped_on_contact and result.stop_height < 0.004
+    else:
+        assert result.force_stop and result.stop_height > 0.03
+
+
 def test_tap_reports_points_at_the_cylinder_radius():
     env = _single(CYLINDER)
     world = env.unwrapped.world

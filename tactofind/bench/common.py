@@ -34,6 +34,12 @@ from scipy import stats
 from tactofind_envs.atomic import atomic_write
 from tactofind_policies.base import run_episode  # the one episode loop
 
+# rad, the deflection guard of the ablation rows ("..., deflection guard"): a probe also stops
+# when a finger joint leaves its start by this much (an unsensed servo box presses on an
+# object). Chosen on development seeds 100..119 of Localize-v0 (3 objects): free descents
+# deflect 0.017 rad, servo-box presses 0.08-1.2 rad.
+DEFLECTION_GUARD = 0.04
+
 # Fields that may differ between runs of the same seeds: timings, and the commit a record was
 # measured at (``run_table`` stamps it on every new record).
 TIMING_FIELDS = ("wall", "cpu", "commit")

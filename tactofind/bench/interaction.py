@@ -12,7 +12,7 @@ import time
 
 import numpy as np
 
-from tactofind.bench.common import family_rates, metric_cells, run_episode, select_rows, target_family
+from tactofind.bench.common import DEFLECTION_GUARD, family_rates, metric_cells, run_episode, select_rows, target_family
 
 NAME = "interaction"
 NOISY_SIGMA = 1.0  # N, sensor_noise of the noisy-sensors row
@@ -28,6 +28,7 @@ ROWS = {  # name -> (policy variant, env kwargs)
     "ours, clutter (6, touching)": ("tactofind", {"scenario": "clutter"}),
     "ours, hard (6, touching)": ("tactofind", {"scenario": "hard"}),
     "hard, contact debounce 2": ("tactofind", {"scenario": "hard", "contact_debounce": 2}),
+    "ours, deflection guard": ("tactofind", {"deflection_guard": DEFLECTION_GUARD}),
 }
 PAPER = {  # accuracy (5 objects, val), successful taps
     "ours (moving objects)": "69.8 ± 1.2 % | 228.4 ± 0.7",

@@ -11,7 +11,7 @@ import time
 
 import numpy as np
 
-from tactofind.bench.common import fmt_mean_se, metric_cells, run_episode, select_rows
+from tactofind.bench.common import DEFLECTION_GUARD, fmt_mean_se, metric_cells, run_episode, select_rows
 
 NAME = "localization"
 CONFIG = {"env": "TactoFind/Localize-v0", "object_split": "test"}
@@ -37,6 +37,11 @@ ROWS = {  # name -> (num_objects, friction, policy variant, other env keywords)
     "ours, hard (6, K unknown)": (6, 0.5, "tactofind", {"scenario": "hard"}),
     # controller ablation: a contact must hold over 2 readings (lone false contacts pass)
     "hard, contact debounce 2": (6, 0.5, "tactofind", {"scenario": "hard", "contact_debounce": 2}),
+    # controller ablation: probes also stop when a servo box presses (finger joint deflection)
+    "ours, 1 object, deflection guard": (1, 0.5, "tactofind", {"deflection_guard": DEFLECTION_GUARD}),
+    "ours, 3 objects, deflection guard": (3, 0.5, "tactofind", {"deflection_guard": DEFLECTION_GUARD}),
+    "ours, 3 objects, mu 0.1, deflection guard": (3, 0.1, "tactofind",
+                                                  {"deflection_guard": DEFLECTION_GUARD}),
 }
 MAIN_ROW = "ours, 3 objects (mu 0.5)"  # the per-family breakdown is of this row
 COLUMNS = (("is_success", 100, 1, "%"), ("success_3cm", 100, 1, "%"), ("center_error", 100, 1, "cm"),

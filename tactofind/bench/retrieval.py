@@ -12,6 +12,7 @@ from __future__ import annotations
 import time
 
 from tactofind.bench.common import (
+    DEFLECTION_GUARD,
     family_rates,
     fmt_mean_se,
     run_episode,
@@ -28,6 +29,7 @@ ROWS = {  # name -> (policy variant, env keywords)
     "ours, ideal": ("tactofind", {"scenario": "ideal"}),
     "ours, clutter (6, K unknown)": ("tactofind", {"scenario": "clutter"}),
     "ours, hard (6, K unknown)": ("tactofind", {"scenario": "hard"}),
+    "ours, deflection guard": ("tactofind", {"deflection_guard": DEFLECTION_GUARD}),
 }
 MAIN_ROW = "ours"
 METRICS = {"is_success": bool, "localized": bool, "center_error": float, "identified": bool,

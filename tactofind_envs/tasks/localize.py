@@ -34,7 +34,7 @@ class LocalizeEnv(TactoFindEnv):
 
     | action | meaning |
     |---|---|
-    | 0..N-1 | probe cell i: guarded descent at 0.15 m/s that stops on the first fingertip touch or 2 N of vertical load on the mount, then lift until the tips are 0.23 m up |
+    | 0..N-1 | probe cell i: guarded descent (0.15 m/s, capped by the overtravel budget) that stops on the first fingertip touch known, the table, or a guard where set (``force_guard``, ``deflection_guard``), then lift until the tips are 0.23 m up |
     | N | done: cluster the map and end the episode (K unknown: N + k - 1 answers k objects, k = 1..8) |
 
     Probing a cell twice is a no-op costing ``invalid_action_cost``; ``action_masks()`` marks

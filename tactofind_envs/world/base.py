@@ -26,8 +26,8 @@ class ProbeResult:
     contact: np.ndarray  # (3,) bool, fingertips that reported contact
     tips: np.ndarray  # (3, 3) m, tip positions at first contact (else at the bottom)
     area: np.ndarray  # (3,) cm^2, contact-area proxy when the descent stopped
-    stopped_on_contact: bool  # a fingertip touch (or the arm's force guard) stopped it
-    force_stop: bool  # the force guard, not a fingertip, stopped it
+    stopped_on_contact: bool  # a fingertip touch (or a force or deflection guard) stopped it
+    force_stop: bool  # a guard (force or deflection), not a fingertip, stopped it
     stop_height: float  # m, lowest tip surface above the table when the descent stopped
 
 

@@ -83,15 +83,15 @@ class KinematicWorld(PhysicsWorld):
       would touch; the hand descends until the first tip touches, or until the tips are
       TABLE_MARGIN above the table. Contact: tips within CONTACT_TOL (1 mm) of the first
       touch; tips are reported at that stop and the hand ends lifted back, as in physics.
-      With a force guard (``settings.force_guard`` set, the ideal scenario's 2 N) the rest
-      of the hand (servo boxes, distal links, palm; sample points of their lower halves in
+      With a force guard (``settings.force_guard`` set, the ideal scenario's 2 N) or a
+      deflection guard (``settings.deflection_guard``) the rest of the hand (servo boxes, distal links, palm; sample points of their lower halves in
       the same ray call) stops the descent too when it meets a surface first (GUARD_SLACK,
       2 mm, after it: the load builds up): a force stop with no tip contact. Without a
       guard those parts are ignored.
     - **tap(center, level)**: the approach of Tapper.go_to (lift clear, wall-safe yaw,
       descent to the level with open fingers; an open tip landing on an object blocks it:
       the same 1 cm lift, BLOCKED_SHIFT re-centering and retries), the descent answered by
-      the same rays. With a force guard, the first descent onto a center (coming from a
+      the same rays. With either guard, the first descent onto a center (coming from a
       lift) also stops where another hand part meets a surface (a force stop: the tap
       happens at that height, as in physics); later descents at the same center check the
       tips only (in physics the object, pressed by a servo, has given way by then; without
@@ -119,7 +119,8 @@ class KinematicWorld(PhysicsWorld):
     displacement 0, nothing tipped), so the paper's problem (touch moves objects) is absent;
     the hand's parts other than the tips, except as a force-guard stop in a probe; contact
     latency, stop deceleration and overtravel (stops are geometric, at first contact); the
-    force guard's noise; contact misses, false contacts and touch-force noise
+    force guard's noise and the deflection guard's threshold (either stops where a part
+    meets a surface, GUARD_SLACK later); contact misses, false contacts and touch-force noise
     (``sensor_noise``, ``contact_miss_rate``, ``false_contact_rate``, so ``contact_debounce``
     changes nothing; the inherited robot readings keep ``tip_position_noise``); friction,
     mass, squeeze force and contact area (areas read NOMINAL_CONTACT_AREA on touching tips, 0
@@ -239,7 +240,7 @@ class KinematicWorld(PhysicsWorld):
         (``settings.force_guard``, the ideal world's 2 N) and ``parts``, a hand part other
         than a tip meeting a surface first stops the move; otherwise such parts are ignored
         (in physics they push the object aside)."""
-        guard = parts and self._force_guard is not None
+        guard = parts and self._parts_guard
         drop = self.rays.descent(frames, include_parts=guard)
         tips_first = float(drop[:C.NUM_FINGERS].min())
         # the guard trips once the load has built up: a tip touching within GUARD_SLACK of
@@ -252,16 +253,18 @@ class KinematicWorld(PhysicsWorld):
         return first, contact, bool(not contact.any())
 
     @property
-    def _force_guard(self):
-        """The arm's protective stop in N, or None (issue 12's setting; 2 N before it)."""
-        return getattr(self.settings, "force_guard", FORCE_GUARD_N)
+    def _parts_guard(self) -> bool:
+        """Whether a hand part other than a tip stops a guarded descent: the arm's force guard
+        (issue 12's setting; 2 N before it) or the fingers' deflection guard is on."""
+        force = getattr(self.settings, "force_guard", FORCE_GUARD_N)
+        return force is not None or getattr(self.settings, "deflection_guard", None) is not None
 
     def probe(self, xy) -> ProbeResult:
         mount = self._mount()
         safe_z = float(mount[2] + C.SAFE_TIP_HEIGHT - self._lowest_tip())
         top = np.array([xy[0], xy[1], safe_z, 0.0])
         top = np.minimum(np.maximum(top, self._mount_low), self._mount_high)  # np.clip's values
-        guard = self._force_guard is not None
+        guard = self._parts_guard
         frames = self.frames.world(PROBE, top, ("tips", "points" if guard else "tip_points"))
         tips = frames["tips"]
         lowest = tips[:, 2].min()

@@ -35,7 +35,7 @@ def stop_rule(settings: WorldSettings) -> StopRule:
     """How this world's guarded moves stop (the latency StopRule caps speeds with includes
     the debounce)."""
     return StopRule(settings.force_guard, settings.force_guard_noise, settings.stop_deceleration,
-                    stop_delay(settings), settings.overtravel_budget)
+                    stop_delay(settings), settings.overtravel_budget, settings.deflection_guard)
 
 
 class PhysicsWorld(World):

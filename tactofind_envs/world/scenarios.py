@@ -6,6 +6,7 @@
 | stop_deceleration (m/s^2) | 2.0 | inf (instant) | 2.0 | 2.0 |
 | force_guard (N) | None | 2.0 | None | None |
 | force_guard_noise (N) | 1.0 | 0 (exact constraint force) | 1.0 | 1.0 |
+| deflection_guard (rad) | None | None | None | None |
 | contact_miss_rate | 0 | 0 | 0 | 0.05 |
 | false_contact_rate | 0 | 0 | 0 | 0.01 |
 | contact_debounce (readings) | 1 | 1 | 1 | 1 |
@@ -47,6 +48,7 @@ PAPER = {
     "stop_deceleration": 2.0,
     "force_guard": None,
     "force_guard_noise": 1.0,
+    "deflection_guard": None,
     "contact_miss_rate": 0.0,
     "false_contact_rate": 0.0,
     "contact_debounce": 1,

@@ -85,6 +85,7 @@ class WorldSettings:
     stop_deceleration: float = 2.0
     force_guard: float | None = None
     force_guard_noise: float = 1.0
+    deflection_guard: float | None = None
     contact_miss_rate: float = 0.0
     false_contact_rate: float = 0.0
     contact_debounce: int = 1
@@ -119,6 +120,8 @@ class WorldSettings:
         set_field(self, "force_guard", _check_optional("force_guard", self.force_guard, 0.1, 100.0))
         set_field(self, "force_guard_noise",
                   check_range("force_guard_noise", self.force_guard_noise, 0.0, 10.0))
+        set_field(self, "deflection_guard",
+                  _check_optional("deflection_guard", self.deflection_guard, 0.005, 1.0))
         set_field(self, "contact_miss_rate", _check_rate("contact_miss_rate", self.contact_miss_rate))
         set_field(self, "false_contact_rate", _check_rate("false_contact_rate", self.false_contact_rate))
         set_field(self, "contact_debounce", check_count(
