@@ -62,7 +62,7 @@ class ContactResult:
 
     contact: np.ndarray  # (3,) bool
     tips: np.ndarray  # (3, 3) tip positions at each finger's first contact (else at the end)
-    stopped_on_contact: bool  # a fingertip touch or the mount's force guard stopped the move
+    stopped_on_contact: bool  # a fingertip touch or a guard (force, deflection) stopped the move
     force_stop: bool = False  # a guard (force or deflection), not a fingertip, stopped it
     area: np.ndarray | None = None  # (3,) contact-area proxy when the move ended, cm^2
 
@@ -224,8 +224,8 @@ class Controller:
         """Move the mount in a straight line to (x, y, z) [and yaw] at ``speed`` m/s.
 
         With ``guard`` the move stops when a fingertip contact (or a force or deflection
-        guard's stop) becomes known: the setpoint decelerates to rest (StopRule) and the mount holds there. The
-        result's tips are the logged tip positions of the contact reading.
+        guard's stop) becomes known: the setpoint decelerates to rest (StopRule) and the mount
+        holds there. The result's tips are the logged tip positions of the contact reading.
         """
         target = self.mount_setpoint.copy()
         if xyz is not None:

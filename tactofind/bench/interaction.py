@@ -12,7 +12,14 @@ import time
 
 import numpy as np
 
-from tactofind.bench.common import DEFLECTION_GUARD, family_rates, metric_cells, run_episode, select_rows, target_family
+from tactofind.bench.common import (
+    DEFLECTION_GUARD,
+    family_rates,
+    metric_cells,
+    run_episode,
+    select_rows,
+    target_family,
+)
 
 NAME = "interaction"
 NOISY_SIGMA = 1.0  # N, sensor_noise of the noisy-sensors row

@@ -84,10 +84,10 @@ class KinematicWorld(PhysicsWorld):
       TABLE_MARGIN above the table. Contact: tips within CONTACT_TOL (1 mm) of the first
       touch; tips are reported at that stop and the hand ends lifted back, as in physics.
       With a force guard (``settings.force_guard`` set, the ideal scenario's 2 N) or a
-      deflection guard (``settings.deflection_guard``) the rest of the hand (servo boxes, distal links, palm; sample points of their lower halves in
-      the same ray call) stops the descent too when it meets a surface first (GUARD_SLACK,
-      2 mm, after it: the load builds up): a force stop with no tip contact. Without a
-      guard those parts are ignored.
+      deflection guard (``settings.deflection_guard``) the rest of the hand (servo boxes,
+      distal links, palm; sample points of their lower halves in the same ray call) stops
+      the descent too when it meets a surface first (GUARD_SLACK, 2 mm, after it: the load
+      builds up): a force stop with no tip contact. Without a guard those parts are ignored.
     - **tap(center, level)**: the approach of Tapper.go_to (lift clear, wall-safe yaw,
       descent to the level with open fingers; an open tip landing on an object blocks it:
       the same 1 cm lift, BLOCKED_SHIFT re-centering and retries), the descent answered by
