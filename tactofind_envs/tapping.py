@@ -102,7 +102,7 @@ class Tapper:
             result = ctl.move_mount((center[0], center[1], z), speed=APPROACH_SPEED,
                                     guard=descending)
             if not (descending and result.contact.any()):
-                break  # arrived (or the arm's force guard stopped it: stay there)
+                break  # arrived (or a force or deflection guard stopped it: stay there)
             away = result.tips[result.contact, :2].mean(axis=0) - center
             center = center + BLOCKED_SHIFT * away / max(np.linalg.norm(away), 1e-6)
             here = ctl.hand.mount_position(ctl.data)
