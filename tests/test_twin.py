@@ -84,6 +84,17 @@ def test_occupancy_agrees_with_physics(seed):
     assert info["displacement"] < 1e-9  # nothing moves in the twin
 
 
+def test_occupancy_agrees_with_physics_in_the_paper_world_with_a_deflection_guard():
+    """In the paper's world with ``deflection_guard`` the servo boxes no longer knock objects
+    aside (physics) and stop the descent where they meet one (twin): >= 95 % of cells agree
+    (seed 11: 97.5 %; 93.8 % without the guard, when physics moves the objects 3.3 cm)."""
+    world = {"deflection_guard": 0.04}
+    occ_p, info = _occupancy(_make("TactoFind/Localize-v0", "physics", **world), 11)
+    occ_k, _ = _occupancy(_make("TactoFind/Localize-v0", "kinematic", **world), 11)
+    assert occ_k.any() and info["displacement"] < 0.005
+    assert np.mean(occ_p == occ_k) >= 0.95, (occ_p.reshape(9, 9) * 1 - occ_k.reshape(9, 9) * 1)
+
+
 def _has_scenarios() -> bool:
     import inspect
 

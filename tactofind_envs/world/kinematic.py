@@ -236,8 +236,9 @@ class KinematicWorld(PhysicsWorld):
     # -- macro actions ------------------------------------------------------------------------
     def _guarded_stop(self, frames: dict, travel: float, parts: bool = True):
         """A guarded straight-down move of at most ``travel`` m for the hand in ``frames``:
-        (distance moved, tips touching (3,), force-guard stop). With a force guard
-        (``settings.force_guard``, the ideal world's 2 N) and ``parts``, a hand part other
+        (distance moved, tips touching (3,), guard stop). With a force guard
+        (``settings.force_guard``, the ideal world's 2 N) or a deflection guard
+        (``settings.deflection_guard``) and ``parts``, a hand part other
         than a tip meeting a surface first stops the move; otherwise such parts are ignored
         (in physics they push the object aside)."""
         guard = parts and self._parts_guard
