@@ -42,6 +42,8 @@ ROWS = {  # name -> (num_objects, friction, policy variant, other env keywords)
     "ours, 3 objects, deflection guard": (3, 0.5, "tactofind", {"deflection_guard": DEFLECTION_GUARD}),
     "ours, 3 objects, mu 0.1, deflection guard": (3, 0.1, "tactofind",
                                                   {"deflection_guard": DEFLECTION_GUARD}),
+    "clutter (6, K unknown), deflection guard": (6, 0.5, "tactofind", {
+        "scenario": "clutter", "deflection_guard": DEFLECTION_GUARD}),
 }
 MAIN_ROW = "ours, 3 objects (mu 0.5)"  # the per-family breakdown is of this row
 COLUMNS = (("is_success", 100, 1, "%"), ("success_3cm", 100, 1, "%"), ("center_error", 100, 1, "cm"),
