@@ -98,8 +98,6 @@ def test_encoder_trial_among_distractors_scores_every_embedder():
     assert record["contacts"] > 5 and record["displacement"] >= 0
 
 
-
-
 def test_encoder_table_shows_a_dash_where_a_row_was_not_measured_with_an_embedder():
     """Rows re-measured with new shipped weights sit beside rows kept under the old weights'
     name: each embedder gets its columns, and a row without it reads "-" there."""
