@@ -83,6 +83,7 @@ class TactoFindEnv(gym.Env, EzPickle):
     | force_guard | None | N: protective stop on a noisy wrist-load estimate; None: stop on fingertip contact or the table only (the paper's rule). Its stops never mark cells occupied |
     | force_guard_noise | 1.0 | sigma (N) of the wrist-load estimate per reading |
     | deflection_guard | None | rad: a guarded descent also stops when a finger joint reading (as late as a touch) leaves its value at the start of the move by more than this, i.e. an unsensed servo box or link presses on an object (0.005..1; 0.04 in the ablation rows); None: the paper's rule. Its stops never mark cells occupied |
+    | grasp_squeeze | None | rad: a caging grasp squeezes every finger's J1 exactly this far past its first contact before the lift (0.05..0.5; kp 5 N m/rad makes 0.36 rad 1.8 N m, below the servos' stall torque; 0.36 in the ablation rows); None: release 0.2's adaptive squeeze, +0.12..0.24 rad until every tip reports 0.02 cm^2 of contact area. The kinematic twin ignores it (no forces) |
     | contact_miss_rate | 0.0 | chance per reading (30 Hz frame, per tip) that a real contact goes unreported |
     | false_contact_rate | 0.0 | chance per reading that a contact is reported that is not there |
     | contact_debounce | 1 | readings (30 Hz frames) a tip's contact must hold without a break before a guarded move stops on it (1..5; 1: the first); rejects lone false contacts, delays every stop by (n - 1) frames |
@@ -106,6 +107,7 @@ class TactoFindEnv(gym.Env, EzPickle):
     | contact_latency, stop_deceleration | 0.03 s, 2 m/s^2 | 0, instant | as paper | as paper |
     | force_guard | None | 2 N, exact constraint force | None | None |
     | deflection_guard | None | None | None | None |
+    | grasp_squeeze | None | None | None | None |
     | tip_friction | None | 1.0 | None | None |
     | min_gap, clustered, poses | 0.01 m, no, stable | 0.03 m, no, stable | 0, yes, any | 0, yes, any |
     | known_num_objects, num_objects | yes, task's | yes, task's | no, 6 | no, 6 |

@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
+import mujoco
 import numpy as np
 
 from tactofind_envs import constants as C
@@ -26,14 +28,19 @@ RECENTRE_TRIES = 2  # re-center on the contact centroid and close again, at most
 class GraspAttempt:
     caged: bool  # all three fingertips touched with enough contact area before the lift
     contact_area: np.ndarray  # (3,) cm^2 when the lift started
+    surface_tilt: float  # deg, ground truth when the lift started (see surface_tilt)
 
 
-def cage_and_lift(tapper: Tapper, center: np.ndarray, level: int) -> GraspAttempt:
+def cage_and_lift(tapper: Tapper, center: np.ndarray, level: int,
+                  squeeze: float | None = None) -> GraspAttempt:
     """Hand to ``center`` at tap ``level`` with open fingers, close, squeeze, lift and hold.
 
-    Only what the robot senses decides: the squeeze grows until every tip reports at least
-    MIN_CONTACT_AREA (or MAX_SQUEEZE is reached); the lift happens either way, and the task
-    judges the outcome from the object's height.
+    Only what the robot senses decides. With ``squeeze`` None (release 0.2's adaptive rule) the
+    squeeze grows by SQUEEZE_STEP until every tip reports at least MIN_CONTACT_AREA past
+    MIN_SQUEEZE (or MAX_SQUEEZE is reached); that area comes early, so most grasps lift at
+    0.12 rad, 0.6 N m per J1, and heavy or tapered objects slip out (``tactofind.bench.grasp``).
+    A number (rad) squeezes every J1 that far past first contact, in SQUEEZE_STEP steps. The
+    lift happens either way, and the task judges the outcome from the object's height.
     """
     ctl: Controller = tapper.ctl
     tapper.go_to(center, level)
@@ -48,22 +55,53 @@ def cage_and_lift(tapper: Tapper, center: np.ndarray, level: int) -> GraspAttemp
         ctl.move_fingers(C.OPEN_FINGER_POSE)
         ctl.move_mount((centroid[0], centroid[1], ctl.mount_setpoint[2]))
         result = ctl.close_fingers(closed_pose(), speed=GRASP_CLOSE_SPEED)
-    squeeze = 0.0
+    squeezed = 0.0
     area = ctl.hand.contact_area(ctl.data)
-    while squeeze < MAX_SQUEEZE - 1e-9:
-        squeeze += SQUEEZE_STEP
+    limit = MAX_SQUEEZE if squeeze is None else squeeze
+    while squeezed < limit - 1e-9:
+        step = min(SQUEEZE_STEP, limit - squeezed)
+        squeezed += step
         setpoint = ctl.finger_setpoint.reshape(3, 3)
-        setpoint[:, 1] += SQUEEZE_STEP
+        setpoint[:, 1] += step
         ctl.finger_setpoint = setpoint.reshape(-1)
         ctl.hold(0.1)
         area = ctl.hand.contact_area(ctl.data)
-        if squeeze >= MIN_SQUEEZE and np.all(area >= MIN_CONTACT_AREA):
+        if squeeze is None and squeezed >= MIN_SQUEEZE and np.all(area >= MIN_CONTACT_AREA):
             break
     caged = bool(result.contact.all() and np.all(area >= MIN_CONTACT_AREA))
+    tilt = surface_tilt(ctl.model, ctl.data, ctl.hand.tip_geoms)
     mount = ctl.hand.mount_position(ctl.data)
     ctl.move_mount((mount[0], mount[1], mount[2] + LIFT_HEIGHT), speed=LIFT_SPEED)
     tapper.level = None
-    return GraspAttempt(caged, area)
+    return GraspAttempt(caged, area, tilt)
+
+
+def surface_tilt(model: mujoco.MjModel, data: mujoco.MjData, tip_geoms: np.ndarray) -> float:
+    """Steepest upward tilt (deg) of an object's surface under a fingertip now: the elevation
+    of the object's outward contact normal above the horizontal, the largest over every
+    tip-object contact; NaN when no tip touches an object.
+
+    Ground truth, for diagnosis only (the robot cannot read it). A frictional pinch lifts a
+    surface tilted up by theta only if mu > tan(theta): a cone gripped at 30 deg with mu 0.5
+    squirts out whatever the squeeze. Objects are the bodies off the world body that do not
+    belong to the hand.
+    """
+    hand_root = model.body_rootid[model.geom_bodyid[tip_geoms[0]]]
+    steepest = -np.inf
+    for i in range(data.ncon):
+        g1, g2 = data.contact.geom[i]
+        if g1 in tip_geoms:
+            other, sign = g2, -1.0  # the frame's normal points from geom1 (the tip) outwards
+        elif g2 in tip_geoms:
+            other, sign = g1, 1.0
+        else:
+            continue
+        body = model.geom_bodyid[other]
+        if body == 0 or model.body_rootid[body] == hand_root:
+            continue  # the table, the bin or the hand itself
+        up = sign * float(data.contact.frame[i, 2])
+        steepest = max(steepest, math.degrees(math.asin(min(1.0, max(-1.0, up)))))
+    return float("nan") if steepest == -np.inf else steepest
 
 
 def hold_lifted(controller: Controller, heights, rest: np.ndarray,

@@ -6,7 +6,7 @@
         --seeds 3 --eval-episodes 20 --object-set primitives [--backend ray]
 
 ``tables`` writes ``DIR/NAME.md`` and the per-scene records ``DIR/NAME.json`` for each NAME
-among localization, interaction, encoder, retrieval; a rerun resumes from the records already
+among localization, interaction, encoder, retrieval, grasp; a rerun resumes from the records already
 written. ``rl`` trains one agent per training seed (one job unit, hence one Ray task, per seed)
 and writes ``<out>/rl_<task>_<control>_<algo>.md`` (table), ``.png`` (learning curve) and
 ``.json`` (raw evaluation episodes).
@@ -23,15 +23,15 @@ from pathlib import Path
 
 from tactofind.jobs import add_backend_arguments, make_pool, pool_from_args
 
-TABLES = ("localization", "interaction", "encoder", "retrieval")
+TABLES = ("localization", "interaction", "encoder", "retrieval", "grasp")
 PUBLISHED_SEED_START = 1_000_000  # DESIGN.md: published tables use seeds from 1,000,000 up
 
 
 def table_module(name: str):
-    from tactofind.bench import encoder, interaction, localization, retrieval
+    from tactofind.bench import encoder, grasp, interaction, localization, retrieval
 
     return {"localization": localization, "interaction": interaction, "encoder": encoder,
-            "retrieval": retrieval}[name]
+            "retrieval": retrieval, "grasp": grasp}[name]
 
 
 def add_subcommand(subparsers) -> None:
@@ -49,7 +49,8 @@ def add_subcommand(subparsers) -> None:
                         help="first seed (default 1,000,000: published tables; tune below it)")
     tables.add_argument("--out", default="benchmarks/results", help="folder for NAME.md/NAME.json")
     tables.add_argument("--rows", nargs="+", default=None,
-                        help="a subset of the table's rows (localization, interaction, retrieval)")
+                        help="a subset of the table's rows (localization, interaction, retrieval, "
+                             "grasp)")
     tables.add_argument("--weights", action="append", default=[], metavar="NAME=PATH",
                         help="encoder only: extra encoder weights scored beside the shipped ones")
     tables.add_argument("--fresh", action="store_true", help="ignore records already written")

@@ -40,6 +40,12 @@ from tactofind_policies.base import run_episode  # the one episode loop
 # deflect 0.017 rad, servo-box presses 0.08-1.2 rad.
 DEFLECTION_GUARD = 0.04
 
+# rad, the squeeze of the ablation rows ("..., firm squeeze"): every J1 squeezed this far past
+# first contact (1.8 N m) instead of the adaptive 0.12..0.24 rad. Chosen on development seeds
+# 600,000..600,199 of Grasp-v0 (val split): lifted 76.0 % adaptive, 84.0 % adaptive up to
+# 0.36 rad, 89.5 % at 0.36 fixed, 88.5 % at 0.36 up to 0.48.
+GRASP_SQUEEZE = 0.36
+
 # Fields that may differ between runs of the same seeds: timings, and the commit a record was
 # measured at (``run_table`` stamps it on every new record).
 TIMING_FIELDS = ("wall", "cpu", "commit")

@@ -13,6 +13,7 @@ import time
 
 from tactofind.bench.common import (
     DEFLECTION_GUARD,
+    GRASP_SQUEEZE,
     family_rates,
     fmt_mean_se,
     run_episode,
@@ -30,6 +31,9 @@ ROWS = {  # name -> (policy variant, env keywords)
     "ours, clutter (6, K unknown)": ("tactofind", {"scenario": "clutter"}),
     "ours, hard (6, K unknown)": ("tactofind", {"scenario": "hard"}),
     "ours, deflection guard": ("tactofind", {"deflection_guard": DEFLECTION_GUARD}),
+    "ours, firm squeeze": ("tactofind", {"grasp_squeeze": GRASP_SQUEEZE}),
+    "ours, deflection guard, firm squeeze": ("tactofind", {"deflection_guard": DEFLECTION_GUARD,
+                                                           "grasp_squeeze": GRASP_SQUEEZE}),
 }
 MAIN_ROW = "ours"
 METRICS = {"is_success": bool, "localized": bool, "center_error": float, "identified": bool,

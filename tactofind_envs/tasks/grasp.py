@@ -63,8 +63,10 @@ class GraspEnv(TactoFindEnv):
 
     ## Info
     At the end: ``is_success``, ``lift`` (m, object height gain at the end), ``caged``
-    (primitive grasps: all tips touched with enough area), ``displacement``,
-    ``max_displacement`` (m), ``tipped``.
+    (primitive grasps: all tips touched with enough area), ``surface_tilt`` (primitive grasps,
+    deg, ground truth for diagnosis: the steepest upward tilt of the object's surface under a
+    tip when the lift began, NaN if no tip touched it; a pinch cannot lift a surface tilted
+    past atan(mu)), ``displacement``, ``max_displacement`` (m), ``tipped``.
 
     ## Arguments
     Those of the base env (``num_objects`` default 1; ``candidate_center_noise``, m),
@@ -75,6 +77,7 @@ class GraspEnv(TactoFindEnv):
       every public name).
     - v0, 0.2 (unreleased): the paper's world by default (TactoFindEnv, "Scenarios");
       joint control's reach and touch shaping terms added.
+    - v0, 0.2 (unreleased): info ``surface_tilt`` after a primitive grasp.
     """
 
     time_limits = {"primitive": 20, "joint": 300}
@@ -129,7 +132,8 @@ class GraspEnv(TactoFindEnv):
             if name == "grasp":
                 result = self.world.grasp(self.check.center, index, self.check.rest_heights)
                 self._contact = result.contact
-                metrics = {"is_success": bool(result.lifted[0]), "caged": result.caged}
+                metrics = {"is_success": bool(result.lifted[0]), "caged": result.caged,
+                           "surface_tilt": result.surface_tilt}
             else:
                 self.check.shift_center(SHIFTS[index])
         else:

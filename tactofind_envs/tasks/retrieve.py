@@ -78,8 +78,8 @@ class RetrieveEnv(TactoFindEnv):
     clustering), ``success_3cm``, ``center_error`` (m), ``estimated_num_objects``, ``identified`` (the grasped candidate's center lay
     within 7.5 cm of the target when the grasp began), ``localized_and_identified`` (both),
     ``grasped_index`` (true object lifted, -1 if none), ``target_index``,
-    ``successful_taps``, ``probes``, and the bin's motion: ``displacement``,
-    ``max_displacement`` (m), ``tipped``.
+    ``successful_taps``, ``probes``, after a primitive grasp ``surface_tilt`` (deg, as in
+    Grasp-v0), and the bin's motion: ``displacement``, ``max_displacement`` (m), ``tipped``.
 
     ## Arguments
     Those of the base env (``num_objects`` default 3) and ``grid_size`` (m, default 0.05),
@@ -91,7 +91,8 @@ class RetrieveEnv(TactoFindEnv):
       truncates (it terminated before).
     - v0, 0.2 (unreleased): the paper's world by default (TactoFindEnv, "Scenarios");
       observation key ``candidate_taps`` (Identify-v0's) added; then ``last_primitive``
-      (a memoryless agent could not tell whether its last tap or a relocalization came last).
+      (a memoryless agent could not tell whether its last tap or a relocalization came last);
+      then info ``surface_tilt`` after a primitive grasp.
     """
 
     supports_kinematic = True
@@ -215,7 +216,7 @@ class RetrieveEnv(TactoFindEnv):
         result = self.world.grasp(center, level)
         self._contact = result.contact
         grasped = int(np.flatnonzero(result.lifted)[0]) if result.lifted.any() else -1
-        return self.retrieve_metrics(grasped, identified)
+        return {**self.retrieve_metrics(grasped, identified), "surface_tilt": result.surface_tilt}
 
     def _joint_step(self, action) -> dict | None:
         self._contact, self._area = self.world.joint_step(action), None

@@ -49,6 +49,9 @@ class GraspResult:
     contact: np.ndarray  # (3,) bool after the hold
     area: np.ndarray  # (3,) cm^2 when the lift started
     lifted: np.ndarray  # (K,) bool, ground truth: objects held SUCCESS_LIFT up the whole hold
+    #: deg, ground truth for diagnosis: the steepest upward tilt of an object's surface under
+    #: a tip when the lift began (tactofind_envs.grasping.surface_tilt); NaN if none touched
+    surface_tilt: float = float("nan")
 
 
 class World(abc.ABC):

@@ -123,9 +123,10 @@ class KinematicWorld(PhysicsWorld):
     meets a surface, GUARD_SLACK later); contact misses, false contacts and touch-force noise
     (``sensor_noise``, ``contact_miss_rate``, ``false_contact_rate``, so ``contact_debounce``
     changes nothing; the inherited robot readings keep ``tip_position_noise``); friction,
-    mass, squeeze force and contact area (areas read NOMINAL_CONTACT_AREA on touching tips, 0
-    elsewhere); collisions during unguarded moves (lateral moves, lifts, finger opening pass
-    through objects); a guarded approach that also moves sideways is checked at its end point only.
+    mass, squeeze force (``grasp_squeeze``) and contact area (areas read NOMINAL_CONTACT_AREA
+    on touching tips, 0 elsewhere); collisions during unguarded moves (lateral moves, lifts,
+    finger opening pass through objects); a guarded approach that also moves sideways is
+    checked at its end point only.
     ``joint_step`` raises: the twin serves primitive control only.
     """
 
@@ -317,8 +318,12 @@ class KinematicWorld(PhysicsWorld):
         self._level = None
         self.tapper.level = None
         held = contact & lifted.any()
+        on_object = contact & (touched >= 0)
+        tilt = (float(np.degrees(np.arcsin(np.clip(normals[on_object, 2], -1, 1))).max())
+                if on_object.any() else float("nan"))
         return GraspResult(caged=caged, contact=held,
-                           area=np.where(contact, NOMINAL_CONTACT_AREA, 0.0), lifted=lifted)
+                           area=np.where(contact, NOMINAL_CONTACT_AREA, 0.0), lifted=lifted,
+                           surface_tilt=tilt)
 
     def grasp_tilt_limit(self) -> float:
         """Largest upward tilt of the surface under a caging tip (the z component of the

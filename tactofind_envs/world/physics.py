@@ -195,10 +195,11 @@ class PhysicsWorld(World):
     def grasp(self, center, level: int, rest_heights: np.ndarray | None = None) -> GraspResult:
         """``rest_heights`` (K,) m: the heights a lift is measured from (default: now)."""
         rest = self.object_positions()[:, 2].copy() if rest_heights is None else rest_heights
-        attempt = cage_and_lift(self.tapper, center, level)
+        attempt = cage_and_lift(self.tapper, center, level, self.settings.grasp_squeeze)
         contact = self.read_contacts(self.data)
         lifted = hold_lifted(self.controller, lambda: self.object_positions()[:, 2], rest)
-        return GraspResult(attempt.caged, contact, attempt.contact_area, lifted)
+        return GraspResult(attempt.caged, contact, attempt.contact_area, lifted,
+                           attempt.surface_tilt)
 
     def joint_step(self, action: np.ndarray) -> np.ndarray:
         action = np.clip(np.asarray(action, np.float64), -1.0, 1.0)

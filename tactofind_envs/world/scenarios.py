@@ -7,6 +7,7 @@
 | force_guard (N) | None | 2.0 | None | None |
 | force_guard_noise (N) | 1.0 | 0 (exact constraint force) | 1.0 | 1.0 |
 | deflection_guard (rad) | None | None | None | None |
+| grasp_squeeze (rad) | None (adaptive) | None | None | None |
 | contact_miss_rate | 0 | 0 | 0 | 0.05 |
 | false_contact_rate | 0 | 0 | 0 | 0.01 |
 | contact_debounce (readings) | 1 | 1 | 1 | 1 |
@@ -49,6 +50,7 @@ PAPER = {
     "force_guard": None,
     "force_guard_noise": 1.0,
     "deflection_guard": None,
+    "grasp_squeeze": None,
     "contact_miss_rate": 0.0,
     "false_contact_rate": 0.0,
     "contact_debounce": 1,

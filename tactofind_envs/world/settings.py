@@ -59,6 +59,8 @@ def _check_rate(name: str, value) -> float:
     return check_range(name, value, 0.0, 1.0)
 
 
+# rad: kp 5 N m/rad x 0.5 rad = 2.5 N m at J1, about the stall torque of the hand's XH430 servos
+MAX_GRASP_SQUEEZE = 0.5
 MAX_DEBOUNCE = 5  # readings; 5 camera frames are 0.13 s of extra delay on every stop
 
 
@@ -86,6 +88,7 @@ class WorldSettings:
     force_guard: float | None = None
     force_guard_noise: float = 1.0
     deflection_guard: float | None = None
+    grasp_squeeze: float | None = None
     contact_miss_rate: float = 0.0
     false_contact_rate: float = 0.0
     contact_debounce: int = 1
@@ -122,6 +125,8 @@ class WorldSettings:
                   check_range("force_guard_noise", self.force_guard_noise, 0.0, 10.0))
         set_field(self, "deflection_guard",
                   _check_optional("deflection_guard", self.deflection_guard, 0.005, 1.0))
+        set_field(self, "grasp_squeeze",
+                  _check_optional("grasp_squeeze", self.grasp_squeeze, 0.05, MAX_GRASP_SQUEEZE))
         set_field(self, "contact_miss_rate", _check_rate("contact_miss_rate", self.contact_miss_rate))
         set_field(self, "false_contact_rate", _check_rate("false_contact_rate", self.false_contact_rate))
         set_field(self, "contact_debounce", check_count(

@@ -1,0 +1,143 @@
+"""The grasping phase alone: the scripted caging grasp on Grasp-v0, and why it fails.
+
+The paper reports no table for its grasp; Table VI folds it into the full retrieval. This table
+isolates it: one `val` object per scene, the hand above its center plus the localizer's error
+(``candidate_center_noise``), one caging grasp. Each failure gets a measured cause from the
+episode's final ``info`` (``caged``, ``surface_tilt``, ground truth read for the table only):
+
+- *not caged*: fewer than three tips touched with enough area (the center estimate was off,
+  or the object is too small or too wide for the open hand);
+- *beyond the friction cone*: caged, but the object's surface under a tip faced upwards more
+  than atan(mu) for the tip-object friction mu. A frictional pinch cannot hold such a surface
+  whatever its force: the object squirts down and out (a cone, an upturned cup);
+- *slipped*: caged on surfaces a pinch could hold, dropped anyway (too little squeeze for the
+  weight, a tip on an edge).
+
+Rows: the scripted grasp (level 0, the adaptive squeeze); release 0.2's height; the firm
+squeeze ablation (``grasp_squeeze``); grippy tips; lower friction; the ideal world.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+
+from tactofind.bench.common import (
+    GRASP_SQUEEZE,
+    family_rates,
+    fmt_mean_se,
+    run_episode,
+    select_rows,
+    single_threaded,
+)
+
+NAME = "grasp"
+CONFIG = {"env": "TactoFind/Grasp-v0", "object_split": "val"}
+ROWS = {  # name -> (policy variant, env keywords)
+    "ours (level 0)": ("tactofind", {}),
+    "high grasp (level 3, release 0.2)": ("high_grasp", {}),
+    "firm squeeze (0.36 rad)": ("tactofind", {"grasp_squeeze": GRASP_SQUEEZE}),
+    "grippy tips (tip friction 1.0)": ("tactofind", {"tip_friction": 1.0}),
+    "mu 0.25": ("tactofind", {"friction": 0.25}),
+    "mu 0.1": ("tactofind", {"friction": 0.1}),
+    "ideal": ("tactofind", {"scenario": "ideal"}),
+}
+MAIN_ROW = "ours (level 0)"
+CAUSES = ("not caged", "beyond the friction cone", "slipped")
+
+
+def units(scenes: int, seed_start: int, rows: tuple | None = None) -> list[dict]:
+    return [{"row": row, "seed": seed} for seed in range(seed_start, seed_start + scenes)
+            for row in select_rows(ROWS, rows)]
+
+
+def pair_friction(config) -> float:
+    """Tip-object sliding friction of an env's world: the object's unless ``tip_friction`` is
+    set, then the larger of the two (MuJoCo's pairing)."""
+    tip = config["tip_friction"]
+    return float(config["friction"]) if tip is None else max(float(tip), float(config["friction"]))
+
+
+def failure_cause(record: dict) -> str | None:
+    """None for a success, else one of CAUSES (see the module docstring)."""
+    if record["is_success"]:
+        return None
+    if not record["caged"]:
+        return "not caged"
+    tilt = record["surface_tilt"]
+    if tilt is not None and not math.isnan(tilt) and tilt > math.degrees(math.atan(record["mu"])):
+        return "beyond the friction cone"
+    return "slipped"
+
+
+def run_unit(unit: dict) -> dict:
+    import gymnasium as gym
+
+    import tactofind_envs  # noqa: F401
+    from tactofind_policies import scripted_policy
+
+    single_threaded()
+    variant, kwargs = ROWS[unit["row"]]
+    env = gym.make(CONFIG["env"], object_split=CONFIG["object_split"], **kwargs)
+    try:
+        policy = scripted_policy(env, variant)
+        start = time.perf_counter()
+        info, steps = run_episode(env, policy, unit["seed"])
+        wall = time.perf_counter() - start
+        mu = pair_friction(env.unwrapped.config)
+    finally:
+        env.close()
+    tilt = float(info["surface_tilt"])
+    return {"row": unit["row"], "seed": unit["seed"], "steps": int(steps), "wall": wall,
+            "family": info["families"][0], "is_success": bool(info["is_success"]),
+            "caged": bool(info["caged"]), "lift": float(info["lift"]),
+            "surface_tilt": None if math.isnan(tilt) else tilt, "mu": mu,
+            "displacement": float(info["displacement"])}
+
+
+def render(records: list[dict], units_: list[dict]) -> list[str]:
+    rows = [row for row in ROWS if any(r["row"] == row for r in records)]
+    by_row = {row: [r for r in records if r["row"] == row] for row in rows}
+    pct = lambda values: fmt_mean_se(values, 100, 1, "%")  # noqa: E731
+
+    def line(label, values_of):
+        return f"| {label} | {' | '.join(values_of(by_row[row]) for row in rows)} |"
+
+    def cause_share(cause):
+        return lambda got: pct([failure_cause(r) == cause for r in got])
+
+    lines = [
+        f"# The grasping phase alone, Grasp-v0, `{CONFIG['object_split']}` objects", "",
+        "One object per scene, the hand above its center plus the localizer's error "
+        "(`candidate_center_noise`), one scripted caging grasp; success: lifted 10 cm and held "
+        "1 s. The paper has no table for it (Table VI includes it). Causes of failure, as a "
+        "share of all scenes (module `tactofind.bench.grasp`): *not caged* (fewer than three "
+        "tips touched), *beyond the friction cone* (caged on a surface tilted upwards more than "
+        "atan(mu): no pinch force can lift it), *slipped* (caged on holdable surfaces, dropped).",
+        "",
+        f"| metric | {' | '.join(rows)} |", "|---|" + "---|" * len(rows),
+        line("lifted and held", lambda got: pct([r["is_success"] for r in got])),
+        line("caged", lambda got: pct([r["caged"] for r in got])),
+        line("tip-object friction mu", lambda got: f"{got[0]['mu']:g}"),
+        *(line(f"failed: {cause}", cause_share(cause)) for cause in CAUSES),
+        line("object displacement", lambda got: fmt_mean_se([r["displacement"] for r in got],
+                                                           100, 2, "cm")),
+        line("episodes", lambda got: str(len(got))), "",
+        "Mean ± standard error over scenes.",
+    ]
+    families = sorted({r["family"] for r in records})
+    lines += ["", "Lifted and held per object family (scenes):", "",
+              f"| family | {' | '.join(rows)} |", "|---|" + "---|" * len(rows)]
+    for family in families:
+        cells = []
+        for row in rows:
+            got = [r["is_success"] for r in by_row[row] if r["family"] == family]
+            cells.append(f"{100 * sum(got) / len(got):.0f} % ({len(got)})" if got else "-")
+        lines.append(f"| {family} | {' | '.join(cells)} |")
+    if MAIN_ROW in by_row:
+        main = [{**r, "beyond": failure_cause(r) == "beyond the friction cone"}
+                for r in by_row[MAIN_ROW]]
+        lines += ["", f"Failures beyond the friction cone per family, row \"{MAIN_ROW}\" (share "
+                  "of the family's scenes):", "", "| family | share | scenes |", "|---|---|---|",
+                  *family_rates(main, "beyond")]
+    return lines
