@@ -14,7 +14,9 @@ episode's final ``info`` (``caged``, ``surface_tilt``, ground truth read for the
   weight, a tip on an edge).
 
 Rows: the scripted grasp (level 0, the adaptive squeeze); release 0.2's height; the firm
-squeeze ablation (``grasp_squeeze``); grippy tips; lower friction; the ideal world.
+squeeze ablation (``grasp_squeeze``); grippy tips; lower friction; the ideal world; and the
+clutter and hard scenarios, where object 0 lies among 5 others, touching, in any resting pose
+(lying bottles, cups on their side).
 """
 
 from __future__ import annotations
@@ -41,6 +43,8 @@ ROWS = {  # name -> (policy variant, env keywords)
     "mu 0.25": ("tactofind", {"friction": 0.25}),
     "mu 0.1": ("tactofind", {"friction": 0.1}),
     "ideal": ("tactofind", {"scenario": "ideal"}),
+    "clutter (object 0 of 6)": ("tactofind", {"scenario": "clutter"}),
+    "hard (object 0 of 6)": ("tactofind", {"scenario": "hard"}),
 }
 MAIN_ROW = "ours (level 0)"
 CAUSES = ("not caged", "beyond the friction cone", "slipped")
