@@ -3,10 +3,11 @@
     python benchmarks/readme_results.py [--results benchmarks/results] [--readme README.md]
 
 Replaces the lines between ``<!-- results:start -->`` and ``<!-- results:end -->`` with a
-table computed from the per-scene records of the localization, interaction and retrieval
-tables, then learned against scripted from the `tactofind bench rl` reports (``rl_*.json``) of
-real budgets (at least 100k training steps). Each figure names its row, its scene count and the
-commit the records were measured at (stamped on each record; older records: the file's).
+table computed from the per-scene records of the localization, interaction, retrieval, grasp
+and encoder tables, then learned against scripted from the `tactofind bench rl` reports
+(``rl_*.json``) of real budgets (at least 100k training steps). Each figure names its row, its
+scene count and the commit the records were measured at (stamped on each record; older
+records: the file's).
 """
 
 from __future__ import annotations
@@ -48,6 +49,8 @@ LINES = [
      "ours, 3 objects, mu 0.1, deflection guard", (("is_success", 100, 1, "%"),), "17.3 %"),
     ("localization in clutter (6 touching objects, K unknown): success", "localization",
      "ours, clutter (6, K unknown)", (("is_success", 100, 1, "%"),), "-"),
+    ("same, deflection guard (ablation): success", "localization",
+     "clutter (6, K unknown), deflection guard", (("is_success", 100, 1, "%"),), "-"),
     ("identification, 1 of 5 novel objects (moving / static)", "interaction",
      ("ours (moving objects)", "ours (static objects)"),
      (("is_success", 100, 1, "%"),),
@@ -70,10 +73,23 @@ LINES = [
     ("full retrieval, deflection guard (ablation): localized and identified / lifted and held",
      "retrieval", "ours, deflection guard",
      (("localized_and_identified", 100, 1, "%"), ("is_success", 100, 1, "%")), "76.8 % / -"),
+    ("full retrieval, firm squeeze (ablation): target lifted and held", "retrieval",
+     "ours, firm squeeze", (("is_success", 100, 1, "%"),), "-"),
+    ("full retrieval, deflection guard and firm squeeze (ablations): localized and identified / "
+     "lifted and held", "retrieval", "ours, deflection guard, firm squeeze",
+     (("localized_and_identified", 100, 1, "%"), ("is_success", 100, 1, "%")), "76.8 % / -"),
     ("full retrieval, release 0.2's grasp height (ablation): target lifted and held", "retrieval",
      "high grasp (release 0.2)", (("is_success", 100, 1, "%"),), "-"),
     ("full retrieval in the scenarios ideal / clutter / hard: target lifted and held",
      "retrieval", ("ours, ideal", "ours, clutter (6, K unknown)", "ours, hard (6, K unknown)"),
+     (("is_success", 100, 1, "%"),), "-"),
+    ("grasping phase alone (Grasp-v0, no paper table): lifted and held, adaptive / firm squeeze",
+     "grasp", ("ours (level 0)", "firm squeeze (0.36 rad)"), (("is_success", 100, 1, "%"),), "-"),
+    ("same, tips of friction 1.0 / release 0.2's height (level 3)", "grasp",
+     ("grippy tips (tip friction 1.0)", "high grasp (level 3, release 0.2)"),
+     (("is_success", 100, 1, "%"),), "-"),
+    ("same, in the scenarios ideal / clutter / hard (object 0 of 6)", "grasp",
+     ("ideal", "clutter (object 0 of 6)", "hard (object 0 of 6)"),
      (("is_success", 100, 1, "%"),), "-"),
     ("touch encoder, one trial of 5 / 3 novel candidates (Table III)", "encoder", "ours",
      (("is_success", 100, 1, "%"), ("is_success_3", 100, 1, "%")), "69.8 % / 80.3 %"),
