@@ -54,7 +54,26 @@ SAVE_EVERY_S = 5.0
 UNIT_SELECTORS = ("rows",)  # run_table options that choose units without changing records
 
 __all__ = ["TIMING_FIELDS", "commit", "fmt_mean_se", "mean_se", "provenance", "run_episode",
-           "run_table", "unit_key", "without_timing"]
+           "run_table", "scripted_episode", "unit_key", "without_timing"]
+
+
+def scripted_episode(env_id: str, variant: str, seed: int, **env_kwargs) -> tuple:
+    """One scripted episode of a table's unit, in a fresh env: ``(final info, steps, wall s,
+    env, policy)``. The env is closed; its ``unwrapped.config`` and the policy stay readable."""
+    import gymnasium as gym
+
+    import tactofind_envs  # noqa: F401  (registers the ids in a fresh worker)
+    from tactofind_policies import scripted_policy
+
+    env = gym.make(env_id, **env_kwargs)
+    try:
+        policy = scripted_policy(env, variant)
+        start = time.perf_counter()
+        info, steps = run_episode(env, policy, seed)
+        wall = time.perf_counter() - start
+    finally:
+        env.close()
+    return info, steps, wall, env, policy
 
 
 # -- statistics ----------------------------------------------------------------------------

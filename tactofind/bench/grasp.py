@@ -22,13 +22,12 @@ clutter and hard scenarios, where object 0 lies among 5 others, touching, in any
 from __future__ import annotations
 
 import math
-import time
 
 from tactofind.bench.common import (
     GRASP_SQUEEZE,
     family_rates,
     fmt_mean_se,
-    run_episode,
+    scripted_episode,
     select_rows,
     single_threaded,
 )
@@ -75,22 +74,11 @@ def failure_cause(record: dict) -> str | None:
 
 
 def run_unit(unit: dict) -> dict:
-    import gymnasium as gym
-
-    import tactofind_envs  # noqa: F401
-    from tactofind_policies import scripted_policy
-
     single_threaded()
     variant, kwargs = ROWS[unit["row"]]
-    env = gym.make(CONFIG["env"], object_split=CONFIG["object_split"], **kwargs)
-    try:
-        policy = scripted_policy(env, variant)
-        start = time.perf_counter()
-        info, steps = run_episode(env, policy, unit["seed"])
-        wall = time.perf_counter() - start
-        mu = pair_friction(env.unwrapped.config)
-    finally:
-        env.close()
+    info, steps, wall, env, _ = scripted_episode(CONFIG["env"], variant, unit["seed"],
+                                                 object_split=CONFIG["object_split"], **kwargs)
+    mu = pair_friction(env.unwrapped.config)
     tilt = float(info["surface_tilt"])
     return {"row": unit["row"], "seed": unit["seed"], "steps": int(steps), "wall": wall,
             "family": info["families"][0], "is_success": bool(info["is_success"]),

@@ -8,15 +8,13 @@ five candidates) and the mean object displacement.
 
 from __future__ import annotations
 
-import time
-
 import numpy as np
 
 from tactofind.bench.common import (
     DEFLECTION_GUARD,
     family_rates,
     metric_cells,
-    run_episode,
+    scripted_episode,
     select_rows,
     target_family,
 )
@@ -58,20 +56,9 @@ def units(scenes: int, seed_start: int, rows: tuple | None = None) -> list[dict]
 
 
 def run_unit(unit: dict) -> dict:
-    import gymnasium as gym
-
-    import tactofind_envs  # noqa: F401
-    from tactofind_policies import scripted_policy
-
     variant, kwargs = ROWS[unit["row"]]
-    env = gym.make(CONFIG["env"], object_split=CONFIG["object_split"], **kwargs)
-    try:
-        policy = scripted_policy(env, variant)
-        start = time.perf_counter()
-        info, steps = run_episode(env, policy, unit["seed"])
-        wall = time.perf_counter() - start
-    finally:
-        env.close()
+    info, steps, wall, _, policy = scripted_episode(CONFIG["env"], variant, unit["seed"],
+                                                    object_split=CONFIG["object_split"], **kwargs)
     return {"row": unit["row"], "seed": unit["seed"], "is_success": bool(info["is_success"]),
             "successful_taps": int(info["successful_taps"]),
             "displacement": float(info["displacement"]),

@@ -7,11 +7,15 @@ novel ``test`` split. Every row runs the same seeds.
 
 from __future__ import annotations
 
-import time
-
 import numpy as np
 
-from tactofind.bench.common import DEFLECTION_GUARD, fmt_mean_se, metric_cells, run_episode, select_rows
+from tactofind.bench.common import (
+    DEFLECTION_GUARD,
+    fmt_mean_se,
+    metric_cells,
+    scripted_episode,
+    select_rows,
+)
 
 NAME = "localization"
 CONFIG = {"env": "TactoFind/Localize-v0", "object_split": "test"}
@@ -58,25 +62,15 @@ def units(scenes: int, seed_start: int, rows: tuple | None = None) -> list[dict]
 
 
 def run_unit(unit: dict) -> dict:
-    import gymnasium as gym
-
-    import tactofind_envs  # noqa: F401  (registers the ids in a fresh worker)
     from tactofind_envs.metrics import localization_metrics
-    from tactofind_policies import scripted_policy
 
     num_objects, friction, variant, extra = ROWS[unit["row"]]
-    env = gym.make(CONFIG["env"], num_objects=num_objects, friction=friction,
-                   object_split=CONFIG["object_split"], **extra)
-    try:
-        policy = scripted_policy(env, variant)
-        start = time.perf_counter()
-        info, steps = run_episode(env, policy, unit["seed"])
-        wall = time.perf_counter() - start
-        if variant == "particle_filter":  # the filter answers with its own estimate
-            truth = np.c_[info["true_centers"], np.zeros(num_objects)]
-            info = {**info, **localization_metrics(policy.estimate(), truth)}
-    finally:
-        env.close()
+    info, steps, wall, _, policy = scripted_episode(
+        CONFIG["env"], variant, unit["seed"], num_objects=num_objects, friction=friction,
+        object_split=CONFIG["object_split"], **extra)
+    if variant == "particle_filter":  # the filter answers with its own estimate
+        truth = np.c_[info["true_centers"], np.zeros(num_objects)]
+        info = {**info, **localization_metrics(policy.estimate(), truth)}
     truth = np.asarray(info["true_centers"])
     predicted = np.asarray(info["predicted_centers"]) if variant != "particle_filter" else policy.estimate()
     per_object = object_errors(predicted, truth)

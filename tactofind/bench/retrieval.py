@@ -9,14 +9,12 @@ wall time.
 
 from __future__ import annotations
 
-import time
-
 from tactofind.bench.common import (
     DEFLECTION_GUARD,
     GRASP_SQUEEZE,
     family_rates,
     fmt_mean_se,
-    run_episode,
+    scripted_episode,
     select_rows,
     single_threaded,
     target_family,
@@ -49,21 +47,10 @@ def units(scenes: int, seed_start: int, rows: tuple | None = None) -> list[dict]
 
 
 def run_unit(unit: dict) -> dict:
-    import gymnasium as gym
-
-    import tactofind_envs  # noqa: F401
-    from tactofind_policies import scripted_policy
-
     single_threaded()
     variant, kwargs = ROWS[unit["row"]]
-    env = gym.make(CONFIG["env"], object_split=CONFIG["object_split"], **kwargs)
-    try:
-        policy = scripted_policy(env, variant)
-        start = time.perf_counter()
-        info, steps = run_episode(env, policy, unit["seed"])
-        wall = time.perf_counter() - start
-    finally:
-        env.close()
+    info, steps, wall, _, _ = scripted_episode(CONFIG["env"], variant, unit["seed"],
+                                               object_split=CONFIG["object_split"], **kwargs)
     record = {"row": unit["row"], "seed": unit["seed"], "steps": int(steps), "wall": wall,
               "family": target_family(info)}
     for key, kind in METRICS.items():  # an episode cut by the time limit lacks them
