@@ -77,7 +77,8 @@ def render(records: list[dict], units_: list[dict]) -> list[str]:
         "Columns are rows of the benchmark: `ours` is the paper's world (3 objects) and the "
         "scripted method; `high grasp (release 0.2)` the same world with release 0.2's grasp "
         "height (policy variant `high_grasp`: 40 % of the tapped height); the others name "
-        "their scenario.", "",
+        "their scenario or their ablation (deflection guard: `deflection_guard="
+        f"{DEFLECTION_GUARD}`; firm squeeze: `grasp_squeeze={GRASP_SQUEEZE}`).", "",
         f"| metric | {' | '.join(rows)} | paper (sim) |", "|---|" + "---|" * (len(rows) + 1),
         line("overall: target lifted 10 cm for 1 s", "is_success", pct),
         line("localized and identified (paper's overall)", "localized_and_identified", pct,
