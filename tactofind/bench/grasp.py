@@ -31,6 +31,7 @@ from tactofind.bench.common import (
     select_rows,
     single_threaded,
 )
+from tactofind_envs.world.settings import tip_object_friction
 
 NAME = "grasp"
 CONFIG = {"env": "TactoFind/Grasp-v0", "object_split": "val"}
@@ -55,10 +56,8 @@ def units(scenes: int, seed_start: int, rows: tuple | None = None) -> list[dict]
 
 
 def pair_friction(config) -> float:
-    """Tip-object sliding friction of an env's world: the object's unless ``tip_friction`` is
-    set, then the larger of the two (MuJoCo's pairing)."""
-    tip = config["tip_friction"]
-    return float(config["friction"]) if tip is None else max(float(tip), float(config["friction"]))
+    """Tip-object sliding friction of an env's world, from its ``config`` mapping."""
+    return tip_object_friction(config["friction"], config["tip_friction"])
 
 
 def failure_cause(record: dict) -> str | None:

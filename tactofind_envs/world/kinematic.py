@@ -34,6 +34,7 @@ from tactofind_envs.tapping import (
 from tactofind_envs.world.base import GraspResult, ProbeResult, TapResult
 from tactofind_envs.world.kinematic_geometry import RAY_GROUP, FingerSweep, HandFrames, RayCaster
 from tactofind_envs.world.physics import PARK_DY, PARK_X, PARK_Y0, PhysicsWorld
+from tactofind_envs.world.settings import tip_object_friction
 
 # The arm's protective stop before issue 12 made it a setting (settings.force_guard), N.
 FORCE_GUARD_N = 2.0
@@ -330,9 +331,7 @@ class KinematicWorld(PhysicsWorld):
         object's outward normal there) that still lifts: sin(atan(mu)) - GRASP_TILT_OFFSET
         for the tip-object friction mu (the larger of tip and object friction, as MuJoCo
         pairs them; the object's when tips follow it)."""
-        friction = float(self.settings.friction)
-        tip = getattr(self.settings, "tip_friction", 1.0)  # 1.0 before issue 12
-        mu = friction if tip is None else max(float(tip), friction)
+        mu = tip_object_friction(self.settings.friction, self.settings.tip_friction)
         return math.sin(math.atan(mu)) - GRASP_TILT_OFFSET
 
     def joint_step(self, action: np.ndarray) -> np.ndarray:

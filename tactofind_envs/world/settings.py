@@ -51,6 +51,12 @@ POSES = ("stable", "any")
 INTEGRATORS = ("implicitfast", "implicit")
 
 
+def tip_object_friction(friction: float, tip_friction: float | None) -> float:
+    """Sliding friction of a tip-object contact: the object's ``friction`` unless the tips
+    have their own ``tip_friction``, then the larger of the two (MuJoCo's pairing)."""
+    return float(friction) if tip_friction is None else max(float(tip_friction), float(friction))
+
+
 def _check_optional(name: str, value, low: float, high: float | None = None):
     return None if value is None else check_range(name, value, low, high)
 
