@@ -8,7 +8,7 @@ and read observations only; the env is consulted once, for the layout of its act
 from __future__ import annotations
 
 VARIANTS = ("tactofind", "particle_filter", "no_relocalization", "geometric", "high_grasp",
-            "k_by_groups")
+            "k_by_groups", "k_by_spread")
 
 
 def scripted_policy(env, variant: str = "tactofind"):
@@ -22,6 +22,8 @@ def scripted_policy(env, variant: str = "tactofind"):
       Retrieve 40 % of the tapped height) instead of the low cage (tactofind_policies.grasping).
     - ``k_by_groups``: Localize-v0 with K hidden, answered as the number of groups of occupied
       cells (release 0.2) instead of splitting groups by area (tactofind_policies.localization).
+    - ``k_by_spread``: Localize-v0 with K hidden, answered from the map's shape (the k whose
+      K-means clusters are compact enough; ``estimate_num_objects(rule="spread")``).
 
     Grasp-v0 in ``control="joint"`` gets the same caging grasp as setpoint deltas
     (``tactofind_policies.joint_grasp.JointCagingGraspPolicy``).
@@ -61,8 +63,8 @@ def scripted_policy(env, variant: str = "tactofind"):
     if isinstance(base, LocalizeEnv):
         if variant == "particle_filter":
             return ParticleFilterPolicy(layout, base.grid.centers, base.num_objects)
-        return GridProbePolicy(layout, base.map.grid.cell_size,
-                               split_groups=variant != "k_by_groups")
+        k_rule = {"k_by_groups": "groups", "k_by_spread": "spread"}.get(variant, "area")
+        return GridProbePolicy(layout, base.map.grid.cell_size, k_rule)
     if isinstance(base, IdentifyEnv):
         return TappingIdentifyPolicy(layout, base.num_objects, matcher, relocalize)
     if isinstance(base, GraspEnv):

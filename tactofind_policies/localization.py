@@ -6,7 +6,7 @@ import numpy as np
 from scipy import ndimage
 
 from tactofind_envs.actions import ActionLayout
-from tactofind_envs.metrics import kmeans_centers
+from tactofind_envs.metrics import fast_kmeans_centers, kmeans_centers
 from tactofind_policies.base import ScriptedPolicy
 
 # One object's footprint in the probe map: 7.5 occupied 5 cm cells (0.019 m^2) on average,
@@ -16,55 +16,96 @@ from tactofind_policies.base import ScriptedPolicy
 OBJECT_MAP_AREA = 7.5 * 0.05 ** 2  # m^2
 
 
-def estimate_num_objects(occupied: np.ndarray, cell_size: float = 0.05,
-                         split_groups: bool = True) -> int:
-    """K from an occupancy map when it is not given: each 8-connected group of occupied
-    cells counts max(1, round(its area / OBJECT_MAP_AREA)) objects (``split_groups=False``:
-    one each, release 0.2's rule and the ``k_by_groups`` variant).
+# The price of one more cluster when K is chosen by the map's spread (K_RULES "spread"): the
+# drop in the occupied area's second moment about its cluster centers that one more object must
+# buy, 12 cells x (5 cm)^2 per cell x (5 cm)^2 of squared distance. Chosen on development twin
+# clutter maps (seeds 710,000..710,299 with K = 6, 723,000.. to 728,000.. with K = 3, 4, 5, 7, 8,
+# 100 maps each): K-means success averaged over the six K is 51 %, against 43 % for the area
+# rule and 44 % / 47 % for 10 / 14 cells. On 42 development physics maps (K = 6, deflection
+# guard, seeds 700,000.. and 700,100..): 50 % against 40.5 %. Above 7 objects it answers too
+# few (K = 8: 27 % against 39 %).
+SPLIT_COST = 12 * 0.05 ** 4  # m^4
 
-    Separated objects are one group each; touching objects (clutter) merge into one group,
-    which its area splits. Counting groups answered 1 for 6 touching objects (0 % clutter
-    localization). On the development clutter maps the area rule gets K exactly in 52 % of
-    200 twin scenes (K-means then localizes 43 %; 77 % with the true K) and in 33 % of 30
-    physics scenes (20 % localized): the map's area varies with the objects' sizes."""
+K_RULES = ("area", "groups", "spread")
+
+
+def estimate_num_objects(occupied: np.ndarray, cell_size: float = 0.05, rule: str = "area",
+                         max_objects: int = 8) -> int:
+    """K from an occupancy map when it is not given, at most ``max_objects``.
+
+    - ``"area"`` (the default): each 8-connected group of occupied cells counts
+      max(1, round(its area / OBJECT_MAP_AREA)) objects. Separated objects are one group
+      each; touching objects (clutter) merge into one group, which its area splits. On the
+      development clutter maps it gets K exactly in 52 % of 200 twin scenes (K-means then
+      localizes 43 %; 77 % with the true K) and in 33 % of 30 physics scenes (20 %
+      localized): the map's area varies with the objects' sizes.
+    - ``"groups"``: one object per group (release 0.2's rule, the ``k_by_groups`` variant).
+      It answered 1 for 6 touching objects (0 % clutter localization).
+    - ``"spread"`` (the ``k_by_spread`` variant): the k that minimises the occupied area's
+      second moment about its k K-means centers plus k x SPLIT_COST. It reads the map's
+      shape, not its area: two touching objects leave a long or pinched group whose spread
+      a second center halves, while one object's compact group gains less than a cluster's
+      price from splitting.
+    """
+    if rule not in K_RULES:
+        raise ValueError(f"rule={rule!r} is not one of {K_RULES}")
     side = int(round(np.sqrt(len(occupied))))
-    labels, count = ndimage.label(np.asarray(occupied).reshape(side, side) > 0.5,
-                                  structure=np.ones((3, 3), int))
-    if not split_groups:
-        return max(1, int(count))
+    occupied = np.asarray(occupied).reshape(side, side) > 0.5
+    if rule == "spread":
+        return _k_by_spread(occupied, cell_size, max_objects)
+    labels, count = ndimage.label(occupied, structure=np.ones((3, 3), int))
+    if rule == "groups":
+        return min(max_objects, max(1, int(count)))
     cells = np.bincount(labels.ravel())[1:]
     per_object = OBJECT_MAP_AREA / cell_size ** 2
-    return max(1, int(sum(max(1, round(n / per_object)) for n in cells)))
+    return min(max_objects, max(1, int(sum(max(1, round(n / per_object)) for n in cells))))
+
+
+def _k_by_spread(occupied: np.ndarray, cell_size: float, max_objects: int) -> int:
+    """The ``"spread"`` rule on a (side, side) boolean map of ``cell_size`` m cells."""
+    rows, cols = np.nonzero(occupied)
+    points = np.c_[cols, rows] * cell_size  # any fixed frame: spread ignores translation
+    if len(points) <= 1:
+        return 1
+    best_k, best_score = 1, np.inf
+    for k in range(1, min(max_objects, len(points)) + 1):
+        centers = fast_kmeans_centers(points, k)
+        squared = ((points[:, None, :] - centers[None]) ** 2).sum(axis=2).min(axis=1)
+        score = squared.sum() * cell_size ** 2 + k * SPLIT_COST  # m^4
+        if score < best_score:
+            best_k, best_score = k, score
+    return best_k
 
 
 def answer_k(layout: ActionLayout, segment: str, obs, cell_size: float = 0.05,
-             split_groups: bool = True) -> tuple:
+             rule: str = "area") -> tuple:
     """The index tuple of a done/cluster action: () when K is given, else (k - 1,) with k
     from estimate_num_objects, capped at the layout's range."""
     if not layout.shapes[segment]:
         return ()
-    k = min(estimate_num_objects(obs["occupied"], cell_size, split_groups),
-            layout.shapes[segment][0])
+    k = estimate_num_objects(obs["occupied"], cell_size, rule, layout.shapes[segment][0])
     return (k - 1,)
 
 
 class GridProbePolicy(ScriptedPolicy):
     """Probe every cell of the grid once, in order, then end (the env clusters with K-means;
-    with K hidden the answer names estimate_num_objects of the map, whose cells are
-    ``cell_size`` m wide: the robot's own probing grid)."""
+    with K hidden the answer names estimate_num_objects of the map by ``k_rule``, whose cells
+    are ``cell_size`` m wide: the robot's own probing grid)."""
 
-    def __init__(self, layout: ActionLayout, cell_size: float = 0.05, split_groups: bool = True):
+    def __init__(self, layout: ActionLayout, cell_size: float = 0.05, k_rule: str = "area"):
         super().__init__()
+        if k_rule not in K_RULES:
+            raise ValueError(f"k_rule={k_rule!r} is not one of {K_RULES}")
         self.layout = layout
         self.cell_size = cell_size
-        self.split_groups = split_groups
+        self.k_rule = k_rule
 
     def act(self, obs, state) -> int:
         unprobed = np.flatnonzero(obs["probed"] < 0.5)
         if len(unprobed):
             return self.layout.encode("probe", int(unprobed[0]))
         return self.layout.encode("done", *answer_k(self.layout, "done", obs, self.cell_size,
-                                                       self.split_groups))
+                                                       self.k_rule))
 
 
 class ParticleFilterPolicy(ScriptedPolicy):

@@ -219,7 +219,7 @@ def test_k_by_groups_keeps_release_0_2s_count():
     from tactofind_policies.localization import estimate_num_objects
 
     merged = _map((0, 0, 3, 7), (3, 0, 1, 2))
-    assert estimate_num_objects(merged, split_groups=False) == 1
+    assert estimate_num_objects(merged, rule="groups") == 1
     env = gym.make("TactoFind/Localize-v0", scenario="clutter", fidelity="kinematic")
     actions, _, info = _actions(env, scripted_policy(env, "k_by_groups"), 700_000)
     assert info["estimated_num_objects"] == 1 and not info["is_success"]

@@ -48,6 +48,9 @@ ROWS = {  # name -> (num_objects, friction, policy variant, other env keywords)
                                                   {"deflection_guard": DEFLECTION_GUARD}),
     "clutter (6, K unknown), deflection guard": (6, 0.5, "tactofind", {
         "scenario": "clutter", "deflection_guard": DEFLECTION_GUARD}),
+    # policy ablation: K answered from the map's shape instead of its area
+    "clutter (6, K unknown), deflection guard, K by spread": (6, 0.5, "k_by_spread", {
+        "scenario": "clutter", "deflection_guard": DEFLECTION_GUARD}),
 }
 MAIN_ROW = "ours, 3 objects (mu 0.5)"  # the per-family breakdown is of this row
 COLUMNS = (("is_success", 100, 1, "%"), ("success_3cm", 100, 1, "%"), ("center_error", 100, 1, "cm"),
