@@ -51,6 +51,8 @@ LINES = [
      "ours, clutter (6, K unknown)", (("is_success", 100, 1, "%"),), "-"),
     ("same, deflection guard (ablation): success", "localization",
      "clutter (6, K unknown), deflection guard", (("is_success", 100, 1, "%"),), "-"),
+    ("same, deflection guard and K from the map's spread (ablations): success", "localization",
+     "clutter (6, K unknown), deflection guard, K by spread", (("is_success", 100, 1, "%"),), "-"),
     ("identification, 1 of 5 novel objects (moving / static)", "interaction",
      ("ours (moving objects)", "ours (static objects)"),
      (("is_success", 100, 1, "%"),),

@@ -223,3 +223,40 @@ def test_k_by_groups_keeps_release_0_2s_count():
     env = gym.make("TactoFind/Localize-v0", scenario="clutter", fidelity="kinematic")
     actions, _, info = _actions(env, scripted_policy(env, "k_by_groups"), 700_000)
     assert info["estimated_num_objects"] == 1 and not info["is_success"]
+
+
+def test_k_by_spread_reads_the_maps_shape_not_its_area():
+    from tactofind_policies.localization import estimate_num_objects
+
+    strip = _map((0, 0, 3, 9))  # three touching 3 x 3 objects in a row: 27 cells
+    assert estimate_num_objects(strip) == 4  # the area rule: 27 / 7.5 rounds to 4
+    assert estimate_num_objects(strip, rule="spread") == 3
+    assert estimate_num_objects(_map((0, 0, 3, 3)), rule="spread") == 1
+    assert estimate_num_objects(_map((0, 0, 3, 3), (3, 3, 3, 3)), rule="spread") == 2
+    assert estimate_num_objects(_map((0, 0, 3, 3), (5, 5, 3, 3)), rule="spread") == 2
+    assert estimate_num_objects(_map(), rule="spread") == 1  # nothing found
+    # The same floor shape on a grid of half the cell size gives the same count.
+    assert estimate_num_objects(_map((0, 0, 6, 18), side=18), 0.025, "spread") == 3
+    assert estimate_num_objects(_map((0, 0, 9, 9)), rule="spread", max_objects=2) == 2
+
+
+def test_k_rule_rejects_unknown_rules():
+    from tactofind_policies.localization import GridProbePolicy, estimate_num_objects
+
+    with pytest.raises(ValueError, match="rule='size'.*area.*groups.*spread"):
+        estimate_num_objects(_map(), rule="size")
+    env = gym.make("TactoFind/Localize-v0", scenario="clutter", fidelity="kinematic")
+    with pytest.raises(ValueError, match="k_rule='size'"):
+        GridProbePolicy(env.unwrapped.action_layout, k_rule="size")
+
+
+def test_k_by_spread_variant_answers_its_rule_on_a_clutter_episode():
+    from tactofind_policies.localization import estimate_num_objects
+
+    env = gym.make("TactoFind/Localize-v0", scenario="clutter", fidelity="kinematic")
+    layout = env.unwrapped.action_layout
+    actions, terminated, info = _actions(env, scripted_policy(env, "k_by_spread"), 700_000)
+    name, index = layout.decode(actions[-1])
+    occupied = env.unwrapped.map.occupied
+    assert terminated and name == "done"
+    assert index[0] + 1 == info["estimated_num_objects"] == estimate_num_objects(occupied, rule="spread")

@@ -16,7 +16,8 @@ episode's final ``info`` (``caged``, ``surface_tilt``, ground truth read for the
 Rows: the scripted grasp (level 0, the adaptive squeeze); release 0.2's height; the firm
 squeeze ablation (``grasp_squeeze``); grippy tips; lower friction; the ideal world; and the
 clutter and hard scenarios, where object 0 lies among 5 others, touching, in any resting pose
-(lying bottles, cups on their side).
+(lying bottles, cups on their side); and the hard scenario with a contact debounce of 2 readings
+(``contact_debounce``): its 1 % false contacts per reading otherwise stop closing fingers short.
 """
 
 from __future__ import annotations
@@ -45,6 +46,8 @@ ROWS = {  # name -> (policy variant, env keywords)
     "ideal": ("tactofind", {"scenario": "ideal"}),
     "clutter (object 0 of 6)": ("tactofind", {"scenario": "clutter"}),
     "hard (object 0 of 6)": ("tactofind", {"scenario": "hard"}),
+    # controller ablation: a contact must hold over 2 readings (lone false contacts pass)
+    "hard, contact debounce 2": ("tactofind", {"scenario": "hard", "contact_debounce": 2}),
 }
 MAIN_ROW = "ours (level 0)"
 CAUSES = ("not caged", "beyond the friction cone", "slipped")
