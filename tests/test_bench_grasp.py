@@ -98,3 +98,18 @@ def test_grasp_squeeze_is_validated_and_in_the_config():
     for bad in (0.9, 0.0, "firm"):
         with pytest.raises(ValueError, match="grasp_squeeze"):
             gym.make("TactoFind/Grasp-v0", grasp_squeeze=bad)
+
+
+def test_false_contacts_stop_closing_fingers_unless_debounced():
+    """The hard scenario's failure mode, isolated: 1 % false contacts per reading stop the
+    fingers of a caging grasp short, so none of these grasps cages; a contact that must hold
+    over 2 readings cages half of them again (the grasp table's "hard, contact debounce 2")."""
+    from tactofind.bench.common import scripted_episode
+
+    def caged(**kwargs):
+        return sum(bool(scripted_episode("TactoFind/Grasp-v0", "tactofind", seed,
+                                         object_split="val", **kwargs)[0]["caged"])
+                   for seed in range(600_000, 600_006))
+
+    assert caged(false_contact_rate=0.01) == 0
+    assert caged(false_contact_rate=0.01, contact_debounce=2) >= 3
