@@ -93,6 +93,8 @@ LINES = [
     ("same, in the scenarios ideal / clutter / hard (object 0 of 6)", "grasp",
      ("ideal", "clutter (object 0 of 6)", "hard (object 0 of 6)"),
      (("is_success", 100, 1, "%"),), "-"),
+    ("same, hard scenario with a 2-reading contact debounce (ablation)", "grasp",
+     "hard, contact debounce 2", (("is_success", 100, 1, "%"),), "-"),
     ("touch encoder, one trial of 5 / 3 novel candidates (Table III)", "encoder", "ours",
      (("is_success", 100, 1, "%"), ("is_success_3", 100, 1, "%")), "69.8 % / 80.3 %"),
     ("same trials, radial-histogram baseline", "encoder", "ours",
