@@ -18,7 +18,8 @@ OBJECT_MAP_AREA = 7.5 * 0.05 ** 2  # m^2
 
 # The price of one more cluster when K is chosen by the map's spread (K_RULES "spread"): the
 # drop in the occupied area's second moment about its cluster centers that one more object must
-# buy, 12 cells x (5 cm)^2 per cell x (5 cm)^2 of squared distance. Chosen on development twin
+# buy, that of twelve 5 cm cells lying 5 cm from their center (12 x 0.05^2 m^2 x 0.05^2 m^2,
+# in m^4, so the same on any cell size). Chosen on development twin
 # clutter maps (seeds 710,000..710,299 with K = 6, 723,000.. to 728,000.. with K = 3, 4, 5, 7, 8,
 # 100 maps each): K-means success averaged over the six K is 51 %, against 43 % for the area
 # rule and 44 % / 47 % for 10 / 14 cells. On 42 development physics maps (K = 6, deflection
