@@ -20,10 +20,11 @@ def scripted_policy(env, variant: str = "tactofind"):
     - ``geometric``: identification by the non-learned radial-histogram matcher.
     - ``high_grasp``: Grasp-v0 and Retrieve-v0 with release 0.2's grasp height (level 3; in
       Retrieve 40 % of the tapped height) instead of the low cage (tactofind_policies.grasping).
-    - ``k_by_groups``: Localize-v0 with K hidden, answered as the number of groups of occupied
-      cells (release 0.2) instead of splitting groups by area (tactofind_policies.localization).
-    - ``k_by_spread``: Localize-v0 with K hidden, answered from the map's shape (the k whose
-      K-means clusters are compact enough; ``estimate_num_objects(rule="spread")``).
+    - ``k_by_groups``: Localize-v0 and Retrieve-v0 with K hidden, answered as the number of
+      groups of occupied cells (release 0.2) instead of splitting groups by area
+      (tactofind_policies.localization).
+    - ``k_by_spread``: the same envs, K answered from the map's shape (the k whose K-means
+      clusters are compact enough; ``estimate_num_objects(rule="spread")``).
 
     Grasp-v0 in ``control="joint"`` gets the same caging grasp as setpoint deltas
     (``tactofind_policies.joint_grasp.JointCagingGraspPolicy``).
@@ -56,14 +57,14 @@ def scripted_policy(env, variant: str = "tactofind"):
     relocalize = variant != "no_relocalization"
     high = variant == "high_grasp"
     layout = base.action_layout
+    k_rule = {"k_by_groups": "groups", "k_by_spread": "spread"}.get(variant, "area")
     if isinstance(base, RetrieveEnv):
         return RetrievePolicy(layout, base.taps.num_candidates, matcher, relocalize,
                               grasp_level=None if high else DEFAULT_GRASP_LEVEL,
-                              cell_size=base.map.grid.cell_size)
+                              cell_size=base.map.grid.cell_size, k_rule=k_rule)
     if isinstance(base, LocalizeEnv):
         if variant == "particle_filter":
             return ParticleFilterPolicy(layout, base.grid.centers, base.num_objects)
-        k_rule = {"k_by_groups": "groups", "k_by_spread": "spread"}.get(variant, "area")
         return GridProbePolicy(layout, base.map.grid.cell_size, k_rule)
     if isinstance(base, IdentifyEnv):
         return TappingIdentifyPolicy(layout, base.num_objects, matcher, relocalize)

@@ -12,21 +12,25 @@ from tactofind_policies.identification import (
     candidate_slots,
     sequence_from_slots,
 )
-from tactofind_policies.localization import answer_k
+from tactofind_policies.localization import K_RULES, answer_k
 
 
 class RetrievePolicy(ScriptedPolicy):
     """Grid-probe every cell, cluster, tap every candidate (with relocalization), grasp the
     candidate most similar to the target at ``grasp_level`` (None: at 40 % of the height its
-    taps touched, release 0.2's rule; see tactofind_policies.grasping)."""
+    taps touched, release 0.2's rule; see tactofind_policies.grasping). With K hidden the
+    cluster action answers estimate_num_objects of the map by ``k_rule``."""
 
     def __init__(self, layout: ActionLayout, num_candidates: int, matcher=None,
                  relocalize: bool = True, grasp_level: int | None = DEFAULT_GRASP_LEVEL,
-                 cell_size: float = 0.05):
+                 cell_size: float = 0.05, k_rule: str = "area"):
         super().__init__()
+        if k_rule not in K_RULES:
+            raise ValueError(f"k_rule={k_rule!r} is not one of {K_RULES}")
         self.layout = layout
         self.grasp_level = grasp_level
         self.cell_size = cell_size  # the probing grid's, for K when it is not given
+        self.k_rule = k_rule
         self.identify = TappingIdentifyPolicy(layout, num_candidates, matcher, relocalize)
 
     def new_state(self):
@@ -38,7 +42,7 @@ class RetrievePolicy(ScriptedPolicy):
             return self.layout.encode("probe", int(unprobed[0]))
         if not state["clustered"]:
             state["clustered"] = True
-            k_index = answer_k(self.layout, "cluster", obs, self.cell_size)
+            k_index = answer_k(self.layout, "cluster", obs, self.cell_size, self.k_rule)
             state["tapping"] = self.identify.new_state(k_index[0] + 1 if k_index else None)
             return self.layout.encode("cluster", *k_index)
         action = self.identify.next_tap(obs, state["tapping"])

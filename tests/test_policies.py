@@ -240,6 +240,23 @@ def test_k_by_spread_reads_the_maps_shape_not_its_area():
     assert estimate_num_objects(_map((0, 0, 9, 9)), rule="spread", max_objects=2) == 2
 
 
+def test_retrieval_answers_k_by_the_variants_rule():
+    """Retrieve-v0 with K hidden: the cluster action names the K of the variant's rule (on
+    this seed's map the three rules answer 6, 5 and 1)."""
+    from tactofind_policies.localization import estimate_num_objects
+
+    env = gym.make("TactoFind/Retrieve-v0", scenario="clutter", fidelity="kinematic")
+    layout = env.unwrapped.action_layout
+    answers = []
+    for variant, rule in (("tactofind", "area"), ("k_by_spread", "spread"), ("k_by_groups", "groups")):
+        actions, _, _ = _actions(env, scripted_policy(env, variant), 700_003)
+        cluster = next(a for a in actions if layout.decode(a)[0] == "cluster")
+        occupied = env.unwrapped.map.occupied
+        assert layout.decode(cluster)[1][0] + 1 == estimate_num_objects(occupied, rule=rule)
+        answers.append(layout.decode(cluster)[1][0] + 1)
+    assert answers == [6, 5, 1]
+
+
 def test_k_rule_rejects_unknown_rules():
     from tactofind_policies.localization import GridProbePolicy, estimate_num_objects
 
