@@ -268,12 +268,15 @@ def test_k_rule_rejects_unknown_rules():
 
 
 def test_k_by_spread_variant_answers_its_rule_on_a_clutter_episode():
+    """On this seed's twin map the area rule answers 6 objects and the spread rule 5."""
     from tactofind_policies.localization import estimate_num_objects
 
     env = gym.make("TactoFind/Localize-v0", scenario="clutter", fidelity="kinematic")
     layout = env.unwrapped.action_layout
-    actions, terminated, info = _actions(env, scripted_policy(env, "k_by_spread"), 700_000)
+    actions, terminated, info = _actions(env, scripted_policy(env, "k_by_spread"), 700_003)
     name, index = layout.decode(actions[-1])
     occupied = env.unwrapped.map.occupied
     assert terminated and name == "done"
-    assert index[0] + 1 == info["estimated_num_objects"] == estimate_num_objects(occupied, rule="spread")
+    assert index[0] + 1 == info["estimated_num_objects"] == 5
+    assert estimate_num_objects(occupied, rule="spread") == 5
+    assert estimate_num_objects(occupied, rule="area") == 6
