@@ -106,14 +106,16 @@ def test_few_optimisation_steps_reduce_the_loss(loss_fn):
     model = build_model("transformer", **SMALL["transformer"])
     sampler = PairSampler(ds, batch_objects=12, max_len=64, n_rot=2, seed=0)
     fixed = PairSampler(ds, batch_objects=12, max_len=64, n_rot=2, seed=99).batch()
-    opt = torch.optim.Adam(model.parameters(), lr=3e-3)
+    # lr 1e-3: at 3e-3 the triplet loss plateaus or climbs back on some CPUs (0.86 -> 0.98 of
+    # its start between steps 25 and 40 on an AMD EPYC), at 1e-3 both losses fall steadily.
+    opt = torch.optim.Adam(model.parameters(), lr=1e-3)
 
     def fixed_loss():
         with torch.no_grad():
             return float(loss_fn(model(fixed[0], fixed[1]), fixed[2]))
 
     before = fixed_loss()
-    for _ in range(25):
+    for _ in range(40):
         x, lengths, labels = sampler.batch()
         loss = loss_fn(model(x, lengths), labels)
         opt.zero_grad()

@@ -63,7 +63,15 @@ def test_objects_build_command_rebuilds_the_named_object(tmp_path):
     assert main(["objects", "build", "--jobs", "1", "--only", "cone_test_00",
                  "--out", str(tmp_path)]) == 0
     (entry,) = read_catalog(tmp_path)["objects"]
-    assert json.dumps(entry, sort_keys=True) == json.dumps(_committed("cone_test_00"), sort_keys=True)
+    committed = _committed("cone_test_00")
+    poses, committed_poses = entry.pop("stable_poses"), committed.pop("stable_poses")
+    assert json.dumps(entry, sort_keys=True) == json.dumps(committed, sort_keys=True)
+    # Stable poses are a Monte Carlo estimate over a convex hull (trimesh), whose last bits
+    # differ between CPUs: the same resting heights, the same probability per height within
+    # 0.03, and the order among a symmetric object's equal poses may differ.
+    assert by_height(poses).keys() == by_height(committed_poses).keys()
+    for height, probability in by_height(poses).items():
+        assert probability == pytest.approx(by_height(committed_poses)[height], abs=0.03)
     for kind in ("visual", "collision"):
         assert (tmp_path / entry["files"][kind]["path"]).is_file()
 
@@ -80,3 +88,12 @@ def test_help_lists_every_subcommand(capsys):
         main(["objects", "--help"])
     out = capsys.readouterr().out
     assert exit_info.value.code == 0 and "build" in out and "show" in out
+
+
+def by_height(poses: list[dict]) -> dict:
+    """Total probability of the stable poses at each (height, z, radius), rounded to 0.1 mm."""
+    total: dict = {}
+    for pose in poses:
+        key = (round(pose["height"], 4), round(pose["z"], 4), round(pose["radius_xy"], 4))
+        total[key] = total.get(key, 0.0) + pose["probability"]
+    return total
