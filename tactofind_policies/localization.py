@@ -7,6 +7,7 @@ from scipy import ndimage
 
 from tactofind_envs.actions import ActionLayout
 from tactofind_envs.metrics import fast_kmeans_centers, kmeans_centers
+from tactofind_envs.world.settings import MAX_NUM_OBJECTS
 from tactofind_policies.base import ScriptedPolicy
 
 # One object's footprint in the probe map: 7.5 occupied 5 cm cells (0.019 m^2) on average,
@@ -30,8 +31,15 @@ SPLIT_COST = 12 * 0.05 ** 4  # m^4
 K_RULES = ("area", "groups", "spread")
 
 
+def check_k_rule(k_rule: str) -> str:
+    """``k_rule`` if it is one of K_RULES, else a ValueError naming the valid ones."""
+    if k_rule not in K_RULES:
+        raise ValueError(f"k_rule={k_rule!r} is not one of {K_RULES}")
+    return k_rule
+
+
 def estimate_num_objects(occupied: np.ndarray, cell_size: float = 0.05, rule: str = "area",
-                         max_objects: int = 8) -> int:
+                         max_objects: int = MAX_NUM_OBJECTS) -> int:
     """K from an occupancy map when it is not given, at most ``max_objects``.
 
     - ``"area"`` (the default): each 8-connected group of occupied cells counts
@@ -95,11 +103,9 @@ class GridProbePolicy(ScriptedPolicy):
 
     def __init__(self, layout: ActionLayout, cell_size: float = 0.05, k_rule: str = "area"):
         super().__init__()
-        if k_rule not in K_RULES:
-            raise ValueError(f"k_rule={k_rule!r} is not one of {K_RULES}")
         self.layout = layout
         self.cell_size = cell_size
-        self.k_rule = k_rule
+        self.k_rule = check_k_rule(k_rule)
 
     def act(self, obs, state) -> int:
         unprobed = np.flatnonzero(obs["probed"] < 0.5)

@@ -12,7 +12,7 @@ from tactofind_policies.identification import (
     candidate_slots,
     sequence_from_slots,
 )
-from tactofind_policies.localization import K_RULES, answer_k
+from tactofind_policies.localization import answer_k, check_k_rule
 
 
 class RetrievePolicy(ScriptedPolicy):
@@ -25,12 +25,10 @@ class RetrievePolicy(ScriptedPolicy):
                  relocalize: bool = True, grasp_level: int | None = DEFAULT_GRASP_LEVEL,
                  cell_size: float = 0.05, k_rule: str = "area"):
         super().__init__()
-        if k_rule not in K_RULES:
-            raise ValueError(f"k_rule={k_rule!r} is not one of {K_RULES}")
         self.layout = layout
         self.grasp_level = grasp_level
         self.cell_size = cell_size  # the probing grid's, for K when it is not given
-        self.k_rule = k_rule
+        self.k_rule = check_k_rule(k_rule)
         self.identify = TappingIdentifyPolicy(layout, num_candidates, matcher, relocalize)
 
     def new_state(self):
