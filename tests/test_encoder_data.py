@@ -308,7 +308,36 @@ def test_several_dataset_roots_pool_each_objects_sequences(tmp_path):
     assert pooled.objects == sorted(a.name for a in assets)
     assert all(len(seqs) == 5 for seqs in pooled.by_object.values())
     assert len(pooled.manifest["pooled"]) == 2
+    assert all(sorted(q.source for q in seqs) == [0, 0, 1, 1, 1]
+               for seqs in pooled.by_object.values())
     assert resolve_split([tmp_path / "alone", tmp_path / "crowd"], "val") is None  # none had one
     generate(tmp_path / "crowd", split="val", poses=2, jobs=1, objects=assets, tap_fn=fake_tap,
              progress=False)
     assert len(resolve_split([tmp_path / "alone", tmp_path / "crowd"], "val")) == 6
+
+
+def test_across_pairs_take_one_pose_from_each_pooled_root(tmp_path):
+    """pairs="across": each positive pair is one sequence tapped alone and one tapped among
+    distractors; "any" draws pairs within one root too; a bad mode names the valid ones."""
+    from tactofind_policies.encoder.train import PairSampler, resolve_split
+
+    assets = make_assets(4)
+    generate(tmp_path / "alone", poses=3, jobs=1, seed=1, objects=assets, tap_fn=fake_tap,
+             progress=False)
+    generate(tmp_path / "crowd", poses=3, jobs=1, seed=2, objects=assets, tap_fn=fake_tap,
+             progress=False)
+    pooled = resolve_split([tmp_path / "alone", tmp_path / "crowd"], "train")
+
+    def pair_sources(pairs):
+        sampler = PairSampler(pooled, batch_objects=4, max_len=32, n_rot=3, seed=0, pairs=pairs)
+        spans = []
+        for _ in range(20):
+            for obj in range(len(sampler.names)):
+                first, second = sampler._two_poses(sampler.seqs[obj])
+                spans.append(first.source != second.source)
+        return spans
+
+    assert all(pair_sources("across"))
+    assert not all(pair_sources("any"))  # same-root pairs happen (0.6 of pairs span roots)
+    with pytest.raises(ValueError, match=r"pairs='both'.*'any', 'across'"):
+        PairSampler(pooled, batch_objects=4, max_len=32, n_rot=3, seed=0, pairs="both")

@@ -37,7 +37,8 @@ def _train(args) -> int:
 
     cfg = TrainConfig(arch=args.arch, loss=args.loss, minutes=args.minutes,
                       max_steps=args.steps, seed=args.seed, threads=args.threads,
-                      batch_objects=args.batch_objects, lr=args.lr, n_rot=args.frame_order)
+                      batch_objects=args.batch_objects, lr=args.lr, n_rot=args.frame_order,
+                      pairs=args.pairs)
     logdir = args.logdir or f"runs/encoder-{args.arch}-{args.loss}"
     out = args.out
     if args.ship:
@@ -131,6 +132,9 @@ def add_subcommand(subparsers) -> None:
     p.add_argument("--lr", type=float, default=1e-3)
     p.add_argument("--frame-order", type=int, default=3, choices=[2, 3, 4],
                    help="canonical-frame symmetry (2: principal axis, 3: finger directions)")
+    p.add_argument("--pairs", default="any", choices=["any", "across"],
+                   help="positive pairs: any two poses of an object, or (several --data roots) "
+                        "two poses from different roots, e.g. one tapped alone, one in a bin")
     p.set_defaults(func=_train)
 
     p = sub.add_parser("eval", help="identification accuracy (the paper's protocol)")

@@ -31,6 +31,7 @@ class TouchSequence:
     pose: int = 0
     seed: int = 0
     displacement: float = 0.0
+    source: int = 0  # which pooled dataset root it came from (not stored in shards)
 
     def as_tuple(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(points, finger, tap), the encoder's input."""

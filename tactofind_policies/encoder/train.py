@@ -10,6 +10,7 @@ spent. Scalars go to TensorBoard in ``logdir``; the final weights go to ``out``.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import platform
 import time
@@ -47,6 +48,7 @@ class TrainConfig:
     threads: int = 2
     ckpt_seconds: float = 60.0
     val_seconds: float = 120.0
+    pairs: str = "any"  # "across": a positive pair spans two pooled roots (see PairSampler)
     model: dict = field(default_factory=dict)
 
 
@@ -54,14 +56,17 @@ def resolve_split(data, split: str) -> TouchDataset | None:
     """``data/split`` if it exists, else ``data`` itself for the train split, else None.
     Several roots (a list) pool their sequences object by object: tapping alone and among
     distractors, say, so a positive pair can span both conditions, as a query tapped alone
-    and its candidate tapped in the bin do in Identify-v0."""
+    and its candidate tapped in the bin do in Identify-v0. Each pooled sequence's ``source`` is
+    its root's index in ``data``."""
     if isinstance(data, (list, tuple)):
-        found = [d for d in (resolve_split(root, split) for root in data) if d is not None]
+        found = [(i, d) for i, d in ((i, resolve_split(root, split)) for i, root in
+                                     enumerate(data)) if d is not None]
         if not found:
             return None
         pooled = TouchDataset.from_sequences(
-            [s for d in found for seqs in d.by_object.values() for s in seqs])
-        pooled.manifest = {"pooled": [d.manifest for d in found]}
+            [dataclasses.replace(s, source=i) for i, d in found
+             for seqs in d.by_object.values() for s in seqs])
+        pooled.manifest = {"pooled": [d.manifest for _, d in found]}
         return pooled
     data = Path(data)
     if (data / split).is_dir():
@@ -71,11 +76,23 @@ def resolve_split(data, split: str) -> TouchDataset | None:
     return None
 
 
+PAIRS = ("any", "across")
+
+
 class PairSampler:
-    """Draws batches of (object, two poses) with augmentation; seeded, state can be saved."""
+    """Draws batches of (object, two poses) with augmentation; seeded, state can be saved.
+
+    ``pairs="any"`` draws the two poses from all of an object's sequences. ``"across"`` draws
+    them from two different pooled roots (sequence ``source``) where the object has more than
+    one, so every positive pair spans two tapping conditions, as Identify-v0's query (tapped
+    alone) and its candidate (tapped among neighbours) do.
+    """
 
     def __init__(self, dataset: TouchDataset, batch_objects: int, max_len: int,
-                 n_rot: int, seed: int):
+                 n_rot: int, seed: int, pairs: str = "any"):
+        if pairs not in PAIRS:
+            raise ValueError(f"pairs={pairs!r}: expected one of {PAIRS}")
+        self.pairs = pairs
         data = dataset.filtered(min_points=3, min_poses=2)
         self.names = data.objects
         if len(self.names) < 2:
@@ -86,13 +103,22 @@ class PairSampler:
         self.max_len, self.n_rot = max_len, n_rot
         self.rng = np.random.default_rng(seed)
 
+    def _two_poses(self, seqs: list) -> list:
+        sources = sorted({s.source for s in seqs})
+        if self.pairs == "across" and len(sources) > 1:
+            a, b = self.rng.choice(sources, 2, replace=False)
+            return [self._one_of([s for s in seqs if s.source == src]) for src in (a, b)]
+        return [seqs[k] for k in self.rng.choice(len(seqs), 2, replace=False)]
+
+    def _one_of(self, seqs: list):
+        return seqs[int(self.rng.integers(len(seqs)))]
+
     def batch(self) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
         """(features (B, L, F), lengths (B,), labels (B,)) with B = 2 * batch_objects."""
         rng = self.rng
         feats, labels = [], []
         for obj in rng.choice(len(self.names), self.batch_objects, replace=False):
-            for k in rng.choice(len(self.seqs[obj]), 2, replace=False):
-                seq = self.seqs[obj][k]
+            for seq in self._two_poses(self.seqs[obj]):
                 off = 2.0 * math.pi * rng.integers(self.n_rot) / self.n_rot
                 feats.append(sequence_features(*seq.as_tuple(), angle_offset=off,
                                                max_len=self.max_len, rng=rng, augment=True,
@@ -119,7 +145,8 @@ def train(data, cfg: TrainConfig, logdir: str | Path = "runs/encoder",
     out = Path(out) if out is not None else logdir / "encoder.pt"
     train_set = resolve_split(data, "train")
     val_set = resolve_split(data, "val")
-    sampler = PairSampler(train_set, cfg.batch_objects, cfg.max_len, cfg.n_rot, cfg.seed)
+    sampler = PairSampler(train_set, cfg.batch_objects, cfg.max_len, cfg.n_rot, cfg.seed,
+                          pairs=cfg.pairs)
     cfg.model = full_config(cfg.arch, cfg.model)
     model = build_model(cfg.arch, **cfg.model)
     opt = torch.optim.AdamW(model.parameters(), lr=cfg.lr, weight_decay=cfg.weight_decay)
