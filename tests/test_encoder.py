@@ -193,4 +193,5 @@ def test_shipped_weights_load_and_beat_chance():
     enc = load_encoder()
     assert enc.arch == "transformer" and enc.meta.get("train_sequences", 0) > 0
     res = evaluate(enc, load_sample(sample), candidates=5, trials=200, seed=0)
-    assert res["accuracy"] > 0.45, res  # chance is 0.2; this excerpt scored 0.80 (0.835 with 846f8fc's, 0.74 with 2c48453's)
+    # chance is 0.2; this excerpt scored 0.80 (0.835 with 846f8fc's weights, 0.74 with 2c48453's)
+    assert res["accuracy"] > 0.45, res
