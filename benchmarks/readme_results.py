@@ -99,13 +99,16 @@ LINES = [
      (("is_success", 100, 1, "%"), ("is_success_3", 100, 1, "%")), "69.8 % / 80.3 %"),
     ("same trials, radial-histogram baseline", "encoder", "ours",
      (("baseline_is_success", 100, 1, "%"), ("baseline_is_success_3", 100, 1, "%")), "-"),
-    ("same trials, the previous encoder (2c48453's, trained on objects tapped alone)", "encoder",
+    ("same trials, 846f8fc's encoder (trained on objects tapped in 5-object bins)", "encoder",
+     "ours", (("846f8fc_is_success", 100, 1, "%"), ("846f8fc_is_success_3", 100, 1, "%")), "-"),
+    ("same trials, 2c48453's encoder (trained on objects tapped alone)", "encoder",
      "ours", (("2c48453_is_success", 100, 1, "%"), ("2c48453_is_success_3", 100, 1, "%")), "-"),
     ("touch encoder, each object tapped among 2 distractors: 5 / 3 candidates", "encoder",
      "ours, each tapped among 2 distractors",
      (("is_success", 100, 1, "%"), ("is_success_3", 100, 1, "%")), "-"),
-    ("same, the previous encoder (2c48453's)", "encoder", "ours, each tapped among 2 distractors",
-     (("2c48453_is_success", 100, 1, "%"), ("2c48453_is_success_3", 100, 1, "%")), "-"),
+    ("same, 846f8fc's / 2c48453's encoders: 5 candidates", "encoder",
+     "ours, each tapped among 2 distractors",
+     (("846f8fc_is_success", 100, 1, "%"), ("2c48453_is_success", 100, 1, "%")), "-"),
 ]
 
 
