@@ -162,6 +162,27 @@ def test_render_only_merges_the_records_of_split_runs(tmp_path):
     assert "r: 5 scenes, seeds 0..11" in md and "measured at abc1234" in md
 
 
+def test_render_only_refuses_records_of_another_configuration(tmp_path):
+    """Records run with other options (other encoder weights, say) would be dropped from the
+    rendered table without a word: rendering stops, names the file, and writes nothing."""
+    from tactofind.bench.common import render_table
+
+    table = fake_table(tmp_path)
+    with make_pool("local", workers=1) as pool:
+        run_table(table, 3, 0, pool, tmp_path / "a", progress=False)
+        run_table(table, 2, 10, pool, tmp_path / "b", progress=False)
+    other = json.loads((tmp_path / "b" / "fake.json").read_text())
+    other["config"]["weights"] = {"old": "old.pt"}
+    (tmp_path / "b" / "fake.json").write_text(json.dumps(other))
+    (tmp_path / "b" / "fake.json.partial").unlink(missing_ok=True)
+    before = (tmp_path / "a" / "fake.md").read_text()
+    with pytest.raises(ValueError, match=r"b/fake\.json holds records run with another "
+                                         r"configuration.*'weights'"):
+        render_table(table, tmp_path / "a", (tmp_path / "b",))
+    assert (tmp_path / "a" / "fake.md").read_text() == before
+    assert "# fake: 3 records" in before
+
+
 def test_a_run_on_other_units_keeps_the_records_already_there(tmp_path):
     """Two runs into one folder (other seeds here; other --rows in practice): the second's
     report shows its own units, and the JSON still holds the first run's records."""

@@ -255,6 +255,7 @@ class RecordStore:
         self.journal = self.path.with_name(self.path.name + ".partial")
         self.table, self.config = table, plain(config)
         self.records: dict[str, dict] = {}
+        self.other_configs: list[dict] = []  # configs of records ignored for not matching
         self._saved_at = 0.0
         if fresh:
             self.journal.unlink(missing_ok=True)
@@ -269,6 +270,8 @@ class RecordStore:
                 data = {}
             if data.get("table") == self.table and data.get("config") == self.config:
                 self.records.update(data.get("records", {}))
+            elif data.get("table") == self.table and data.get("records"):
+                self.other_configs.append(data.get("config"))
         if self.journal.is_file():
             for line in self.journal.read_text().splitlines():
                 try:
@@ -277,6 +280,8 @@ class RecordStore:
                     continue
                 if entry.get("config") == self.config:
                     self.records[entry["key"]] = entry["record"]
+                elif entry.get("config") not in self.other_configs:
+                    self.other_configs.append(entry.get("config"))
 
     def add(self, key: str, record: dict) -> None:
         record = plain(record)
@@ -315,9 +320,16 @@ def render_table(table, out: str | Path, sources: tuple = (), measured_at: str |
     config = {"table": table.NAME, **getattr(table, "CONFIG", {}),
               **{k: v for k, v in options.items() if k not in UNIT_SELECTORS}}
     store = RecordStore(out / f"{table.NAME}.json", table.NAME, config)
-    for folder in sources:
-        store.records.update(RecordStore(Path(folder) / f"{table.NAME}.json", table.NAME,
-                                         config).records)
+    stores = [store] + [RecordStore(Path(folder) / f"{table.NAME}.json", table.NAME, config)
+                        for folder in sources]
+    for other in stores:
+        if other.other_configs:  # rendering would silently drop them from out's table
+            raise ValueError(
+                f"{other.path} holds records run with another configuration "
+                f"{other.other_configs[0]}, not {store.config}: render with the options "
+                f"they were run with (e.g. the same --weights), or remove them first")
+    for other in stores[1:]:
+        store.records.update(other.records)
     keys = sorted(store.records, key=lambda k: (store.records[k]["row"], store.records[k]["seed"]))
     store.finish(keys)
     records = [store.records[k] for k in keys]
