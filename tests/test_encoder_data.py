@@ -294,17 +294,23 @@ def test_a_rerun_retries_the_failed_rollouts_and_keeps_the_others(tmp_path):
     assert not any(failed(s) for s in read_shard(shard))
 
 
+def _two_roots(tmp_path, assets, alone_poses: int, crowd_poses: int):
+    """Train splits under tmp_path/alone and tmp_path/crowd (fake taps), pooled."""
+    from tactofind_policies.encoder.train import resolve_split
+
+    for name, poses, seed in (("alone", alone_poses, 1), ("crowd", crowd_poses, 2)):
+        generate(tmp_path / name, poses=poses, jobs=1, seed=seed, objects=assets,
+                 tap_fn=fake_tap, progress=False)
+    return resolve_split([tmp_path / "alone", tmp_path / "crowd"], "train")
+
+
 def test_several_dataset_roots_pool_each_objects_sequences(tmp_path):
     """Training data from two roots (tapping alone, tapping among distractors): every object's
     sequences of both, so a positive pair may span the two conditions; val pooled alike."""
     from tactofind_policies.encoder.train import resolve_split
 
     assets = make_assets(3)
-    generate(tmp_path / "alone", poses=2, jobs=1, seed=1, objects=assets, tap_fn=fake_tap,
-             progress=False)
-    generate(tmp_path / "crowd", poses=3, jobs=1, seed=2, objects=assets, tap_fn=fake_tap,
-             progress=False)
-    pooled = resolve_split([tmp_path / "alone", tmp_path / "crowd"], "train")
+    pooled = _two_roots(tmp_path, assets, alone_poses=2, crowd_poses=3)
     assert pooled.objects == sorted(a.name for a in assets)
     assert all(len(seqs) == 5 for seqs in pooled.by_object.values())
     assert len(pooled.manifest["pooled"]) == 2
@@ -319,14 +325,9 @@ def test_several_dataset_roots_pool_each_objects_sequences(tmp_path):
 def test_across_pairs_take_one_pose_from_each_pooled_root(tmp_path):
     """pairs="across": each positive pair is one sequence tapped alone and one tapped among
     distractors; "any" draws pairs within one root too; a bad mode names the valid ones."""
-    from tactofind_policies.encoder.train import PairSampler, resolve_split
+    from tactofind_policies.encoder.train import PairSampler
 
-    assets = make_assets(4)
-    generate(tmp_path / "alone", poses=3, jobs=1, seed=1, objects=assets, tap_fn=fake_tap,
-             progress=False)
-    generate(tmp_path / "crowd", poses=3, jobs=1, seed=2, objects=assets, tap_fn=fake_tap,
-             progress=False)
-    pooled = resolve_split([tmp_path / "alone", tmp_path / "crowd"], "train")
+    pooled = _two_roots(tmp_path, make_assets(4), alone_poses=3, crowd_poses=3)
 
     def pair_sources(pairs):
         sampler = PairSampler(pooled, batch_objects=4, max_len=32, n_rot=3, seed=0, pairs=pairs)
