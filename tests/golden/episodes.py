@@ -2,7 +2,9 @@
 
 Recorded with ``cd tests/golden && MUJOCO_GL=egl python episodes.py --record [--only PREFIX]``
 (before the World refactor, and once more under scenario="ideal": see tests/test_golden.py;
-``--only Grasp-v0/joint`` after joint Grasp's shaping terms changed its rewards) and replayed by
+``--only Grasp-v0/joint`` after joint Grasp's shaping terms changed its rewards;
+``--only Identify-v0/scripted`` after the pooled touch encoder named another candidate on
+seed 0) and replayed by
 tests/test_golden.py: a change that claims "behaviour unchanged" must reproduce the same
 actions, rewards and end-of-episode info.
 """
