@@ -59,8 +59,8 @@ def resolve_split(data, split: str) -> TouchDataset | None:
     and its candidate tapped in the bin do in Identify-v0. Each pooled sequence's ``source`` is
     its root's index in ``data``."""
     if isinstance(data, (list, tuple)):
-        found = [(i, d) for i, d in ((i, resolve_split(root, split)) for i, root in
-                                     enumerate(data)) if d is not None]
+        found = [(i, resolve_split(root, split)) for i, root in enumerate(data)]
+        found = [(i, d) for i, d in found if d is not None]
         if not found:
             return None
         pooled = TouchDataset.from_sequences(
@@ -107,11 +107,12 @@ class PairSampler:
         sources = sorted({s.source for s in seqs})
         if self.pairs == "across" and len(sources) > 1:
             a, b = self.rng.choice(sources, 2, replace=False)
-            return [self._one_of([s for s in seqs if s.source == src]) for src in (a, b)]
+            picks = []
+            for src in (a, b):
+                group = [s for s in seqs if s.source == src]
+                picks.append(group[int(self.rng.integers(len(group)))])
+            return picks
         return [seqs[k] for k in self.rng.choice(len(seqs), 2, replace=False)]
-
-    def _one_of(self, seqs: list):
-        return seqs[int(self.rng.integers(len(seqs)))]
 
     def batch(self) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
         """(features (B, L, F), lengths (B,), labels (B,)) with B = 2 * batch_objects."""
