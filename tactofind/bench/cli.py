@@ -49,8 +49,8 @@ def add_subcommand(subparsers) -> None:
                         help="first seed (default 1,000,000: published tables; tune below it)")
     tables.add_argument("--out", default="benchmarks/results", help="folder for NAME.md/NAME.json")
     tables.add_argument("--rows", nargs="+", default=None,
-                        help="a subset of the table's rows (localization, interaction, retrieval, "
-                             "grasp)")
+                        help="a subset of the table's rows (every table: localization, "
+                             "interaction, encoder, retrieval, grasp)")
     tables.add_argument("--weights", action="append", default=[], metavar="NAME=PATH",
                         help="encoder only: extra encoder weights scored beside the shipped ones")
     tables.add_argument("--fresh", action="store_true", help="ignore records already written")
