@@ -2,6 +2,7 @@
 
     tactofind bench tables [--only NAME ...] [--scenes N] [--seed-start S]
                            [--backend local|ray] [--address A] [--workers W] [--out DIR]
+    tactofind bench replay [--only NAME ...] [--records DIR] [--per-row N] [--report PATH]
     tactofind bench rl --task Localize-v0 --algo maskable_ppo --control primitive --steps 4096 \
         --seeds 3 --eval-episodes 20 --object-set primitives [--backend ray]
 
@@ -9,7 +10,9 @@
 among localization, interaction, encoder, retrieval, grasp; a rerun resumes from the records already
 written. ``rl`` trains one agent per training seed (one job unit, hence one Ray task, per seed)
 and writes ``<out>/rl_<task>_<control>_<algo>.md`` (table), ``.png`` (learning curve) and
-``.json`` (raw evaluation episodes).
+``.json`` (raw evaluation episodes). ``replay`` re-runs a few recorded scenes of every row of
+``DIR/NAME.json`` at the checked-out commit and reports which rows still hold
+(``tactofind.bench.replay``).
 """
 
 from __future__ import annotations
@@ -62,6 +65,17 @@ def add_subcommand(subparsers) -> None:
     tables.add_argument("--no-progress", action="store_true")
     add_backend_arguments(tables)
     tables.set_defaults(func=run_tables)
+
+    replay = sub.add_parser("replay", help="re-run recorded scenes: do the tables' rows still hold?")
+    replay.add_argument("--only", nargs="+", default=list(TABLES), choices=TABLES, metavar="NAME",
+                        help=f"tables to check (default: all of {', '.join(TABLES)})")
+    replay.add_argument("--records", default="benchmarks/results",
+                        help="folder of the NAME.json records to replay")
+    replay.add_argument("--per-row", type=int, default=2, help="recorded scenes re-run per row")
+    replay.add_argument("--report", default=None, metavar="PATH",
+                        help="write the markdown report here (default: print it)")
+    add_backend_arguments(replay)
+    replay.set_defaults(func=run_replay)
 
     rl = sub.add_parser("rl", help="train SB3 agents and compare them with the scripted policy")
     rl.add_argument("--task", default="Localize-v0", choices=TASKS + tuple(f"TactoFind/{t}" for t in TASKS))
@@ -152,6 +166,41 @@ def run_tables(args) -> int:
                                progress=not args.no_progress, fresh=args.fresh, **options)
             print(f"{name}: {result['ran']} scenes run, {len(result['records'])} records, "
                   f"{result['wall']:.0f} s -> {result['markdown']}", flush=True)
+    return 0
+
+
+def run_replay(args) -> int:
+    import time
+
+    from tactofind.bench.common import provenance
+    from tactofind.bench.replay import render, replay_table
+    from tactofind_envs.atomic import atomic_write
+
+    if args.per_row < 1:
+        print("--per-row must be at least 1", file=sys.stderr)
+        return 2
+    paths = {name: Path(args.records) / f"{name}.json" for name in args.only}
+    missing = [str(p) for p in paths.values() if not p.is_file()]
+    if missing:
+        print(f"no records to replay: {', '.join(missing)} not found", file=sys.stderr)
+        return 2
+    start = time.perf_counter()
+    with pool_from_args(args) as pool:
+        results = {name: replay_table(table_module(name), path, args.per_row, pool)
+                   for name, path in paths.items()}
+        workers = pool.describe()
+    lines = ["# Do the published records hold at this commit?", "",
+             f"Up to {args.per_row} recorded scenes per row re-run at this commit "
+             "(`tactofind.bench.replay`); a row holds when every replay gives the identical "
+             "record (timing fields aside).", "", *render(results), "",
+             *provenance(f"the recorded seeds of {args.records}", time.perf_counter() - start,
+                         workers)]
+    text = "\n".join(lines) + "\n"
+    if args.report:
+        atomic_write(Path(args.report), text)
+        print(f"replay: -> {args.report}")
+    else:
+        print(text, end="")
     return 0
 
 

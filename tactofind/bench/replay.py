@@ -1,0 +1,130 @@
+"""Do a table's records still hold at this commit? Re-run some of them and compare.
+
+Rows of the published tables are measured over many sessions, each record stamped with the
+commit it ran at. A scene is deterministic on one machine (seeded resets, one torch thread per
+worker, a fixed float order), so re-running a recorded scene at another commit gives the
+identical record unless something it depends on changed: the world, the policy, the encoder.
+``tactofind bench replay`` re-runs a few recorded scenes of every row and reports how many came
+back identical. A row whose replays all match holds at this commit; a row with any difference
+was measured on behaviour that has changed since, and must be re-measured.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+
+from tactofind.bench.common import TIMING_FIELDS, Timed, measured_at_summary, plain
+
+SHOWN_DIGITS = 10  # significant digits of a differing float in the report
+DRIFT = 1e-6  # relative: floats this close, all else equal, differ by rounding only
+
+
+def replay_seeds(seeds: list[int], per_row: int) -> list[int]:
+    """``per_row`` of the recorded ``seeds`` spread evenly from the first to the last."""
+    seeds = sorted(set(seeds))
+    if per_row >= len(seeds):
+        return seeds
+    picks = np.linspace(0, len(seeds) - 1, per_row).round().astype(int)
+    return [seeds[i] for i in dict.fromkeys(picks.tolist())]
+
+
+def table_options(table, config: dict, path: Path) -> dict:
+    """The run options (such as the encoder table's ``weights``) in a records file's config;
+    a ValueError when the file was written by another version of the table."""
+    fixed = {"table": table.NAME, **getattr(table, "CONFIG", {})}
+    mismatched = {k: (config.get(k), v) for k, v in fixed.items() if config.get(k) != v}
+    if mismatched:
+        raise ValueError(f"{path}: its records were run with another configuration of the "
+                         f"{table.NAME} table (recorded, now: {mismatched}); they cannot be replayed")
+    return {k: v for k, v in config.items() if k not in fixed}
+
+
+def differences(recorded: dict, replayed: dict) -> list[str]:
+    """``field: recorded -> replayed`` for every compared field that differs (timing and the
+    commit are not compared)."""
+    recorded, replayed = plain(recorded), plain(replayed)
+    fields = [k for k in dict.fromkeys([*recorded, *replayed]) if k not in TIMING_FIELDS]
+    return [f"{k}: {_short(recorded.get(k))} -> {_short(replayed.get(k))}"
+            for k in fields if recorded.get(k) != replayed.get(k)]
+
+
+def _short(value):
+    return float(f"{value:.{SHOWN_DIGITS}g}") if isinstance(value, float) else value
+
+
+def drift_only(recorded: dict, replayed: dict) -> bool:
+    """True when the records differ only in floats within DRIFT (relative) of each other: the
+    same outcome, a trajectory that moved by rounding (such as another summation order)."""
+    recorded, replayed = plain(recorded), plain(replayed)
+    for key in dict.fromkeys([*recorded, *replayed]):
+        a, b = recorded.get(key), replayed.get(key)
+        if key in TIMING_FIELDS or a == b:
+            continue
+        if not (isinstance(a, float) and isinstance(b, float)
+                and abs(a - b) <= DRIFT * max(abs(a), abs(b))):
+            return False
+    return True
+
+
+def replay_table(table, records_path: str | Path, per_row: int, pool) -> list[dict]:
+    """Re-run ``per_row`` recorded scenes of every row of ``records_path`` (a NAME.json).
+
+    Returns one entry per recorded row, in the file's order: ``row``, ``recorded`` (scenes in
+    the file), ``replayed``, ``identical``, ``drift`` (replays that differ by float rounding only,
+    ``drift_only``), ``measured_at``, ``differences`` (the first
+    differing scene's fields) and ``in_table`` (False for a row the table no longer has: it
+    cannot be replayed, so it cannot hold)."""
+    path = Path(records_path)
+    data = json.loads(path.read_text())
+    options = table_options(table, data.get("config", {}), path)
+    by_row: dict[str, list[dict]] = {}
+    for record in data.get("records", {}).values():
+        by_row.setdefault(record["row"], []).append(record)
+    jobs, results = [], []
+    for row, records in by_row.items():
+        entry = {"row": row, "recorded": len(records), "replayed": 0, "identical": 0, "drift": 0,
+                 "measured_at": measured_at_summary(records) or "unrecorded",
+                 "differences": [], "in_table": row in table.ROWS}
+        results.append(entry)
+        if not entry["in_table"]:
+            continue
+        by_seed = {r["seed"]: r for r in records}
+        for seed in replay_seeds(list(by_seed), per_row):
+            unit = table.units(1, seed, rows=(row,), **options)[0]
+            jobs.append((entry, by_seed[seed], unit))
+    for i, replayed in pool.imap_unordered(Timed(table.run_unit), [unit for *_, unit in jobs]):
+        entry, recorded, _ = jobs[i]
+        diff = differences(recorded, replayed)
+        entry["replayed"] += 1
+        entry["identical"] += not diff
+        entry["drift"] += bool(diff) and drift_only(recorded, replayed)
+        if diff and not entry["differences"]:
+            entry["differences"] = [f"seed {recorded['seed']}: " + "; ".join(diff[:4])]
+    return results
+
+
+def verdict(entry: dict) -> str:
+    if not entry["in_table"]:
+        return "no longer a row of the table"
+    if entry["replayed"] and entry["identical"] == entry["replayed"]:
+        return "holds"
+    if entry["replayed"] and entry["identical"] + entry["drift"] == entry["replayed"]:
+        return f"same outcomes, floats drift (within {DRIFT:g}): re-measure"
+    return "changed: re-measure"
+
+
+def render(results: dict[str, list[dict]]) -> list[str]:
+    """Markdown: a row per (table, row) with its replay counts and verdict."""
+    lines = ["| table | row | scenes recorded | replayed | identical | float drift only "
+             "| measured at | verdict |", "|---|---|---|---|---|---|---|---|"]
+    for name, entries in results.items():
+        lines += [f"| {name} | {e['row']} | {e['recorded']} | {e['replayed']} | {e['identical']} "
+                  f"| {e['drift']} | {e['measured_at']} | {verdict(e)} |" for e in entries]
+    changed = [(name, e) for name, entries in results.items() for e in entries if e["differences"]]
+    if changed:
+        lines += ["", "First difference per changed row (recorded -> replayed):", ""]
+        lines += [f"- {name}, {e['row']}, {e['differences'][0]}" for name, e in changed]
+    return lines
