@@ -49,7 +49,7 @@ def test_unchanged_rows_hold_and_a_changed_record_is_named(tmp_path):
     with make_pool("local", 1) as pool:
         results = replay_table(FAKE, path, 6, pool)
     by_row = {e["row"]: e for e in results}
-    assert (by_row["a"]["replayed"], by_row["a"]["identical"], verdict(by_row["a"])) == (6, 6, "holds")
+    assert (by_row["a"]["replayed"], by_row["a"]["identical"], verdict(by_row["a"])) == (6, 6, "identical")
     assert (by_row["b"]["identical"], verdict(by_row["b"])) == (5, "changed: re-measure")
     assert by_row["b"]["differences"] == ["seed 105: error: 99.0 -> 2.1"]
     assert "| fake | b | 6 | 6 | 5 | 0 |" in "\n".join(render({"fake": results}))
@@ -64,8 +64,20 @@ def test_float_rounding_alone_is_told_apart_from_a_changed_outcome(tmp_path):
     with make_pool("local", 1) as pool:
         by_row = {e["row"]: e for e in replay_table(FAKE, path, 2, pool)}
     assert (by_row["a"]["identical"], by_row["a"]["drift"]) == (1, 1)
-    assert verdict(by_row["a"]).startswith("same outcomes, floats drift")
+    assert verdict(by_row["a"]).startswith("identical but for float rounding")
     assert (by_row["b"]["drift"], verdict(by_row["b"])) == (0, "changed: re-measure")
+
+
+def test_fields_records_gained_since_are_listed_not_compared(tmp_path):
+    path = recorded(tmp_path, scenes=2)
+    data = json.loads(path.read_text())
+    for record in data["records"].values():
+        del record["error"]  # as if records had no such field when they were measured
+    path.write_text(json.dumps(data))
+    with make_pool("local", 1) as pool:
+        results = replay_table(FAKE, path, 2, pool)
+    assert all(verdict(e) == "identical" and e["added"] == ["error"] for e in results)
+    assert "- fake, a: error" in "\n".join(render({"fake": results}))
 
 
 def test_a_retired_row_cannot_hold(tmp_path):
@@ -91,7 +103,7 @@ def test_a_real_scene_replays_identically(tmp_path):
     with make_pool("local", 1) as pool:
         run_table(grasp, 1, 1_000_000, pool, tmp_path, progress=False, rows=(grasp.MAIN_ROW,))
         (entry,) = replay_table(grasp, tmp_path / "grasp.json", 1, pool)
-    assert (entry["replayed"], entry["identical"], verdict(entry)) == (1, 1, "holds")
+    assert (entry["replayed"], entry["identical"], verdict(entry)) == (1, 1, "identical")
 
 
 def test_cli_names_missing_records(tmp_path, capsys):

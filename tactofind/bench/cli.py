@@ -191,8 +191,10 @@ def run_replay(args) -> int:
         workers = pool.describe()
     lines = ["# Do the published records hold at this commit?", "",
              f"Up to {args.per_row} recorded scenes per row re-run at this commit "
-             "(`tactofind.bench.replay`); a row holds when every replay gives the identical "
-             "record (timing fields aside).", "", *render(results), "",
+             "(`tactofind.bench.replay`), their recorded fields compared (timing aside). A "
+             "change that touches most scenes shows; one that touches few (such as a new "
+             "encoder) can pass unseen, so rows whose inputs changed are re-measured whatever "
+             "their replays say.", "", *render(results), "",
              *provenance(f"the recorded seeds of {args.records}", time.perf_counter() - start,
                          workers)]
     text = "\n".join(lines) + "\n"

@@ -4,9 +4,16 @@ Rows of the published tables are measured over many sessions, each record stampe
 commit it ran at. A scene is deterministic on one machine (seeded resets, one torch thread per
 worker, a fixed float order), so re-running a recorded scene at another commit gives the
 identical record unless something it depends on changed: the world, the policy, the encoder.
-``tactofind bench replay`` re-runs a few recorded scenes of every row and reports how many came
-back identical. A row whose replays all match holds at this commit; a row with any difference
-was measured on behaviour that has changed since, and must be re-measured.
+``tactofind bench replay`` re-runs a few recorded scenes of every row and compares the fields
+the record holds (fields added to records since are listed, not compared: the published table
+was rendered without them).
+
+What a replay can and cannot say: a change that touches most scenes (the world's physics, a
+sensing default, the scene generator) shows in the first replayed scene. A change that touches
+few scenes can pass unseen: the pooled encoder of cf24138 changed 41 of the 200 records of
+Table VI's main row, which 2 replays per row miss two times in three (0.8 squared). So a row whose inputs are
+known to have changed since its commit (its rows use the encoder, the encoder changed) is
+re-measured whatever its replays say; replay finds the changes nobody knew of.
 """
 
 from __future__ import annotations
@@ -42,31 +49,45 @@ def table_options(table, config: dict, path: Path) -> dict:
     return {k: v for k, v in config.items() if k not in fixed}
 
 
+def compared_fields(recorded: dict) -> list[str]:
+    """The fields a replay compares: the recorded ones, timing and the commit aside."""
+    return [k for k in recorded if k not in TIMING_FIELDS]
+
+
 def differences(recorded: dict, replayed: dict) -> list[str]:
-    """``field: recorded -> replayed`` for every compared field that differs (timing and the
-    commit are not compared)."""
+    """``field: recorded -> replayed`` for every compared field that differs."""
     recorded, replayed = plain(recorded), plain(replayed)
-    fields = [k for k in dict.fromkeys([*recorded, *replayed]) if k not in TIMING_FIELDS]
-    return [f"{k}: {_short(recorded.get(k))} -> {_short(replayed.get(k))}"
-            for k in fields if recorded.get(k) != replayed.get(k)]
+    return [f"{k}: {_short(recorded[k])} -> {_short(replayed.get(k))}"
+            for k in compared_fields(recorded) if recorded[k] != replayed.get(k)]
+
+
+def added_fields(recorded: dict, replayed: dict) -> list[str]:
+    """Fields the replay has and the record lacks: records gained them since."""
+    return [k for k in replayed if k not in recorded and k not in TIMING_FIELDS]
 
 
 def _short(value):
-    return float(f"{value:.{SHOWN_DIGITS}g}") if isinstance(value, float) else value
+    if isinstance(value, float):
+        return float(f"{value:.{SHOWN_DIGITS}g}")
+    if isinstance(value, list):
+        return [_short(v) for v in value]
+    return value
+
+
+def _close(a, b) -> bool:
+    if isinstance(a, float) and isinstance(b, float):
+        return a == b or abs(a - b) <= DRIFT * max(abs(a), abs(b))
+    if isinstance(a, list) and isinstance(b, list):
+        return len(a) == len(b) and all(_close(x, y) for x, y in zip(a, b, strict=True))
+    return a == b
 
 
 def drift_only(recorded: dict, replayed: dict) -> bool:
-    """True when the records differ only in floats within DRIFT (relative) of each other: the
-    same outcome, a trajectory that moved by rounding (such as another summation order)."""
+    """True when every compared field is equal or, for floats (also inside lists), within
+    DRIFT (relative): the same outcome from a trajectory moved by rounding (such as another
+    summation order)."""
     recorded, replayed = plain(recorded), plain(replayed)
-    for key in dict.fromkeys([*recorded, *replayed]):
-        a, b = recorded.get(key), replayed.get(key)
-        if key in TIMING_FIELDS or a == b:
-            continue
-        if not (isinstance(a, float) and isinstance(b, float)
-                and abs(a - b) <= DRIFT * max(abs(a), abs(b))):
-            return False
-    return True
+    return all(_close(recorded[k], replayed.get(k)) for k in compared_fields(recorded))
 
 
 def replay_table(table, records_path: str | Path, per_row: int, pool) -> list[dict]:
@@ -74,9 +95,9 @@ def replay_table(table, records_path: str | Path, per_row: int, pool) -> list[di
 
     Returns one entry per recorded row, in the file's order: ``row``, ``recorded`` (scenes in
     the file), ``replayed``, ``identical``, ``drift`` (replays that differ by float rounding only,
-    ``drift_only``), ``measured_at``, ``differences`` (the first
-    differing scene's fields) and ``in_table`` (False for a row the table no longer has: it
-    cannot be replayed, so it cannot hold)."""
+    ``drift_only``), ``measured_at``, ``differences`` (the first differing scene's fields),
+    ``added`` (fields the replays have and the records lack) and ``in_table`` (False for a
+    row the table no longer has: it cannot be replayed, so it cannot hold)."""
     path = Path(records_path)
     data = json.loads(path.read_text())
     options = table_options(table, data.get("config", {}), path)
@@ -87,7 +108,7 @@ def replay_table(table, records_path: str | Path, per_row: int, pool) -> list[di
     for row, records in by_row.items():
         entry = {"row": row, "recorded": len(records), "replayed": 0, "identical": 0, "drift": 0,
                  "measured_at": measured_at_summary(records) or "unrecorded",
-                 "differences": [], "in_table": row in table.ROWS}
+                 "differences": [], "added": [], "in_table": row in table.ROWS}
         results.append(entry)
         if not entry["in_table"]:
             continue
@@ -101,6 +122,7 @@ def replay_table(table, records_path: str | Path, per_row: int, pool) -> list[di
         entry["replayed"] += 1
         entry["identical"] += not diff
         entry["drift"] += bool(diff) and drift_only(recorded, replayed)
+        entry["added"] = list(dict.fromkeys([*entry["added"], *added_fields(recorded, replayed)]))
         if diff and not entry["differences"]:
             entry["differences"] = [f"seed {recorded['seed']}: " + "; ".join(diff[:4])]
     return results
@@ -110,9 +132,9 @@ def verdict(entry: dict) -> str:
     if not entry["in_table"]:
         return "no longer a row of the table"
     if entry["replayed"] and entry["identical"] == entry["replayed"]:
-        return "holds"
+        return "identical"
     if entry["replayed"] and entry["identical"] + entry["drift"] == entry["replayed"]:
-        return f"same outcomes, floats drift (within {DRIFT:g}): re-measure"
+        return f"identical but for float rounding (within {DRIFT:g})"
     return "changed: re-measure"
 
 
@@ -127,4 +149,8 @@ def render(results: dict[str, list[dict]]) -> list[str]:
     if changed:
         lines += ["", "First difference per changed row (recorded -> replayed):", ""]
         lines += [f"- {name}, {e['row']}, {e['differences'][0]}" for name, e in changed]
+    added = [(name, e) for name, entries in results.items() for e in entries if e["added"]]
+    if added:
+        lines += ["", "Fields records gained since they were measured (not compared):", ""]
+        lines += [f"- {name}, {e['row']}: {', '.join(e['added'])}" for name, e in added]
     return lines
