@@ -106,7 +106,10 @@ def test_a_real_scene_replays_identically(tmp_path):
     assert (entry["replayed"], entry["identical"], verdict(entry)) == (1, 1, "identical")
 
 
-def test_cli_names_missing_records(tmp_path, capsys):
+def test_cli_names_missing_records_and_records_it_cannot_replay(tmp_path, capsys):
     assert main(["bench", "replay", "--only", "grasp", "--records", str(tmp_path)]) == 2
     assert "grasp.json not found" in capsys.readouterr().err
+    (tmp_path / "grasp.json").write_text(json.dumps({"table": "grasp", "config": {}, "records": {}}))
+    assert main(["bench", "replay", "--only", "grasp", "--records", str(tmp_path)]) == 2
+    assert "grasp.json: its records were run with another configuration" in capsys.readouterr().err
     assert main(["bench", "replay", "--per-row", "0", "--records", str(tmp_path)]) == 2

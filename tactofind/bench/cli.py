@@ -185,10 +185,14 @@ def run_replay(args) -> int:
         print(f"no records to replay: {', '.join(missing)} not found", file=sys.stderr)
         return 2
     start = time.perf_counter()
-    with pool_from_args(args) as pool:
-        results = {name: replay_table(table_module(name), path, args.per_row, pool)
-                   for name, path in paths.items()}
-        workers = pool.describe()
+    try:
+        with pool_from_args(args) as pool:
+            results = {name: replay_table(table_module(name), path, args.per_row, pool)
+                       for name, path in paths.items()}
+            workers = pool.describe()
+    except ValueError as error:  # records of another version of the table
+        print(error, file=sys.stderr)
+        return 2
     lines = ["# Do the published records hold at this commit?", "",
              f"Up to {args.per_row} recorded scenes per row re-run at this commit "
              "(`tactofind.bench.replay`), their recorded fields compared (timing aside). A "
