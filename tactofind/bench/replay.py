@@ -147,7 +147,7 @@ def render(results: dict[str, list[dict]]) -> list[str]:
                   f"| {e['drift']} | {e['measured_at']} | {verdict(e)} |" for e in entries]
     changed = [(name, e) for name, entries in results.items() for e in entries if e["differences"]]
     if changed:
-        lines += ["", "First difference per changed row (recorded -> replayed):", ""]
+        lines += ["", "First difference per row that differs (recorded -> replayed):", ""]
         lines += [f"- {name}, {e['row']}, {e['differences'][0]}" for name, e in changed]
     added = [(name, e) for name, entries in results.items() for e in entries if e["added"]]
     if added:
