@@ -23,7 +23,7 @@ from pathlib import Path
 
 import numpy as np
 
-from tactofind.bench.common import TIMING_FIELDS, Timed, measured_at_summary, plain
+from tactofind.bench.common import Timed, measured_at_summary, plain, without_timing
 
 SHOWN_DIGITS = 10  # significant digits of a differing float in the report
 DRIFT = 1e-6  # relative: floats this close, all else equal, differ by rounding only
@@ -49,21 +49,17 @@ def table_options(table, config: dict, path: Path) -> dict:
     return {k: v for k, v in config.items() if k not in fixed}
 
 
-def compared_fields(recorded: dict) -> list[str]:
-    """The fields a replay compares: the recorded ones, timing and the commit aside."""
-    return [k for k in recorded if k not in TIMING_FIELDS]
-
-
 def differences(recorded: dict, replayed: dict) -> list[str]:
-    """``field: recorded -> replayed`` for every compared field that differs."""
-    recorded, replayed = plain(recorded), plain(replayed)
-    return [f"{k}: {_short(recorded[k])} -> {_short(replayed.get(k))}"
-            for k in compared_fields(recorded) if recorded[k] != replayed.get(k)]
+    """``field: recorded -> replayed`` for every recorded field (timing and the commit aside)
+    that differs."""
+    recorded, replayed = plain(without_timing(recorded)), plain(replayed)
+    return [f"{k}: {_short(v)} -> {_short(replayed.get(k))}"
+            for k, v in recorded.items() if v != replayed.get(k)]
 
 
 def added_fields(recorded: dict, replayed: dict) -> list[str]:
     """Fields the replay has and the record lacks: records gained them since."""
-    return [k for k in replayed if k not in recorded and k not in TIMING_FIELDS]
+    return [k for k in without_timing(replayed) if k not in recorded]
 
 
 def _short(value):
@@ -86,8 +82,8 @@ def drift_only(recorded: dict, replayed: dict) -> bool:
     """True when every compared field is equal or, for floats (also inside lists), within
     DRIFT (relative): the same outcome from a trajectory moved by rounding (such as another
     summation order)."""
-    recorded, replayed = plain(recorded), plain(replayed)
-    return all(_close(recorded[k], replayed.get(k)) for k in compared_fields(recorded))
+    recorded, replayed = plain(without_timing(recorded)), plain(replayed)
+    return all(_close(v, replayed.get(k)) for k, v in recorded.items())
 
 
 def replay_table(table, records_path: str | Path, per_row: int, pool) -> list[dict]:
