@@ -1,0 +1,51 @@
+"""benchmarks/score_shipped.py: a shipped agent re-scored with the config it was trained with."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+from benchmark_script import load_benchmark
+
+from tactofind_policies.learned import AGENTS_DIR
+
+RESULTS = Path(__file__).resolve().parents[1] / "benchmarks" / "results"
+
+
+def _script():
+    return load_benchmark("score_shipped")
+
+
+def test_an_agent_is_evaluated_with_the_observations_and_seeds_it_was_trained_for():
+    meta = json.loads((AGENTS_DIR / "identify_primitive.json").read_text())
+    cfg = _script().agent_config(meta, 7)
+    assert (cfg.similarity, cfg.actions) == (meta["similarity"], meta["actions"])
+    assert cfg.env_kwargs == meta["env_kwargs"] and cfg.algo == meta["algo"]
+    assert cfg.eval_seed_base == meta["evaluation"]["seeds"][0]
+    assert (cfg.eval_fidelity, cfg.eval_episodes) == ("physics", 7)
+
+
+def test_rescoring_the_joint_grasp_agent_reproduces_its_training_runs_episodes():
+    """The shipped joint-control Grasp-v0 agent is the final model of the run published in
+    rl_grasp_joint_ppo_warm_start.json; its first two evaluation episodes come back the same."""
+    published = json.loads((RESULTS / "rl_grasp_joint_ppo_warm_start.json").read_text())
+    meta = json.loads((AGENTS_DIR / "grasp_joint.json").read_text())
+    assert published["config"]["steps"] == meta["steps"]
+    assert published["config"]["keep_clone"] == meta["keep_clone"]
+    result = _script().score("grasp_joint", episodes=2)
+    now = result["episodes"]["learned"]
+    then = published["learned"]["0"][:2]
+    assert [e["seed"] for e in now] == [e["seed"] for e in then]
+    assert [(e["length"], e["is_success"]) for e in now] == \
+        [(e["length"], e["is_success"]) for e in then]
+    assert [e["return"] for e in now] == pytest.approx([e["return"] for e in then], rel=1e-5)
+    assert len(result["episodes"]["scripted"]) == 2
+
+
+def test_bad_options_name_the_option_and_write_nothing(tmp_path):
+    out = tmp_path / "scores"
+    for argv in (["--only", "juggle_primitive"], ["--episodes", "0"]):
+        with pytest.raises(SystemExit):
+            _script().main([*argv, "--out", str(out)])
+    assert not list(tmp_path.iterdir())
