@@ -58,6 +58,7 @@ def score(name: str, episodes: int | None = None) -> dict:
 
     meta = json.loads((AGENTS_DIR / f"{name}.json").read_text())
     first, last = meta["evaluation"]["seeds"]
+    published_n = last - first + 1
     if episodes is not None:
         last = min(last, first + episodes - 1)
     cfg = agent_config(meta, last - first + 1)
@@ -72,9 +73,9 @@ def score(name: str, episodes: int | None = None) -> dict:
     scripted = evaluate_scripted(cfg)
     keys = METRICS[cfg.task]
     return {"agent": name, "task": cfg.task, "trained_at": meta["trained_at"],
-            "steps": cfg.steps, "seeds": [first, last],
-            "published": meta["evaluation"], "wall": time.perf_counter() - start,
-            "published_n": meta["evaluation"]["seeds"][1] - first + 1, "now_n": len(learned),
+            "steps": cfg.steps, "seeds": [first, last], "wall": time.perf_counter() - start,
+            "published": meta["evaluation"], "published_n": published_n,
+            "now_n": len(learned),
             "now": {"learned": summarize(learned, keys), "scripted": summarize(scripted, keys)},
             "episodes": {"learned": learned, "scripted": scripted}}
 
