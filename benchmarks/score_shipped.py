@@ -32,15 +32,14 @@ UNITS = {"is_success": (100, "%"), "center_error": (100, "cm"), "displacement": 
 def agent_config(meta: dict, episodes: int):
     """The RLConfig an agent was trained and evaluated with (from its shipped .json), scored
     in one in-process env under physics."""
+    from dataclasses import fields
+
     from tactofind_policies.rl.harness import RLConfig
 
-    fields = ("task", "algo", "control", "steps", "env_kwargs", "object_set",
-              "max_episode_steps", "fidelity", "hyperparams", "similarity")
-    optional = {k: meta[k] for k in ("actions", "warm_start", "keep_clone") if k in meta}
-    first = meta["evaluation"]["seeds"][0]
-    return RLConfig(**{k: meta[k] for k in fields}, **optional, seeds=(meta["training_seed"],),
-                    eval_episodes=episodes, n_envs=1, vec_env="dummy", eval_fidelity="physics",
-                    eval_seed_base=first, log_dir=None, progress=False)
+    trained = {f.name: meta[f.name] for f in fields(RLConfig) if f.name in meta}  # ship()'s keys
+    return RLConfig(**{**trained, "eval_fidelity": "physics"}, seeds=(meta["training_seed"],),
+                    eval_episodes=episodes, n_envs=1, vec_env="dummy",
+                    eval_seed_base=meta["evaluation"]["seeds"][0], log_dir=None, progress=False)
 
 
 def score(name: str, episodes: int | None = None) -> dict:
