@@ -32,6 +32,10 @@ ROWS = {  # name -> (policy variant, env keywords)
     "ours, firm squeeze": ("tactofind", {"grasp_squeeze": GRASP_SQUEEZE}),
     "ours, deflection guard, firm squeeze": ("tactofind", {"deflection_guard": DEFLECTION_GUARD,
                                                            "grasp_squeeze": GRASP_SQUEEZE}),
+    # The world, not the method: grippier fingertips, to measure what tip friction is worth.
+    "ours, deflection guard, firm squeeze, tip friction 1.0": (
+        "tactofind", {"deflection_guard": DEFLECTION_GUARD, "grasp_squeeze": GRASP_SQUEEZE,
+                      "tip_friction": 1.0}),
 }
 MAIN_ROW = "ours"
 METRICS = {"is_success": bool, "localized": bool, "center_error": float, "identified": bool,
@@ -78,7 +82,9 @@ def render(records: list[dict], units_: list[dict]) -> list[str]:
         "scripted method; `high grasp (release 0.2)` the same world with release 0.2's grasp "
         "height (policy variant `high_grasp`: 40 % of the tapped height); the others name "
         "their scenario or their ablation (deflection guard: `deflection_guard="
-        f"{DEFLECTION_GUARD}`; firm squeeze: `grasp_squeeze={GRASP_SQUEEZE}`).", "",
+        f"{DEFLECTION_GUARD}`; firm squeeze: `grasp_squeeze={GRASP_SQUEEZE}`; tip friction 1.0: "
+        "`tip_friction=1.0`, grippier fingertips than the paper world's 0.5, a change of the "
+        "world rather than of the method).", "",
         f"| metric | {' | '.join(rows)} | paper (sim) |", "|---|" + "---|" * (len(rows) + 1),
         line("overall: target lifted 10 cm for 1 s", "is_success", pct),
         line("localized and identified (paper's overall)", "localized_and_identified", pct,
