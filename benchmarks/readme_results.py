@@ -80,6 +80,10 @@ LINES = [
     ("full retrieval, deflection guard and firm squeeze (ablations): localized and identified / "
      "lifted and held", "retrieval", "ours, deflection guard, firm squeeze",
      (("localized_and_identified", 100, 1, "%"), ("is_success", 100, 1, "%")), "76.8 % / -"),
+    ("same, with fingertips of friction 1.0 (`tip_friction=1.0`, a world ablation): localized "
+     "and identified / lifted and held", "retrieval",
+     "ours, deflection guard, firm squeeze, tip friction 1.0",
+     (("localized_and_identified", 100, 1, "%"), ("is_success", 100, 1, "%")), "76.8 % / -"),
     ("full retrieval, release 0.2's grasp height (ablation): target lifted and held", "retrieval",
      "high grasp (release 0.2)", (("is_success", 100, 1, "%"),), "-"),
     ("full retrieval in the scenarios ideal / clutter / hard: target lifted and held",
@@ -109,6 +113,10 @@ LINES = [
     ("same, 846f8fc's / 2c48453's encoders: 5 candidates", "encoder",
      "ours, each tapped among 2 distractors",
      (("846f8fc_is_success", 100, 1, "%"), ("2c48453_is_success", 100, 1, "%")), "-"),
+    ("touch encoder in the scenarios ideal / clutter / hard (clutter and hard: each object "
+     "tapped in a touching group of 4): 5 candidates", "encoder",
+     ("ours, ideal", "ours, clutter (among 3 touching distractors)",
+      "ours, hard (among 3 touching distractors)"), (("is_success", 100, 1, "%"),), "-"),
 ]
 
 

@@ -29,13 +29,16 @@ class TapRecord:
 
 def tap_object(asset, seed: int, friction: float = 0.5, static_objects: bool = False,
                sensor_noise: float = 0.0, relocalize: bool = True, gamma: float = GAMMA,
-               distractors: tuple = ()) -> TapRecord:
+               distractors: tuple = (), scenario: str = "paper") -> TapRecord:
     """Place ``asset`` in the bin at a random resting pose (seeded), with ``distractors``
     (other assets) placed around it as in a task's bin, and tap ``asset`` up. The world is
-    the paper's (``WorldSettings`` defaults: latency, no force guard) but for the keywords."""
+    ``scenario``'s (default the paper's: latency, no force guard; see
+    ``tactofind_envs.world.scenarios``), with the keywords overriding it; the object count is
+    always the asset and its distractors."""
     assets = (asset, *distractors)
-    settings = WorldSettings(num_objects=len(assets), friction=friction,
-                             static_objects=static_objects, sensor_noise=sensor_noise)
+    settings = WorldSettings.from_keywords(
+        scenario, {"num_objects": len(assets), "friction": friction,
+                   "static_objects": static_objects, "sensor_noise": sensor_noise}, {})
     world = PhysicsWorld(settings, assets)
     rng, _ = seeding.np_random(int(seed))
     world.reset(rng, {"objects": [a.name for a in assets]} if distractors else None)

@@ -3,10 +3,11 @@
 A scene is one trial of the paper's protocol, run in the simulator: five distinct objects of the
 novel ``val`` split; the target is tapped alone in the bin at one random pose (the touch
 "outside the bin") and every candidate at another random pose, by the radial-tapping policy with
-the row's tapping options (the last row taps each object among two other ``val`` objects, never
-candidates of the trial, as in a task's bin). The trial succeeds for an embedder when the target's
-candidate has the highest cosine similarity to the query; the 3-candidate trial keeps the target and the first
-two other candidates. Every embedder (the shipped encoder, the radial-histogram baseline and any
+the row's tapping options. Rows with distractors tap each object among other ``val`` objects,
+never candidates of the trial, as in a task's bin; rows naming a scenario tap in that scenario's
+world. The trial succeeds for an embedder when the target's candidate has the highest cosine
+similarity to the query; the 3-candidate trial keeps the target and the first two other
+candidates. Every embedder (the shipped encoder, the radial-histogram baseline and any
 ``weights`` given as ``NAME=PATH``) scores the same rollouts.
 """
 
@@ -26,12 +27,21 @@ ROWS = {  # tapping options of tactofind_policies.tapping.tap_object ("distracto
     "no relocalization": {"relocalize": False},
     "noisy sensors": {"sensor_noise": 1.0},
     "ours, each tapped among 2 distractors": {"distractors": 2},
+    # Scenarios (tactofind_envs.world.scenarios): the world's sensing and scene settings; in
+    # clutter and hard each object is tapped in a touching group of 4 (6, as in their bins,
+    # often do not fit around a lying bottle with the target and its pose fixed).
+    "ours, ideal": {"scenario": "ideal"},
+    "ours, clutter (among 3 touching distractors)": {"scenario": "clutter", "distractors": 3},
+    "ours, hard (among 3 touching distractors)": {"scenario": "hard", "distractors": 3},
 }
 PAPER = {  # val 5 objects, val 3 objects (Table III: transformer + InfoNCE; Table II: ablations)
     "ours": ("69.8 ± 1.2 %", "80.3 ± 1.0 %"),
     "no relocalization": ("58.5 ± 1.4 %", "-"),
     "noisy sensors": ("54.4 ± 1.4 %", "-"),
     "ours, each tapped among 2 distractors": ("-", "-"),
+    "ours, ideal": ("-", "-"),
+    "ours, clutter (among 3 touching distractors)": ("-", "-"),
+    "ours, hard (among 3 touching distractors)": ("-", "-"),
 }
 _CACHE: dict = {}  # per worker process: the object set and the embedders
 
@@ -138,7 +148,9 @@ def render(records: list[dict], units_: list[dict]) -> list[str]:
                   " / ".join(PAPER[row])]
         lines.append("| " + " | ".join(cells) + " |")
     lines += ["", "Mean ± standard error over trials. Each trial taps the target once and each "
-              f"of its {CANDIDATES} candidates once (`tactofind_policies.tapping.tap_object`)."]
+              f"of its {CANDIDATES} candidates once (`tactofind_policies.tapping.tap_object`). "
+              "Rows naming a scenario tap in that scenario's world "
+              "(`tactofind_envs.world.scenarios`); the others in the paper's."]
     extra = [c for c in columns if c not in label]
     if extra:
         lines.append(f"Columns {', '.join(extra)}: the weights given as NAME=PATH (`--weights`) "
