@@ -152,11 +152,30 @@ def _version(package: str) -> str | None:
         return None
 
 
+SIMD_FLAGS = ("avx512f", "avx2", "fma", "sse4_2")  # the widest one names the code paths
+# numpy, OpenBLAS and MuJoCo may take at run time: results can differ by it in the last bits
+
+
+def cpu_model(cpuinfo: Path = Path("/proc/cpuinfo")) -> str:
+    """The CPU's model name and widest SIMD extension (from /proc/cpuinfo where there is one),
+    else the architecture: records computed on different CPUs may differ in rounding."""
+    try:
+        info = cpuinfo.read_text()
+    except OSError:
+        return platform.processor() or platform.machine()
+    name = next((line.split(":", 1)[1].strip() for line in info.splitlines()
+                 if line.startswith("model name")), platform.machine())
+    flags = next((set(line.split(":", 1)[1].split()) for line in info.splitlines()
+                  if line.startswith("flags")), set())
+    widest = next((flag for flag in SIMD_FLAGS if flag in flags), "no SIMD flags listed")
+    return f"{platform.machine()}, {name}, {widest}"
+
+
 def provenance(seeds: str, wall: float, workers: str, extra_packages: tuple = ()) -> list[str]:
     """Markdown bullet lines: command, seeds, commit, versions, machine, workers, wall time."""
     packages = ", ".join(f"{p} {v}" for p in (*PACKAGES, *extra_packages)
                          if (v := _version(p)) is not None)
-    cpu = platform.processor() or platform.machine()
+    cpu = cpu_model()
     return [
         f"- command: `{shlex.join(sys.argv)}`",
         f"- seeds: {seeds}",
