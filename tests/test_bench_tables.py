@@ -104,7 +104,8 @@ def test_encoder_table_shows_a_dash_where_a_row_was_not_measured_with_an_embedde
     from tactofind.bench import encoder
 
     def record(row, seed, **scores):
-        base = {"row": row, "seed": seed, "contacts": 10.0, "displacement": 0.01}
+        base = {"row": row, "seed": seed, "contacts": 10.0, "displacement": 0.01,
+                "target": ("cup_val_01", "superquadric_val_02")[seed]}
         return {**base, **{k: v for name, ok in scores.items()
                            for k, v in ((f"{name}is_success", ok), (f"{name}is_success_3", ok))}}
 
@@ -118,3 +119,5 @@ def test_encoder_table_shows_a_dash_where_a_row_was_not_measured_with_an_embedde
     noisy = next(line for line in lines if line.startswith("| noisy sensors |"))
     assert ours.split(" | ")[1].startswith("50.0") and ours.split(" | ")[3].startswith("0.0")
     assert noisy.split(" | ")[1:3] == ["-", "-"] and noisy.split(" | ")[3].startswith("100.0")
+    # The main row per target family, by the shipped encoder (5 candidates)
+    assert "| cup | 100.0 % | 1 |" in lines and "| superquadric | 0.0 % | 1 |" in lines

@@ -17,7 +17,7 @@ import time
 
 import numpy as np
 
-from tactofind.bench.common import fmt_mean_se, select_rows, single_threaded
+from tactofind.bench.common import family_rates, fmt_mean_se, select_rows, single_threaded
 
 NAME = "encoder"
 CANDIDATES = 5
@@ -43,7 +43,13 @@ PAPER = {  # val 5 objects, val 3 objects (Table III: transformer + InfoNCE; Tab
     "ours, clutter (among 3 touching distractors)": ("-", "-"),
     "ours, hard (among 3 touching distractors)": ("-", "-"),
 }
+MAIN_ROW = "ours"
 _CACHE: dict = {}  # per worker process: the object set and the embedders
+
+
+def family_of(name: str) -> str:
+    """The family of a committed object from its name, ``FAMILY_SPLIT_NN``."""
+    return name.rsplit("_", 2)[0]
 
 
 def units(scenes: int, seed_start: int, weights: dict | None = None,
@@ -151,6 +157,10 @@ def render(records: list[dict], units_: list[dict]) -> list[str]:
               f"of its {CANDIDATES} candidates once (`tactofind_policies.tapping.tap_object`). "
               "Rows naming a scenario tap in that scenario's world "
               "(`tactofind_envs.world.scenarios`); the others in the paper's."]
+    main = [{**r, "family": family_of(r["target"])} for r in records if r["row"] == MAIN_ROW]
+    if main and has_encoder:
+        lines += ["", f"Shipped encoder, 5 candidates, per target family, row \"{MAIN_ROW}\":", "",
+                  "| family | accuracy | trials |", "|---|---|---|", *family_rates(main)]
     extra = [c for c in columns if c not in label]
     if extra:
         lines.append(f"Columns {', '.join(extra)}: the weights given as NAME=PATH (`--weights`) "
