@@ -152,8 +152,9 @@ def _version(package: str) -> str | None:
         return None
 
 
-SIMD_FLAGS = ("avx512f", "avx2", "fma", "sse4_2")  # the widest one names the code paths
-# numpy, OpenBLAS and MuJoCo may take at run time: results can differ by it in the last bits
+# Widest first. The widest a CPU has names the code paths numpy, OpenBLAS and MuJoCo may take
+# at run time; results computed on different paths can differ in the last bits.
+SIMD_FLAGS = ("avx512f", "avx2", "fma", "sse4_2")
 
 
 def cpu_model(cpuinfo: Path = Path("/proc/cpuinfo")) -> str:
