@@ -164,12 +164,13 @@ def cpu_model(cpuinfo: Path = Path("/proc/cpuinfo")) -> str:
         info = cpuinfo.read_text()
     except OSError:
         return platform.processor() or platform.machine()
-    name = next((line.split(":", 1)[1].strip() for line in info.splitlines()
-                 if line.startswith("model name")), platform.machine())
-    flags = next((set(line.split(":", 1)[1].split()) for line in info.splitlines()
-                  if line.startswith("flags")), set())
+    first: dict[str, str] = {}  # every core repeats its block: the first one answers
+    for line in info.splitlines():
+        key, _, value = line.partition(":")
+        first.setdefault(key.strip(), value.strip())
+    flags = set(first.get("flags", "").split())
     widest = next((flag for flag in SIMD_FLAGS if flag in flags), "no SIMD flags listed")
-    return f"{platform.machine()}, {name}, {widest}"
+    return f"{platform.machine()}, {first.get('model name', platform.machine())}, {widest}"
 
 
 def provenance(seeds: str, wall: float, workers: str, extra_packages: tuple = ()) -> list[str]:
