@@ -24,6 +24,18 @@ def test_an_agent_is_evaluated_with_the_observations_and_seeds_it_was_trained_fo
     assert cfg.env_kwargs == meta["env_kwargs"] and cfg.algo == meta["algo"]
     assert cfg.eval_seed_base == meta["evaluation"]["seeds"][0]
     assert (cfg.eval_fidelity, cfg.eval_episodes) == ("physics", 7)
+    assert _script().agent_config(meta, 7, "kinematic").eval_fidelity == "kinematic"
+
+
+def test_the_twin_scores_learned_and_scripted_in_the_kinematic_world():
+    """--fidelity kinematic evaluates both policies in the twin, where objects stay where they
+    are: neither policy displaces an object (under physics both do, by about a centimetre)."""
+    result = _script().score("localize_primitive", episodes=1, fidelity="kinematic")
+    assert result["fidelity"] == "kinematic"
+    for policy in ("learned", "scripted"):
+        (episode,) = result["episodes"][policy]
+        assert episode["seed"] == result["seeds"][0]
+        assert episode["displacement"] < 1e-6  # metres; physics moves objects by ~1 cm
 
 
 def test_rescoring_the_joint_grasp_agent_reproduces_its_training_runs_episodes():
@@ -45,7 +57,28 @@ def test_rescoring_the_joint_grasp_agent_reproduces_its_training_runs_episodes()
 
 def test_bad_options_name_the_option_and_write_nothing(tmp_path):
     out = tmp_path / "scores"
-    for argv in (["--only", "juggle_primitive"], ["--episodes", "0"]):
+    for argv in (["--only", "juggle_primitive"], ["--episodes", "0"],
+                 ["--only", "grasp_joint", "--fidelity", "kinematic"],
+                 ["--fidelity", "fast"]):
         with pytest.raises(SystemExit):
             _script().main([*argv, "--out", str(out)])
     assert not list(tmp_path.iterdir())
+
+
+def test_rescoring_some_agents_keeps_the_other_sections_with_their_commit(tmp_path):
+    out = tmp_path / "scores"
+    common = ["--episodes", "1", "--fidelity", "kinematic", "--out", str(out)]
+    assert _script().main(["--only", "localize_primitive", *common]) == 0
+    earlier = json.loads(out.with_suffix(".json").read_text())
+    earlier[0]["scored_at"] = "0123abc"
+    out.with_suffix(".json").write_text(json.dumps(earlier))
+    assert _script().main(["--only", "retrieve_primitive", *common]) == 0
+    both = json.loads(out.with_suffix(".json").read_text())
+    assert [r["agent"] for r in both] == ["localize_primitive", "retrieve_primitive"]
+    assert both[0]["scored_at"] == "0123abc" and both[1]["scored_at"] != "0123abc"
+    assert "Scored at 0123abc" in out.with_suffix(".md").read_text()
+    # Scores of another world are not mixed in: the error names --out, nothing is rewritten.
+    before = out.with_suffix(".md").read_text()
+    with pytest.raises(SystemExit):
+        _script().main(["--only", "localize_primitive", "--episodes", "1", "--out", str(out)])
+    assert out.with_suffix(".md").read_text() == before

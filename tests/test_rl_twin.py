@@ -12,7 +12,7 @@ import torch
 import tactofind_envs  # noqa: F401
 from tactofind_policies import learned_policy
 from tactofind_policies.learned import observation_mask, shipped_agents
-from tactofind_policies.rl.harness import RLConfig, train_and_evaluate
+from tactofind_policies.rl.harness import RLConfig, evaluate_scripted, train_and_evaluate
 
 
 def test_two_thousand_kinematic_steps_train_and_evaluate_under_physics():
@@ -24,6 +24,17 @@ def test_two_thousand_kinematic_steps_train_and_evaluate_under_physics():
     (episode,) = results["learned"][0]
     assert "is_success" in episode and "center_error" in episode
     assert len(results["scripted"]) == 1
+
+
+@pytest.mark.parametrize("world", ["physics", "kinematic"])
+def test_the_scripted_level_is_measured_in_the_learned_agents_evaluation_world(world):
+    """The scripted policy is scored where the learned agents are (``eval_fidelity``): only
+    physics moves objects."""
+    cfg = RLConfig(task="Localize-v0", algo="maskable_ppo", steps=2048, eval_episodes=1,
+                   n_envs=1, object_set="primitives", env_kwargs={"num_objects": 1},
+                   eval_fidelity=world, log_dir=None, progress=False)
+    (episode,) = evaluate_scripted(cfg)
+    assert (episode["displacement"] > 1e-6) == (world == "physics")
 
 
 def test_bad_fidelity_is_named():

@@ -393,13 +393,14 @@ def train_seed(job: tuple) -> dict:
 
 
 def evaluate_scripted(cfg: RLConfig) -> list[dict]:
-    """The scripted policy (primitive control) on the evaluation seeds of the learned agents."""
+    """The scripted policy (primitive control) on the evaluation seeds of the learned agents,
+    in the world they are evaluated in (``cfg.eval_fidelity``)."""
     from tactofind_policies import scripted_policy
 
     layout = gym.make(cfg.env_id, control="primitive", **_object_kwargs(cfg))
     policy = scripted_policy(layout)
     layout.close()
-    eval_env = make_vec(cfg, control="primitive", actions="env")
+    eval_env = make_vec(cfg, control="primitive", fidelity=cfg.eval_fidelity, actions="env")
     try:
         return evaluate_episodes(policy, eval_env, cfg.eval_episodes, seed_base=cfg.eval_seed_base)
     finally:
