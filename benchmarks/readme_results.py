@@ -7,7 +7,8 @@ table computed from the per-scene records of the localization, interaction, retr
 and encoder tables, then learned against scripted from the `tactofind bench rl` reports
 (``rl_*.json``) of real budgets (at least 100k training steps). Each figure names its row, its
 scene count and the commit the records were measured at (stamped on each record; older
-records: the file's).
+records: the file's). An RL report whose agents observed the touch encoder is marked stale when
+it was measured before the shipped encoder weights last changed.
 """
 
 from __future__ import annotations
@@ -15,6 +16,7 @@ from __future__ import annotations
 import argparse
 import json
 import re
+import subprocess
 from pathlib import Path
 
 from tactofind.bench.common import fmt_mean_se
@@ -177,8 +179,31 @@ RL_EFFORT = {"Localize-v0": "probes", "Identify-v0": "taps", "Retrieve-v0": "pro
              "Grasp-v0": "lift"}
 
 
+ROOT = Path(__file__).resolve().parents[1]
+ENCODER_WEIGHTS = "tactofind_policies/encoder/weights/encoder.pt"
+
+
+def _git(*args: str) -> subprocess.CompletedProcess:
+    return subprocess.run(["git", *args], cwd=ROOT, capture_output=True, text=True, check=False)
+
+
+def encoder_since() -> str | None:
+    """The commit that shipped the current touch-encoder weights (None outside a git clone)."""
+    sha = _git("log", "-1", "--format=%h", "--", ENCODER_WEIGHTS).stdout.strip()
+    return sha or None
+
+
+def measured_before(commit: str, ref: str) -> bool:
+    """Whether ``commit`` is a strict ancestor of ``ref`` (False when git cannot tell)."""
+    if _git("rev-parse", "--verify", "--quiet", f"{commit}^{{commit}}").returncode != 0:
+        return False
+    same = _git("rev-parse", commit).stdout == _git("rev-parse", ref).stdout
+    return not same and _git("merge-base", "--is-ancestor", commit, ref).returncode == 0
+
+
 def rl_lines(results: Path) -> list[str]:
     """Learned vs scripted per real-budget RL report: success and the task's effort metric."""
+    since = encoder_since()
     lines = ["", "| learned vs scripted | training | learned | scripted | file |",
              "|---|---|---|---|---|"]
     for path in sorted(results.glob("rl_*.json")):
@@ -207,6 +232,11 @@ def rl_lines(results: Path) -> list[str]:
                     + (f"; warm start {cfg['warm_start']} episodes" if cfg.get("warm_start")
                        else "")
                     + (f", kept at weight {cfg['keep_clone']}" if cfg.get("keep_clone") else ""))
+        if cfg.get("similarity") == "encoder" and match and since and \
+                measured_before(match.group(1), since):
+            training += (f"; **stale**: its agents observed the touch encoder replaced at {since} "
+                         "(the shipped agents are re-scored in "
+                         "[shipped_agents.md](benchmarks/results/shipped_agents.md))")
         lines.append(f"| {cfg['task']} | {training} | {cells[0]} | {cells[1]} | {link} |")
     return lines if len(lines) > 3 else []
 
