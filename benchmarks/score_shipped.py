@@ -8,7 +8,8 @@ change what they see. This script evaluates each agent again, and the scripted p
 it, on the seeds of its published evaluation under physics, with the harness's own evaluation
 (``tactofind_policies.rl.harness.evaluate_episodes``: the same wrappers, masks and seeds as
 training's), and writes both evaluations side by side. With ``--only``, the sections of
-the other agents already in OUT.json are kept; each section names the commit it was scored at.
+the other agents already in OUT.json are kept (unless the agent was retrained since); each
+section names the commit it was scored at.
 
 With ``--fidelity kinematic`` both are evaluated in the kinematic twin instead, on the same
 seeds: beside the physics scores this gives each agent's twin gap (what it loses when the world
@@ -90,7 +91,11 @@ def score(name: str, episodes: int | None = None, fidelity: str = "physics") -> 
 def _kept_results(path: Path, names: list[str], fidelity: str) -> list[dict] | str:
     """The other agents' sections of an earlier run written to ``path``, kept when ``--only``
     re-scores some agents (each section names the commit it was scored at), or an error
-    message when that run used another world."""
+    message when that run used another world. A section of an agent that has since been
+    replaced (retrained: another ``trained_at``) is dropped: it scores an agent no longer
+    shipped."""
+    from tactofind_policies.learned import AGENTS_DIR, shipped_agents
+
     if not path.exists():
         return []
     earlier = json.loads(path.read_text())
@@ -98,7 +103,10 @@ def _kept_results(path: Path, names: list[str], fidelity: str) -> list[dict] | s
     if worlds - {fidelity}:
         return (f"--out: {path} holds scores in {sorted(worlds)}, not --fidelity {fidelity}; "
                 "name another --out")
-    return [r for r in earlier if r["agent"] not in names]
+    trained_at = {name: json.loads((AGENTS_DIR / f"{name}.json").read_text())["trained_at"]
+                  for name in shipped_agents()}
+    return [r for r in earlier
+            if r["agent"] not in names and trained_at.get(r["agent"]) == r["trained_at"]]
 
 
 def _control(name: str) -> str:

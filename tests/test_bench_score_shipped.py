@@ -77,6 +77,12 @@ def test_rescoring_some_agents_keeps_the_other_sections_with_their_commit(tmp_pa
     assert [r["agent"] for r in both] == ["localize_primitive", "retrieve_primitive"]
     assert both[0]["scored_at"] == "0123abc" and both[1]["scored_at"] != "0123abc"
     assert "Scored at 0123abc" in out.with_suffix(".md").read_text()
+    # A section of an agent retrained since (another trained_at) scores an agent no longer shipped.
+    both[1]["trained_at"] = "replaced"
+    out.with_suffix(".json").write_text(json.dumps(both))
+    assert _script().main(["--only", "localize_primitive", *common]) == 0
+    assert [r["agent"] for r in json.loads(out.with_suffix(".json").read_text())] == \
+        ["localize_primitive"]
     # Scores of another world are not mixed in: the error names --out, nothing is rewritten.
     before = out.with_suffix(".md").read_text()
     with pytest.raises(SystemExit):
