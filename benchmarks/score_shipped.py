@@ -63,7 +63,7 @@ def score(name: str, episodes: int | None = None, fidelity: str = "physics") -> 
         summarize,
     )
 
-    meta = json.loads((AGENTS_DIR / f"{name}.json").read_text())
+    meta = _meta(name)
     first, last = meta["evaluation"]["seeds"]
     published_n = last - first + 1
     if episodes is not None:
@@ -94,7 +94,7 @@ def _kept_results(path: Path, names: list[str], fidelity: str) -> list[dict] | s
     message when that run used another world. A section of an agent that has since been
     replaced (retrained: another ``trained_at``) is dropped: it scores an agent no longer
     shipped."""
-    from tactofind_policies.learned import AGENTS_DIR, shipped_agents
+    from tactofind_policies.learned import shipped_agents
 
     if not path.exists():
         return []
@@ -103,17 +103,16 @@ def _kept_results(path: Path, names: list[str], fidelity: str) -> list[dict] | s
     if worlds - {fidelity}:
         return (f"--out: {path} holds scores in {sorted(worlds)}, not --fidelity {fidelity}; "
                 "name another --out")
-    trained_at = {name: json.loads((AGENTS_DIR / f"{name}.json").read_text())["trained_at"]
-                  for name in shipped_agents()}
+    trained_at = {name: _meta(name)["trained_at"] for name in shipped_agents()}
     return [r for r in earlier
             if r["agent"] not in names and trained_at.get(r["agent"]) == r["trained_at"]]
 
 
-def _control(name: str) -> str:
-    """The control mode of a shipped agent, from its .json."""
+def _meta(name: str) -> dict:
+    """A shipped agent's .json: how it was trained and how it scored."""
     from tactofind_policies.learned import AGENTS_DIR
 
-    return json.loads((AGENTS_DIR / f"{name}.json").read_text())["control"]
+    return json.loads((AGENTS_DIR / f"{name}.json").read_text())
 
 
 def cell(summary: dict, key: str) -> str:
@@ -171,7 +170,7 @@ def main(argv=None) -> int:
     parser.add_argument("--out", default=str(RESULTS), help="OUT.md and OUT.json are written")
     args = parser.parse_args(argv)
     shipped = [name for name in shipped_agents()
-               if args.fidelity == "physics" or _control(name) == "primitive"]
+               if args.fidelity == "physics" or _meta(name)["control"] == "primitive"]
     names = args.only or shipped
     unknown = sorted(set(names) - set(shipped_agents()))
     if unknown:
