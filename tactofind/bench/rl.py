@@ -112,10 +112,11 @@ def write_report(results: dict, out_dir, provenance_lines: list[str],
            "then RL" if cfg.get("warm_start") else "")
         + (f", the cloning kept during RL at weight {cfg['keep_clone']} halving every 200k "
            "steps" if cfg.get("keep_clone") else "") + ".",
-        "Training wall time per seed: "
+        "Wall time per seed, training with its curve points and the final evaluation: "
         + ", ".join(f"{w:.0f} s" for w in results["train_wall"].values())
-        + f" ({vec_text(cfg)}). TensorBoard logs and final models: "
-        f"`{cfg['log_dir']}/{name}_s*` (not committed).",
+        + f" ({vec_text(cfg)}). TensorBoard logs: `{cfg['log_dir']}/{name}_s*`; final models: "
+        f"`{cfg['log_dir']}/checkpoints/{name}_s*/checkpoint.zip` (not committed; "
+        "`tactofind_policies.learned.ship_agent` ships one).",
         "",
     ]
     if png_name:
