@@ -20,10 +20,11 @@ from tactofind_envs.actions import ActionLayout
 from tactofind_envs.controllers import PhysicsError
 from tactofind_envs.object_pool import resolve_object_pool
 from tactofind_envs.world import FIDELITIES, make_world
-from tactofind_envs.world.settings import MAX_NUM_OBJECTS, WorldSettings
+from tactofind_envs.world.settings import (
+    MAX_NUM_OBJECTS, WorldSettings, scenario_table, settings_table)
 
 # The keywords that describe the world (WorldSettings' fields other than the scenario).
-WORLD_KEYWORDS = tuple(f for f in WorldSettings.__dataclass_fields__ if f != "scenario")
+WORLD_KEYWORDS = tuple(name for name in WorldSettings.keywords() if name != "scenario")
 
 CONTROL_MODES = ("primitive", "joint")
 
@@ -66,60 +67,30 @@ class TactoFindEnv(gym.Env, EzPickle):
     other, parks the hand 0.45 m up and lets the objects settle for 0.3 s.
 
     ## Keyword arguments (the same in every task)
-    World keywords left out take the ``scenario``'s value (table below), else the paper's.
-
-    | name | paper default | meaning |
+    | name | default | meaning |
     |---|---|---|
-    | scenario | "paper" | "paper", "ideal", "clutter" or "hard": a set of defaults (below) |
-    | num_objects | task's | objects in the bin (1..8; a ValueError when they cannot fit) |
-    | object_split | "train" | "train", "val" or "test" of the committed set (val/test: novel) |
     | object_set | None | a folder of your meshes, "primitives", or a sequence of assets |
-    | friction | 0.5 | sliding friction of every contact pair that involves an object (table, bin, hand and fingertips included; 0 < mu <= 5) |
-    | tip_friction | None | friction of the fingertip gel; None: tip-object pairs follow ``friction``; a value makes grippier tips (a pair takes the larger of the two) |
-    | mass_range | None | (low, high) kg: each object's mass drawn uniformly per episode (inertia scaled with it); None keeps the set's masses |
-    | sensor_noise | 0.0 | sigma (N) of Gaussian noise on the touch force; detection then needs 0.02 N + 4 sigma |
-    | contact_latency | 0.03 | s from a touch to the controller knowing it; the arm keeps moving meanwhile (0..0.1) |
-    | stop_deceleration | 2.0 | m/s^2 of a guarded move's stop once it is known (math.inf: instant) |
-    | force_guard | None | N: protective stop on a noisy wrist-load estimate; None: stop on fingertip contact or the table only (the paper's rule). Its stops never mark cells occupied |
-    | force_guard_noise | 1.0 | sigma (N) of the wrist-load estimate per reading |
-    | deflection_guard | None | rad: a guarded descent also stops when a finger joint reading (as late as a touch) leaves its value at the start of the move by more than this, i.e. an unsensed servo box or link presses on an object (0.005..1; 0.04 in the ablation rows); None: the paper's rule. Its stops never mark cells occupied |
-    | grasp_squeeze | None | rad: a caging grasp squeezes every finger's J1 exactly this far past its first contact before the lift (0.05..0.5; kp 5 N m/rad makes 0.36 rad 1.8 N m, below the servos' stall torque; 0.36 in the ablation rows); None: release 0.2's adaptive squeeze, +0.12..0.24 rad until every tip reports 0.02 cm^2 of contact area. The kinematic twin ignores it (no forces) |
-    | contact_miss_rate | 0.0 | chance per reading (30 Hz frame, per tip) that a real contact goes unreported |
-    | false_contact_rate | 0.0 | chance per reading that a contact is reported that is not there |
-    | contact_debounce | 1 | readings (30 Hz frames) a tip's contact must hold without a break before a guarded move stops on it (1..5; 1: the first); rejects lone false contacts, delays every stop by (n - 1) frames |
-    | tip_position_noise | 0.0 | sigma (m) per axis of reported fingertip positions |
-    | min_gap | 0.01 | m between objects' footprint circles (0: objects may touch) |
-    | clustered | False | objects placed in touching groups |
-    | poses | "stable" | "stable": compact resting poses; "any": every resting pose (lying cylinders, tall slender objects) |
-    | known_num_objects | True | K is given (observation ``num_objects``); False hides it (the answer then names K) |
-    | static_objects | False | objects fixed in place (the paper's static-object ablation) |
-    | integrator | "implicitfast" | MuJoCo integrator: "implicitfast", or "implicit" (Coriolis forces integrated; 15-30 % fewer steps/s, benchmarks/results/integrators.md) for light objects, which can spin up and diverge under implicitfast |
     | control | "primitive" | "primitive" macro actions or "joint" setpoint deltas |
     | render_mode | None | "rgb_array" or "human" |
-    | frame_skip | 20 | physics substeps per joint-control step (50 ms) |
+    | width, height, camera | 480, 480, "bin_view" | rendered frames |
     | time_cost | 0.005 | reward per simulated second, subtracted every step |
     | success_reward | 1.0 | reward when the episode ends in success |
     | fidelity | "physics" | "physics" (MuJoCo dynamics) or "kinematic" (the twin for fast training: primitive control of Localize, Identify, Retrieve; see tactofind_envs.world.kinematic) |
 
-    ## Scenarios
-    | setting | paper | ideal | clutter | hard |
-    |---|---|---|---|---|
-    | contact_latency, stop_deceleration | 0.03 s, 2 m/s^2 | 0, instant | as paper | as paper |
-    | force_guard | None | 2 N, exact constraint force | None | None |
-    | deflection_guard | None | None | None | None |
-    | grasp_squeeze | None | None | None | None |
-    | tip_friction | None | 1.0 | None | None |
-    | min_gap, clustered, poses | 0.01 m, no, stable | 0.03 m, no, stable | 0, yes, any | 0, yes, any |
-    | known_num_objects, num_objects | yes, task's | yes, task's | no, 6 | no, 6 |
-    | mass_range | None | None | None | 0.02-0.1 kg |
-    | integrator | implicitfast | implicitfast | implicitfast | implicit |
-    | contact_miss_rate, false_contact_rate, tip_position_noise | 0, 0, 0 | 0, 0, 0 | 0, 0, 0 | 0.05, 0.01, 3 mm |
+    Every world setting is a keyword too (generated from ``WorldSettings``; docs/world_settings.md).
+    A setting left out takes the ``scenario``'s value, else the task's default, else the field's:
 
-    ``ideal`` is the world of release 0.1 (it reproduces its tables, except that force-guard
-    stops no longer mark cells occupied); explicit keywords override a scenario's values.
-    Release 0.2 made ``paper`` the default of every task (ids stay ``-v0``; see the tasks'
-    Version History) and added ``max_displacement``, ``tipped``, ``objects`` and ``families``
-    to every final ``info``.
+    {settings_table}
+
+    ## Scenarios
+    What each scenario overrides (blank: the default scenario's value; ``num_objects`` defaults
+    to the task's):
+
+    {scenario_table}
+
+    ``ideal`` reproduces the suite's first tables (except that force-guard stops no longer mark
+    cells occupied); explicit keywords override a scenario's values. ``paper`` is the default of
+    every task.
 
     ``env.unwrapped.config`` is a read-only mapping of every world setting in force.
 
@@ -143,6 +114,8 @@ class TactoFindEnv(gym.Env, EzPickle):
     supports_kinematic = False
 
     default_num_objects = 3  # tasks override
+    #: the world settings schema: every field is a keyword, validated, and shown in ``config``
+    settings_class = WorldSettings
 
     def __init__(
         self,
@@ -164,10 +137,11 @@ class TactoFindEnv(gym.Env, EzPickle):
             time_cost=time_cost, success_reward=success_reward, fidelity=fidelity,
             **world_keywords,
         )
-        unknown = sorted(set(world_keywords) - set(WORLD_KEYWORDS))
-        if unknown:
-            raise TypeError(f"{type(self).__name__} got unexpected keyword(s) {unknown}; "
-                            f"world keywords are {sorted(WORLD_KEYWORDS)}")
+        known = set(self.settings_class.keywords()) - {"scenario"}
+        for name in world_keywords:
+            if name not in known:  # Python's own wording, plus what would be valid
+                raise TypeError(f"{type(self).__name__}.__init__() got an unexpected keyword "
+                                f"argument {name!r}; world keywords are {sorted(known)}")
         if control not in CONTROL_MODES:
             raise ValueError(f"control={control!r} is not one of {CONTROL_MODES}")
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
@@ -181,7 +155,7 @@ class TactoFindEnv(gym.Env, EzPickle):
             )
         if camera not in C.CAMERAS:
             raise ValueError(f"camera={camera!r} is not one of {C.CAMERAS}")
-        self.settings = WorldSettings.from_keywords(
+        self.settings = self.settings_class.from_keywords(
             scenario, world_keywords, {"num_objects": self.default_num_objects})
         self.num_objects = self.settings.num_objects
         self.object_pool = resolve_object_pool(self.settings.object_split, object_set)
@@ -340,3 +314,13 @@ class TactoFindEnv(gym.Env, EzPickle):
     def _end_metrics(self) -> dict:
         """The end-of-episode metrics as they stand now (used when the time limit ends it)."""
         raise NotImplementedError
+
+
+def _render_settings_doc(doc: str) -> str:
+    """The base env's docstring with its settings and scenario tables generated from the schema."""
+    indent = "\n    "
+    return (doc.replace("{settings_table}", settings_table().replace("\n", indent))
+               .replace("{scenario_table}", scenario_table().replace("\n", indent)))
+
+
+TactoFindEnv.__doc__ = _render_settings_doc(TactoFindEnv.__doc__)

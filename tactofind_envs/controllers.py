@@ -78,30 +78,38 @@ _WARNINGS = np.array([
 
 @dataclass(frozen=True)
 class StopRule:
-    """How guarded moves stop: the arm's protective stop and the deceleration after a stop.
+    """How guarded moves stop, built from the world settings (``from_settings``).
 
     ``force_guard`` (N or None): stop when the estimated vertical load on the mount exceeds it;
     the estimate is the constraint force on the mount's z slide plus Gaussian noise of
     ``force_guard_noise`` N per reading. ``stop_deceleration`` (m/s^2, ``math.inf`` for an
-    instant stop) once a stop is known; ``contact_latency`` (s) from a touch to its stop being
+    instant stop) once a stop is known; ``stop_delay`` (s) from a touch to its stop being
     known (the sensing latency plus any debounce, tactofind_envs.world.sensing.stop_delay).
     ``deflection_guard`` (rad or None): a guarded mount move also stops when a finger joint
     reading, as late as a touch, has left its value at the start of the move by more than
     this: a servo box or distal link, which the tips do not sense, is pressing on something.
     """
 
-    force_guard: float | None = None
-    force_guard_noise: float = 1.0
-    stop_deceleration: float = 2.0
-    contact_latency: float = 0.0
-    overtravel_budget: float | None = None
-    deflection_guard: float | None = None
+    force_guard: float | None
+    force_guard_noise: float
+    stop_deceleration: float
+    stop_delay: float
+    overtravel_budget: float | None
+    deflection_guard: float | None
+
+    @classmethod
+    def from_settings(cls, settings) -> StopRule:
+        """The stop rule of a world with these WorldSettings."""
+        from tactofind_envs.world.sensing import stop_delay
+
+        return cls(settings.force_guard, settings.force_guard_noise, settings.stop_deceleration,
+                   stop_delay(settings), settings.overtravel_budget, settings.deflection_guard)
 
     def capped(self, speed: float, lever: float = 1.0) -> float:
         """The largest guarded speed (m/s, or rad/s for a finger of ``lever`` m) whose stop
         travels at most ``overtravel_budget`` past first contact: v * latency + v^2 / 2a.
         Without a budget, or with an instant stop and no latency, ``speed`` itself."""
-        budget, latency, decel = self.overtravel_budget, self.contact_latency, self.stop_deceleration
+        budget, latency, decel = self.overtravel_budget, self.stop_delay, self.stop_deceleration
         if budget is None or (math.isinf(decel) and latency == 0):
             return speed
         if math.isinf(decel):
@@ -134,7 +142,7 @@ class Controller:
         self.on_substep = on_substep
         self._tips_now = functools.partial(hand.tip_positions, data)  # for the sensing log
         self.dt = model.opt.timestep
-        self._latency_steps = int(round(stop.contact_latency / self.dt))
+        self._latency_steps = int(round(stop.stop_delay / self.dt))
         self.substeps = 0
         # setpoints start at the actuator targets the env put in data.ctrl
         self.mount_setpoint = self.data.ctrl[self.hand.mount_act].copy()
@@ -205,7 +213,7 @@ class Controller:
         return load > guard
 
     def _deflected(self, start: np.ndarray, readings: deque) -> bool:
-        """The deflection guard: a finger joint reading, ``contact_latency`` old, has left its
+        """The deflection guard: a finger joint reading, ``stop_delay`` old, has left its
         value at the start of the move by more than ``deflection_guard`` rad (a link the tips
         do not sense is pressing on something)."""
         readings.append(self.hand.finger_joints(self.data).reshape(-1).copy())

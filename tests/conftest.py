@@ -15,11 +15,10 @@ import pytest  # noqa: E402
 
 from tactofind_envs import constants as C  # noqa: E402
 from tactofind_envs import scene  # noqa: E402
-from tactofind_envs.controllers import Controller  # noqa: E402
+from tactofind_envs.controllers import Controller, StopRule  # noqa: E402
 from tactofind_envs.hand import Hand  # noqa: E402
 from tactofind_envs.primitives import PrimitiveAsset  # noqa: E402
 from tactofind_envs.scene import Placement  # noqa: E402
-from tactofind_envs.world.physics import stop_rule  # noqa: E402
 from tactofind_envs.world.sensing import SensingModel  # noqa: E402
 from tactofind_envs.world.settings import WorldSettings  # noqa: E402
 
@@ -49,7 +48,7 @@ class Rig:
         self.sensing = SensingModel(self.settings, self.model.opt.timestep)
         self.sensing.rng = np.random.default_rng(seed)
         self.controller = Controller(self.model, self.data, self.hand, self.sensing,
-                                     stop_rule(self.settings))
+                                     StopRule.from_settings(self.settings))
 
     def forces(self) -> np.ndarray:
         return self.hand.touch_forces(self.data)

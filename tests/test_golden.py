@@ -1,16 +1,19 @@
-"""Golden episodes: behaviour recorded before the World refactor is reproduced after it.
+"""Golden episodes: behaviour recorded before a refactor is reproduced after it.
 
-tests/golden/episodes.json was first recorded at commit 5defc1a, before the architecture change
-of issue 11, and reproduced after it unchanged. It was re-recorded once, under
-scenario="ideal", when issue 12 made force-guard stops mark no cell occupied (the sole change:
-with the old rule patched back in, the ideal world reproduced the first recording exactly).
-The scripted episodes replay release 0.2's grasp height (policy variant "high_grasp") since
-the scripted grasp moved lower: a policy change, not an env one. Two scripted episodes were
-re-recorded when the shipped touch encoder was retrained (another policy change): in
-Identify-v0 seed 0 and Retrieve-v0 seed 2 every action but the last matched the recording, and
-the last, the answer, is the encoder's choice (Identify-v0 now declares candidate 4, the target,
-not 2; Retrieve-v0 grasps another candidate and lifts object 0, not the target, where the old
-choice lifted nothing).
+tests/golden/episodes.json holds three worlds (see ``episodes.WORLDS``).
+
+- ``ideal`` (keys ``{task}/{mode}/{seed}``): first recorded at commit 5defc1a, before the World
+  architecture, and reproduced after it unchanged. Re-recorded once, under scenario="ideal", when
+  force-guard stops stopped marking cells occupied (the sole change: with the old rule patched
+  back in, the ideal world reproduced the first recording exactly). Its scripted episodes replay
+  the older, higher grasp (policy variant "high_grasp"): a policy change, not an env one. Two
+  scripted episodes were re-recorded when the shipped touch encoder was retrained (another policy
+  change): in Identify-v0 seed 0 and Retrieve-v0 seed 2 every action but the last matched, and the
+  last, the answer, is the encoder's choice.
+- ``paper/`` (the default scenario and policy, scripted and joint) and ``twin/`` (the kinematic
+  twin's primitive tasks, scripted): recorded at commit 0313bd4, before the settings schema, and
+  reproduced after it unchanged.
+
 Actions must match exactly; rewards and info values to 1e-9 (sums may reorder).
 """
 
@@ -52,17 +55,13 @@ def assert_close(got, want, where: str) -> None:
         assert got == want, where
 
 
-@pytest.mark.parametrize("task", episodes.TASKS)
-@pytest.mark.parametrize("seed", episodes.SEEDS)
-def test_scripted_episode_unchanged(task, seed):
-    want = GOLDEN[f"{task}/scripted/{seed}"]
-    got = episodes.scripted_episode(task, seed)
-    assert got["actions"] == want["actions"]
-    assert_close(got, want, f"{task}/scripted/{seed}")
+CASES = list(episodes.golden_cases())
 
 
-@pytest.mark.parametrize("task", episodes.TASKS)
-@pytest.mark.parametrize("seed", episodes.SEEDS)
-def test_joint_episode_unchanged(task, seed):
-    want = GOLDEN[f"{task}/joint/{seed}"]
-    assert_close(episodes.joint_episode(task, seed), want, f"{task}/joint/{seed}")
+@pytest.mark.parametrize(("key", "world", "task", "mode", "seed"), CASES, ids=[c[0] for c in CASES])
+def test_episode_unchanged(key, world, task, mode, seed):
+    want = GOLDEN[key]
+    got = episodes.EPISODES[mode](task, seed, world)
+    if mode == "scripted":
+        assert got["actions"] == want["actions"]
+    assert_close(got, want, key)

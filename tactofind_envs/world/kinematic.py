@@ -36,8 +36,6 @@ from tactofind_envs.world.kinematic_geometry import RAY_GROUP, FingerSweep, Hand
 from tactofind_envs.world.physics import PARK_DY, PARK_X, PARK_Y0, PhysicsWorld
 from tactofind_envs.world.settings import tip_object_friction
 
-# The arm's protective stop before issue 12 made it a setting (settings.force_guard), N.
-FORCE_GUARD_N = 2.0
 # m the hand travels after another part's contact before the guard trips (the load builds up);
 # 2 mm: occupancy agreement under "ideal" 98.6 -> 98.9 % on dev seeds 6000..6007
 GUARD_SLACK = 0.002
@@ -258,9 +256,8 @@ class KinematicWorld(PhysicsWorld):
     @property
     def _parts_guard(self) -> bool:
         """Whether a hand part other than a tip stops a guarded descent: the arm's force guard
-        (issue 12's setting; 2 N before it) or the fingers' deflection guard is on."""
-        force = getattr(self.settings, "force_guard", FORCE_GUARD_N)
-        return force is not None or getattr(self.settings, "deflection_guard", None) is not None
+        or the fingers' deflection guard is on."""
+        return self.settings.force_guard is not None or self.settings.deflection_guard is not None
 
     def probe(self, xy) -> ProbeResult:
         mount = self._mount()

@@ -18,7 +18,7 @@ from tactofind_envs.grasping import cage_and_lift, hold_lifted
 from tactofind_envs.hand import Hand
 from tactofind_envs.tapping import Tapper
 from tactofind_envs.world.base import GraspResult, ProbeResult, TapResult, World
-from tactofind_envs.world.sensing import SensingModel, stop_delay
+from tactofind_envs.world.sensing import SensingModel
 from tactofind_envs.world.settings import WorldSettings
 
 INTEGRATORS = {"implicitfast": mujoco.mjtIntegrator.mjINT_IMPLICITFAST,
@@ -29,13 +29,6 @@ PLACEMENT_REDRAWS = 20  # draws of a new object set when one does not fit in the
 JOINT_DELTA = np.array([0.01, 0.01, 0.01, 0.05] + [0.1] * 9)
 # Objects waiting outside the bin during a presentation stand on the table in a row here (m).
 PARK_X, PARK_Y0, PARK_DY = 0.6, -0.3, 0.15
-
-
-def stop_rule(settings: WorldSettings) -> StopRule:
-    """How this world's guarded moves stop (the latency StopRule caps speeds with includes
-    the debounce)."""
-    return StopRule(settings.force_guard, settings.force_guard_noise, settings.stop_deceleration,
-                    stop_delay(settings), settings.overtravel_budget, settings.deflection_guard)
 
 
 class PhysicsWorld(World):
@@ -50,7 +43,7 @@ class PhysicsWorld(World):
             )
         scene.check_fits(pool, settings.num_objects, settings.min_gap)
         self.frame_skip = settings.frame_skip
-        self.stop_rule = stop_rule(settings)
+        self.stop_rule = StopRule.from_settings(settings)
         self.substep_callback = None  # called after every substep of a macro action (video)
         self._scene_assets: tuple | None = None
         self.on_model_change = None  # called with no arguments when a new model is loaded

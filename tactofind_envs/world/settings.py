@@ -1,22 +1,34 @@
-"""WorldSettings: every setting of the simulated world, validated once, shown as ``config``.
+"""WorldSettings: every setting of the simulated world, declared once.
 
-The env's keywords that describe the world (not the task) land here. Each is checked with an
-error that names the keyword and its valid range; ``as_config()`` is the read-only mapping
-``env.unwrapped.config`` shows.
+Each setting is one dataclass field made by ``setting()``: its default (the default scenario's
+value), its valid range or choices, its unit and a one-line doc. Validation is one loop over the
+fields (``Spec.check``); scenarios (``tactofind_envs.world.scenarios``) only override defaults;
+the documented tables (the base env's docstring, ``docs/world_settings.md``) are rendered from
+the fields by ``settings_table()`` and ``scenario_table()``; ``as_config()`` is the read-only
+mapping ``env.unwrapped.config`` shows. Adding a setting is adding one field here.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, field, fields
 from types import MappingProxyType
 
 import numpy as np
 
 from tactofind_envs import constants as C
-from tactofind_envs.world.scenarios import resolve
+from tactofind_envs.world.scenarios import DEFAULT, PAPER_LOCALIZATION_ERROR, SCENARIOS
 
 MAX_NUM_OBJECTS = 8
+# rad: kp 5 N m/rad x 0.5 rad = 2.5 N m at J1, about the stall torque of the hand's XH430 servos
+MAX_GRASP_SQUEEZE = 0.5
+MAX_DEBOUNCE = 5  # readings; 5 camera frames are 0.13 s of extra delay on every stop
+SPLITS = ("train", "val", "test")
+POSES = ("stable", "any")
+# MuJoCo integrators a world may use. implicitfast drops the Coriolis derivatives: fast, but a
+# light (< ~0.1 kg) object rolling on its side can spin up until the solver diverges; implicit
+# keeps them, at 15-30 % fewer steps/s (benchmarks/results/integrators.md).
+INTEGRATORS = ("implicitfast", "implicit")
 
 
 def check_range(name: str, value, low: float, high: float | None = None) -> float:
@@ -31,24 +43,171 @@ def check_range(name: str, value, low: float, high: float | None = None) -> floa
     return value
 
 
-def _check_mass_range(mass_range):
-    if mass_range is None:
-        return None
+def check_count(name: str, value, high: int, meaning: str = "") -> int:
+    """``value`` as an int in 1..high (bools refused), or a ValueError naming the parameter."""
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or not 1 <= value <= high:
+        raise ValueError(f"{name}={value!r}; valid: an integer 1..{high}{meaning}")
+    return int(value)
+
+
+def _check_mass_range(name: str, mass_range):
     if len(mass_range) != 2:
-        raise ValueError(f"mass_range={mass_range!r}; valid: (low, high) in kg")
-    low = check_range("mass_range[0]", mass_range[0], 0.0)
-    high = check_range("mass_range[1]", mass_range[1], low)
+        raise ValueError(f"{name}={mass_range!r}; valid: (low, high) in kg")
+    low = check_range(f"{name}[0]", mass_range[0], 0.0)
+    high = check_range(f"{name}[1]", mass_range[1], low)
     if low <= 0:
-        raise ValueError(f"mass_range={mass_range!r}: masses must be positive kg (0 < low <= high)")
+        raise ValueError(f"{name}={mass_range!r}: masses must be positive kg (0 < low <= high)")
     return (low, high)
 
 
-POSES = ("stable", "any")
-# MuJoCo integrators a world may use. implicitfast drops the Coriolis derivatives: fast, but a
-# light (< ~0.1 kg) object rolling on its side can spin up until the solver diverges; implicit
-# keeps them, at 15-30 % fewer steps/s
-# (benchmarks/results/integrators.md).
-INTEGRATORS = ("implicitfast", "implicit")
+@dataclass(frozen=True)
+class Spec:
+    """How one setting is checked and documented (see ``setting()``)."""
+
+    doc: str
+    unit: str = ""
+    kind: str = "float"  # float, count, bool, choice, pair
+    low: float | None = None
+    high: float | None = None
+    choices: tuple = ()
+    optional: bool = False  # None is a valid value (its meaning is in ``doc``)
+    positive: bool = False  # the low end is excluded
+
+    def check(self, name: str, value):
+        """The normalised value, or a ValueError naming ``name`` and what would be valid."""
+        if value is None and self.optional:
+            return None
+        if self.kind == "bool":
+            return bool(value)
+        if self.kind == "choice":
+            if value not in self.choices:
+                raise ValueError(f"{name}={value!r} is not one of {self.choices}")
+            return value
+        if self.kind == "count":
+            return check_count(name, value, int(self.high))
+        if self.kind == "pair":
+            return _check_mass_range(name, value)
+        value = check_range(name, value, self.low, self.high)
+        if self.positive and value <= self.low:
+            raise ValueError(f"{name}={value} must be above {self.low} "
+                             f"(valid: {self.low} < {name} <= {self.high})")
+        return value
+
+    def valid(self) -> str:
+        """The valid values, as the docs show them."""
+        if self.kind == "bool":
+            text = "True, False"
+        elif self.kind == "choice":
+            text = ", ".join(f'"{c}"' for c in self.choices)
+        elif self.kind == "count":
+            text = f"integer 1..{self.high}"
+        elif self.kind == "pair":
+            text = "(low, high), 0 < low <= high"
+        else:
+            high = "inf" if self.high is None else f"{self.high:g}"
+            text = f"{self.low:g} {'<' if self.positive else '<='} x <= {high}"
+        return text + (", None" if self.optional else "")
+
+
+def setting(default, doc: str, **spec):
+    """A WorldSettings field: ``default`` (the default scenario's value) and its ``Spec``."""
+    return field(default=default, metadata={"spec": Spec(doc, **spec)})
+
+
+@dataclass(frozen=True)
+class WorldSettings:
+    """The world's settings: every field is a keyword of every task (docs/world_settings.md)."""
+
+    scenario: str = setting("paper", "a named set of defaults (tactofind_envs.world.scenarios)",
+                            kind="choice", choices=tuple(SCENARIOS))
+    num_objects: int = setting(3, "objects in the bin (the task's default; a ValueError when "
+                               "they cannot fit)", kind="count", high=MAX_NUM_OBJECTS)
+    object_split: str = setting("train", "split of the committed object set (val, test: novel)",
+                                kind="choice", choices=SPLITS)
+    friction: float = setting(0.5, "sliding friction of every contact pair that involves an "
+                              "object (table, bin, hand and fingertips included)",
+                              low=0.0, high=5.0, positive=True)
+    mass_range: tuple[float, float] | None = setting(
+        None, "each object's mass drawn uniformly per episode, inertia scaled with it; None keeps "
+        "the set's masses", unit="kg", kind="pair", optional=True)
+    sensor_noise: float = setting(0.0, "sigma of Gaussian noise on the touch force; detection "
+                                  "then needs 0.02 N + 4 sigma", unit="N", low=0.0, high=10.0)
+    static_objects: bool = setting(False, "objects fixed in place (the paper's static-object "
+                                   "ablation)", kind="bool")
+    frame_skip: int = setting(20, "physics substeps (2.5 ms) per joint-control step",
+                              kind="count", high=C.TOUCH_HISTORY)
+    contact_latency: float = setting(0.03, "from a touch to the controller knowing it; the arm "
+                                     "keeps moving meanwhile", unit="s", low=0.0, high=0.1)
+    stop_deceleration: float = setting(2.0, "deceleration of a guarded move once its stop is "
+                                       "known (inf: instant)", unit="m/s^2", low=0.1, high=None)
+    force_guard: float | None = setting(
+        None, "protective stop on a noisy wrist-load estimate; None: stop on fingertip contact "
+        "or the table only (the paper's rule). Its stops never mark cells occupied", unit="N",
+        low=0.1, high=100.0, optional=True)
+    force_guard_noise: float = setting(1.0, "sigma of the wrist-load estimate per reading",
+                                       unit="N", low=0.0, high=10.0)
+    deflection_guard: float | None = setting(
+        None, "a guarded descent also stops when a finger joint reading (as late as a touch) "
+        "leaves its start value by more than this; None: the paper's rule. Its stops never "
+        "mark cells occupied", unit="rad", low=0.005, high=1.0, optional=True)
+    grasp_squeeze: float | None = setting(
+        None, "a caging grasp squeezes every J1 exactly this far past first contact; None: the "
+        "adaptive squeeze (+0.12..0.24 rad until every tip reports contact area). The twin "
+        "ignores it", unit="rad", low=0.05, high=MAX_GRASP_SQUEEZE, optional=True)
+    contact_miss_rate: float = setting(0.0, "chance per reading (camera frame, per tip) that a "
+                                       "real contact goes unreported", low=0.0, high=1.0)
+    false_contact_rate: float = setting(0.0, "chance per reading that a contact is reported "
+                                        "that is not there", low=0.0, high=1.0)
+    contact_debounce: int = setting(1, "readings a tip's contact must hold without a break "
+                                    "before a guarded move stops on it (1: the first)",
+                                    unit="readings", kind="count", high=MAX_DEBOUNCE)
+    tip_position_noise: float = setting(0.0, "sigma per axis of reported fingertip positions",
+                                        unit="m", low=0.0, high=0.02)
+    tip_friction: float | None = setting(
+        None, "friction of the fingertip gel; None: tip-object pairs follow friction (a pair "
+        "takes the larger of the two)", low=0.01, high=5.0, optional=True)
+    min_gap: float = setting(0.01, "between objects' footprint circles (0: objects may touch)",
+                             unit="m", low=0.0, high=0.1)
+    clustered: bool = setting(False, "objects placed in touching groups", kind="bool")
+    poses: str = setting("stable", "stable: compact resting poses; any: every resting pose",
+                         kind="choice", choices=POSES)
+    known_num_objects: bool = setting(True, "K is given (observation num_objects); False hides "
+                                      "it (the answer then names K)", kind="bool")
+    candidate_center_noise: float = setting(
+        PAPER_LOCALIZATION_ERROR, "mean distance of Identify's and Grasp's starting centers "
+        "from the truth (the measured 3-object localization error)", unit="m",
+        low=0.0, high=0.05)
+    overtravel_budget: float | None = setting(
+        0.002, "guarded moves slow down so that a late stop travels at most this far past "
+        "contact; None: nominal speeds", unit="m", low=0.0001, high=0.05, optional=True)
+    integrator: str = setting("implicitfast", "MuJoCo integrator; implicit integrates Coriolis "
+                              "forces (light objects), 15-30 % slower", kind="choice",
+                              choices=INTEGRATORS)
+
+    def __post_init__(self):
+        for f in fields(self):  # normalise the validated values of a frozen dataclass
+            object.__setattr__(self, f.name, f.metadata["spec"].check(f.name, getattr(self, f.name)))
+
+    @classmethod
+    def keywords(cls) -> tuple[str, ...]:
+        """Every setting's name: the world keywords every task accepts."""
+        return tuple(f.name for f in fields(cls))
+
+    @classmethod
+    def from_keywords(cls, scenario: str, explicit: dict, task_defaults: dict) -> WorldSettings:
+        """Settings from the field defaults, overridden by the task's defaults, the scenario's
+        overrides and the explicit keywords, in that order. ``explicit`` may hold DEFAULT for
+        keywords left out."""
+        spec = {f.name: f.metadata["spec"] for f in fields(cls)}
+        scenario = spec["scenario"].check("scenario", scenario)
+        values = {**task_defaults, **SCENARIOS[scenario]}
+        values.update({k: v for k, v in explicit.items() if v is not DEFAULT})
+        values["scenario"] = scenario
+        return cls(**values)
+
+    def as_config(self, **extra) -> MappingProxyType:
+        """Read-only mapping of every setting (plus ``extra``, e.g. the object set's name)."""
+        return MappingProxyType({**asdict(self), **extra})
 
 
 def tip_object_friction(friction: float, tip_friction: float | None) -> float:
@@ -57,108 +216,57 @@ def tip_object_friction(friction: float, tip_friction: float | None) -> float:
     return float(friction) if tip_friction is None else max(float(tip_friction), float(friction))
 
 
-def _check_optional(name: str, value, low: float, high: float | None = None):
-    return None if value is None else check_range(name, value, low, high)
+def _show(value) -> str:
+    if isinstance(value, str):
+        return f'"{value}"'
+    if isinstance(value, float):
+        return "inf" if math.isinf(value) else f"{value:.4g}"
+    return str(value)
 
 
-def _check_rate(name: str, value) -> float:
-    return check_range(name, value, 0.0, 1.0)
+def settings_table(cls=WorldSettings) -> str:
+    """The markdown table of every setting: name, default, valid values, unit, meaning."""
+    rows = ["| name | default | valid | unit | meaning |", "|---|---|---|---|---|"]
+    for f in fields(cls):
+        spec = f.metadata["spec"]
+        rows.append(f"| {f.name} | {_show(f.default)} | {spec.valid()} | {spec.unit or '-'} "
+                    f"| {spec.doc} |")
+    return "\n".join(rows)
 
 
-# rad: kp 5 N m/rad x 0.5 rad = 2.5 N m at J1, about the stall torque of the hand's XH430 servos
-MAX_GRASP_SQUEEZE = 0.5
-MAX_DEBOUNCE = 5  # readings; 5 camera frames are 0.13 s of extra delay on every stop
+def scenario_table(cls=WorldSettings) -> str:
+    """The markdown table of what each scenario overrides (blank: the default's value)."""
+    names = [n for n in SCENARIOS if n != "paper"]
+    rows = ["| setting | default | " + " | ".join(names) + " |", "|---|---|" + "---|" * len(names)]
+    for f in fields(cls):
+        if any(f.name in SCENARIOS[n] for n in names):
+            cells = [_show(SCENARIOS[n][f.name]) if f.name in SCENARIOS[n] else "" for n in names]
+            rows.append(f"| {f.name} | {_show(f.default)} | " + " | ".join(cells) + " |")
+    return "\n".join(rows)
 
 
-def check_count(name: str, value, high: int, meaning: str = "") -> int:
-    """``value`` as an int in 1..high (bools refused), or a ValueError naming the parameter."""
-    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or not 1 <= value <= high:
-        raise ValueError(f"{name}={value!r}; valid: an integer 1..{high}{meaning}")
-    return int(value)
+def settings_page(cls=WorldSettings) -> str:
+    """docs/world_settings.md: both tables, as ``python -m tactofind_envs.world.settings`` prints."""
+    return "\n".join([
+        "# World settings",
+        "",
+        "<!-- generated by `python -m tactofind_envs.world.settings > docs/world_settings.md`;"
+        " tests/test_settings_schema.py fails when it and the schema disagree -->",
+        "",
+        "Every setting is a keyword of every task (`gym.make(task_id, friction=0.8)`), validated"
+        " on construction and shown in `env.unwrapped.config`. A setting left out takes the"
+        " scenario's value, else the task's default (`num_objects`), else the default below.",
+        "",
+        settings_table(cls),
+        "",
+        "## Scenarios",
+        "",
+        "`scenario=` picks a named set of overrides; blank cells keep the default.",
+        "",
+        scenario_table(cls),
+        "",
+    ])
 
 
-@dataclass(frozen=True)
-class WorldSettings:
-    """The world's settings (see TactoFindEnv's keyword table and world/scenarios.py)."""
-
-    num_objects: int = 3
-    object_split: str = "train"
-    friction: float = 0.5
-    mass_range: tuple[float, float] | None = None
-    sensor_noise: float = 0.0
-    static_objects: bool = False
-    frame_skip: int = 20
-    scenario: str = "paper"
-    contact_latency: float = 0.03
-    stop_deceleration: float = 2.0
-    force_guard: float | None = None
-    force_guard_noise: float = 1.0
-    deflection_guard: float | None = None
-    grasp_squeeze: float | None = None
-    contact_miss_rate: float = 0.0
-    false_contact_rate: float = 0.0
-    contact_debounce: int = 1
-    tip_position_noise: float = 0.0
-    tip_friction: float | None = None
-    min_gap: float = 0.01
-    clustered: bool = False
-    poses: str = "stable"
-    known_num_objects: bool = True
-    candidate_center_noise: float = 0.016
-    overtravel_budget: float | None = 0.002
-    integrator: str = "implicitfast"
-
-    def __post_init__(self):
-        n = check_count("num_objects", self.num_objects, MAX_NUM_OBJECTS)
-        friction = check_range("friction", self.friction, 0.0, 5.0)
-        if friction <= 0:
-            raise ValueError(f"friction={self.friction} must be positive (valid: 0 < friction <= 5)")
-        skip = self.frame_skip
-        if not isinstance(skip, (int, np.integer)) or not 1 <= skip <= C.TOUCH_HISTORY:
-            raise ValueError(f"frame_skip={skip!r}; valid: an integer 1..{C.TOUCH_HISTORY}")
-        set_field = object.__setattr__  # normalise the validated values of a frozen dataclass
-        set_field(self, "num_objects", n)
-        set_field(self, "friction", friction)
-        set_field(self, "mass_range", _check_mass_range(self.mass_range))
-        set_field(self, "sensor_noise", check_range("sensor_noise", self.sensor_noise, 0.0, 10.0))
-        set_field(self, "static_objects", bool(self.static_objects))
-        set_field(self, "frame_skip", int(skip))
-        set_field(self, "contact_latency", check_range("contact_latency", self.contact_latency, 0.0, 0.1))
-        set_field(self, "stop_deceleration",
-                  check_range("stop_deceleration", self.stop_deceleration, 0.1, math.inf))
-        set_field(self, "force_guard", _check_optional("force_guard", self.force_guard, 0.1, 100.0))
-        set_field(self, "force_guard_noise",
-                  check_range("force_guard_noise", self.force_guard_noise, 0.0, 10.0))
-        set_field(self, "deflection_guard",
-                  _check_optional("deflection_guard", self.deflection_guard, 0.005, 1.0))
-        set_field(self, "grasp_squeeze",
-                  _check_optional("grasp_squeeze", self.grasp_squeeze, 0.05, MAX_GRASP_SQUEEZE))
-        set_field(self, "contact_miss_rate", _check_rate("contact_miss_rate", self.contact_miss_rate))
-        set_field(self, "false_contact_rate", _check_rate("false_contact_rate", self.false_contact_rate))
-        set_field(self, "contact_debounce", check_count(
-            "contact_debounce", self.contact_debounce, MAX_DEBOUNCE,
-            " (consecutive readings a contact must hold before a move stops on it)"))
-        set_field(self, "tip_position_noise",
-                  check_range("tip_position_noise", self.tip_position_noise, 0.0, 0.02))
-        set_field(self, "tip_friction", _check_optional("tip_friction", self.tip_friction, 0.01, 5.0))
-        set_field(self, "min_gap", check_range("min_gap", self.min_gap, 0.0, 0.1))
-        if self.integrator not in INTEGRATORS:
-            raise ValueError(f"integrator={self.integrator!r} is not one of {INTEGRATORS}")
-        if self.poses not in POSES:
-            raise ValueError(f"poses={self.poses!r} is not one of {POSES}")
-        set_field(self, "clustered", bool(self.clustered))
-        set_field(self, "known_num_objects", bool(self.known_num_objects))
-        set_field(self, "overtravel_budget",
-                  _check_optional("overtravel_budget", self.overtravel_budget, 0.0001, 0.05))
-        set_field(self, "candidate_center_noise",
-                  check_range("candidate_center_noise", self.candidate_center_noise, 0.0, 0.05))
-
-    @classmethod
-    def from_keywords(cls, scenario: str, explicit: dict, task_defaults: dict) -> WorldSettings:
-        """Settings from a scenario's defaults overridden by the explicit keywords."""
-        values = resolve(scenario, explicit, task_defaults)
-        return cls(scenario=scenario, **{k: values[k] for k in cls.__dataclass_fields__ if k != "scenario"})
-
-    def as_config(self, **extra) -> MappingProxyType:
-        """Read-only mapping of every setting (plus ``extra``, e.g. the object set's name)."""
-        return MappingProxyType({**asdict(self), **extra})
+if __name__ == "__main__":
+    print(settings_page(), end="")

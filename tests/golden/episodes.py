@@ -1,6 +1,9 @@
-"""Golden episodes: the scripted policy and seeded joint actions on fixed seeds, per task.
+"""Golden episodes: the scripted policy and seeded joint actions on fixed seeds, per task and world.
 
-Recorded with ``cd tests/golden && MUJOCO_GL=egl python episodes.py --record [--only PREFIX]``
+Three worlds (``WORLDS``): ``ideal`` (the first recording, keys ``{task}/{mode}/{seed}``), the
+default ``paper`` world with the default policy (keys ``paper/...``) and the kinematic twin's
+primitive tasks (keys ``twin/...``). Recorded with
+``cd tests/golden && MUJOCO_GL=egl python episodes.py --record [--only PREFIX]``
 (before the World refactor, and once more under scenario="ideal": see tests/test_golden.py;
 ``--only Grasp-v0/joint`` after joint Grasp's shaping terms changed its rewards;
 ``--only Identify-v0/scripted`` after the pooled touch encoder named another candidate on
@@ -13,6 +16,7 @@ from __future__ import annotations
 
 import argparse
 import json
+from dataclasses import dataclass
 from pathlib import Path
 
 import gymnasium as gym
@@ -23,12 +27,39 @@ import tactofind_envs  # noqa: F401  (registers the ids)
 GOLDEN_FILE = Path(__file__).with_name("episodes.json")
 SEEDS = (0, 1, 2)
 TASKS = ("Localize-v0", "Identify-v0", "Grasp-v0", "Retrieve-v0")
+TWIN_TASKS = ("Localize-v0", "Identify-v0", "Retrieve-v0")
 JOINT_STEPS = 30
 ROBOT_KEYS = ("tip_pos", "contact", "contact_area", "joints")
-# The recording predates scenarios; its world is what scenario="ideal" reproduces.
-SCENARIO = {"scenario": "ideal"}
-# ... and the low grasp (tactofind_policies.grasping): its policy is the high_grasp variant.
-POLICY_VARIANT = "high_grasp"
+
+
+@dataclass(frozen=True)
+class GoldenWorld:
+    """One world the goldens cover: env keywords, the scripted variant, tasks and modes."""
+
+    prefix: str  # of the keys in episodes.json
+    keywords: dict
+    policy_variant: str = "tactofind"
+    tasks: tuple = TASKS
+    modes: tuple = ("scripted", "joint")
+
+
+WORLDS = (
+    # The first recording predates scenarios (scenario="ideal" reproduces its world) and the
+    # low grasp (tactofind_policies.grasping): its policy is the high_grasp variant.
+    GoldenWorld("", {"scenario": "ideal"}, "high_grasp"),
+    GoldenWorld("paper/", {}),
+    GoldenWorld("twin/", {"fidelity": "kinematic"}, tasks=TWIN_TASKS, modes=("scripted",)),
+)
+IDEAL = WORLDS[0]
+
+
+def golden_cases():
+    """(key, world, task, mode, seed) of every golden episode."""
+    for world in WORLDS:
+        for task in world.tasks:
+            for mode in world.modes:
+                for seed in SEEDS:
+                    yield f"{world.prefix}{task}/{mode}/{seed}", world, task, mode, seed
 
 
 def plain(value):
@@ -44,11 +75,11 @@ def plain(value):
     return value
 
 
-def scripted_episode(task: str, seed: int) -> dict:
+def scripted_episode(task: str, seed: int, world: GoldenWorld = IDEAL) -> dict:
     from tactofind_policies import scripted_policy
 
-    env = gym.make(f"TactoFind/{task}", **SCENARIO)
-    policy = scripted_policy(env, POLICY_VARIANT)
+    env = gym.make(f"TactoFind/{task}", **world.keywords)
+    policy = scripted_policy(env, world.policy_variant)
     obs, _ = env.reset(seed=seed)
     actions, rewards = [], []
     while True:
@@ -63,8 +94,8 @@ def scripted_episode(task: str, seed: int) -> dict:
             "info": plain(info)}
 
 
-def joint_episode(task: str, seed: int) -> dict:
-    env = gym.make(f"TactoFind/{task}", control="joint", **SCENARIO)
+def joint_episode(task: str, seed: int, world: GoldenWorld = IDEAL) -> dict:
+    env = gym.make(f"TactoFind/{task}", control="joint", **world.keywords)
     obs, _ = env.reset(seed=seed)
     rng = np.random.default_rng(seed)
     rewards = []
@@ -78,16 +109,16 @@ def joint_episode(task: str, seed: int) -> dict:
     return {"rewards": rewards, "robot": {k: plain(obs[k]) for k in ROBOT_KEYS}}
 
 
+EPISODES = {"scripted": scripted_episode, "joint": joint_episode}
+
+
 def record_all(only: tuple = ()) -> dict:
     """Every golden episode, or those whose key starts with one of ``only`` (the others are
     read back from the file)."""
     golden = json.loads(GOLDEN_FILE.read_text()) if only else {}
-    for task in TASKS:
-        for seed in SEEDS:
-            for mode, run in (("scripted", scripted_episode), ("joint", joint_episode)):
-                key = f"{task}/{mode}/{seed}"
-                if not only or key.startswith(only):
-                    golden[key] = run(task, seed)
+    for key, world, task, mode, seed in golden_cases():
+        if not only or key.startswith(only):
+            golden[key] = EPISODES[mode](task, seed, world)
     return golden
 
 
