@@ -14,6 +14,12 @@ tests/golden/episodes.json holds three worlds (see ``episodes.WORLDS``).
   twin's primitive tasks, scripted): recorded at commit 0313bd4, before the settings schema, and
   reproduced after it unchanged.
 
+Re-recorded in all three worlds when scenes stopped keeping the pool's (family-grouped) order,
+which told agents where the target's family sat: the 27 scripted episodes of Localize-v0,
+Identify-v0 and Retrieve-v0. Their scenes place the objects in the order drawn, so a seed puts
+the same objects in other places (and, where a placement is redrawn, draws another set); nothing
+else changed. Grasp-v0 (one object) and every joint episode reproduced unchanged.
+
 Actions must match exactly; rewards and info values to 1e-9 (sums may reorder).
 """
 

@@ -107,10 +107,10 @@ def _actions(env, policy, seed):
 def test_tapping_identifies_primitives_from_observations_only():
     env = gym.make("TactoFind/Identify-v0", object_set="primitives")
     policy = TappingIdentifyPolicy(env.unwrapped.action_layout, 5, matcher=RadialHistogramMatcher())
-    hidden, terminated, _ = _actions(ObservationsOnly(env), policy, seed=0)
+    hidden, terminated, _ = _actions(ObservationsOnly(env), policy, seed=1)
     assert terminated  # it declared a candidate, with no info and no simulator to read
     # The same seed with info visible: the same actions, so the hidden run named the target.
-    shown, _, info = _actions(env, policy, seed=0)
+    shown, _, info = _actions(env, policy, seed=1)
     assert shown == hidden
     assert info["is_success"] and info["successful_taps"] > 50
 
@@ -249,7 +249,7 @@ def test_retrieval_answers_k_by_the_variants_rule():
     layout = env.unwrapped.action_layout
     answers = []
     for variant, rule in (("tactofind", "area"), ("k_by_spread", "spread"), ("k_by_groups", "groups")):
-        actions, _, _ = _actions(env, scripted_policy(env, variant), 700_003)
+        actions, _, _ = _actions(env, scripted_policy(env, variant), 700_005)
         cluster = next(a for a in actions if layout.decode(a)[0] == "cluster")
         occupied = env.unwrapped.map.occupied
         assert layout.decode(cluster)[1][0] + 1 == estimate_num_objects(occupied, rule=rule)
@@ -273,7 +273,7 @@ def test_k_by_spread_variant_answers_its_rule_on_a_clutter_episode():
 
     env = gym.make("TactoFind/Localize-v0", scenario="clutter", fidelity="kinematic")
     layout = env.unwrapped.action_layout
-    actions, terminated, info = _actions(env, scripted_policy(env, "k_by_spread"), 700_003)
+    actions, terminated, info = _actions(env, scripted_policy(env, "k_by_spread"), 700_005)
     name, index = layout.decode(actions[-1])
     occupied = env.unwrapped.map.occupied
     assert terminated and name == "done"

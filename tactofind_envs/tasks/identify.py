@@ -111,6 +111,9 @@ class IdentifyEnv(TactoFindEnv):
     - v0, 0.2 (unreleased): the paper's world by default (TactoFindEnv, "Scenarios");
       observation key ``candidate_taps`` added (an agent could not tell an untouched level
       from an untapped one).
+    - v0 (unreleased): a scene's objects are in the order drawn, not the pool's
+      (family-grouped) order, which told an agent where the target's family sat; the same
+      seed now places the objects differently.
     """
 
     supports_kinematic = True

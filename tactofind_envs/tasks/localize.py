@@ -97,6 +97,9 @@ class LocalizeEnv(TactoFindEnv):
       rows, seeds 0-199; 12 of physics) success is the same on every scene and the mean
       center error moves by at most 0.04 cm, none of it significant; the progress rewards
       and, on some maps, the centers (now sorted by x, then y) differ from before.
+    - v0 (unreleased): a scene's objects are in the order drawn, not the pool's
+      (family-grouped) order, which told an agent where the target's family sat; the same
+      seed now places the objects differently.
     """
 
     supports_kinematic = True

@@ -93,6 +93,9 @@ class RetrieveEnv(TactoFindEnv):
       observation key ``candidate_taps`` (Identify-v0's) added; then ``last_primitive``
       (a memoryless agent could not tell whether its last tap or a relocalization came last);
       then info ``surface_tilt`` after a primitive grasp.
+    - v0 (unreleased): a scene's objects are in the order drawn, not the pool's
+      (family-grouped) order, which told an agent where the target's family sat; the same
+      seed now places the objects differently.
     """
 
     supports_kinematic = True

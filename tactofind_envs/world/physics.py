@@ -77,8 +77,10 @@ class PhysicsWorld(World):
         return self.model.opt.timestep * self.frame_skip
 
     def _draw_assets(self, rng: np.random.Generator) -> tuple:
+        """The scene's objects, in the order drawn: never the pool's order, which is grouped by
+        family and would tell an agent which index holds the target's family."""
         picks = rng.choice(len(self.pool), self.settings.num_objects, replace=False)
-        return tuple(self.pool[i] for i in sorted(picks))
+        return tuple(self.pool[i] for i in picks)
 
     def _assets_by_name(self, names) -> tuple:
         by_name = {a.name: a for a in self.pool}
