@@ -12,8 +12,8 @@ from pathlib import Path
 import pytest
 
 REPO = Path(__file__).resolve().parents[1]
-SOURCES = ("pyproject.toml", "README.md", "LICENSE", "tactofind", "tactofind_envs", "tactofind_policies",
-           "xml", "meshes")
+SOURCES = ("pyproject.toml", "setup.py", "README.md", "LICENSE", "tactofind", "tactofind_envs",
+           "tactofind_policies", "xml", "meshes")
 
 CHECK = """
 import os, sys
@@ -31,6 +31,22 @@ env.reset(seed=0)
 env = LocalizeEnv(object_split="train", num_objects=1)
 env.reset(seed=0)
 print("OK", tactofind_envs.__file__)
+"""
+
+
+EPISODES = """
+import gymnasium as gym
+import tactofind_envs
+from tactofind_policies import scripted_policy
+for task in ("Localize-v0", "Identify-v0", "Grasp-v0", "Retrieve-v0"):
+    env = gym.make(f"TactoFind/{task}")
+    policy = scripted_policy(env)
+    obs, _ = env.reset(seed=0)
+    done = False
+    while not done:
+        obs, _, terminated, truncated, info = env.step(policy.predict(obs)[0])
+        done = terminated or truncated
+    print(task, "success" if info["is_success"] else "failure")
 """
 
 
@@ -87,3 +103,25 @@ def test_console_script_help(installed):
                          env={"MUJOCO_GL": "egl", "PATH": "/usr/bin:/bin", "HOME": str(tmp)})
     assert out.returncode == 0, out.stderr[-3000:]
     assert "usage: tactofind" in out.stdout
+
+
+def _run_outside(venv, tmp, argv):
+    return subprocess.run(argv, cwd=tmp, capture_output=True, text=True,
+                          env={"MUJOCO_GL": "egl", "PATH": "/usr/bin:/bin", "HOME": str(tmp)})
+
+
+@pytest.mark.slow
+def test_wheel_runs_a_scripted_episode_of_every_task(installed):
+    venv, tmp = installed
+    out = _run_outside(venv, tmp, [str(venv / "bin" / "python"), "-c", EPISODES])
+    assert out.returncode == 0, out.stderr[-3000:]
+    assert len(out.stdout.splitlines()) == 4, out.stdout
+
+
+@pytest.mark.slow
+def test_wheel_runs_the_main_job(installed):
+    venv, tmp = installed
+    out = _run_outside(venv, tmp, [str(venv / "bin" / "tactofind"), "retrieve", "--seed", "0",
+                                   "--out", str(tmp / "retrieve_out")])
+    assert out.returncode == 0, out.stderr[-3000:]
+    assert "localization" in out.stdout
