@@ -20,8 +20,7 @@ from tactofind_envs.actions import ActionLayout
 from tactofind_envs.controllers import PhysicsError
 from tactofind_envs.object_pool import resolve_object_pool
 from tactofind_envs.world import FIDELITIES, make_world
-from tactofind_envs.world.settings import (
-    MAX_NUM_OBJECTS, WorldSettings, scenario_table, settings_table)
+from tactofind_envs.world.settings import MAX_NUM_OBJECTS, WorldSettings, scenario_table, settings_table
 
 # The keywords that describe the world (WorldSettings' fields other than the scenario).
 WORLD_KEYWORDS = tuple(name for name in WorldSettings.keywords() if name != "scenario")

@@ -136,7 +136,8 @@ def test_joint_time_limit_truncates_with_metrics():
         steps += 1
         assert not terminated
     assert steps == 400 == env.unwrapped.max_episode_steps
-    assert "center_error" in info and info["is_success"] in (True, False)
+    # A hand held still touches nothing: the end-of-episode metrics are there, and say failure.
+    assert not info["is_success"] and info["center_error"] > 0.03
     env.close()
 
 

@@ -4,6 +4,7 @@ computed with other SIMD code paths may differ in rounding."""
 from __future__ import annotations
 
 import platform
+from pathlib import Path
 
 from tactofind.bench.common import cpu_model, provenance
 
@@ -21,6 +22,12 @@ def test_without_cpuinfo_the_architecture_is_named(tmp_path):
     assert cpu_model(tmp_path / "missing") == (platform.processor() or platform.machine())
 
 
-def test_the_machine_line_carries_it():
+def test_the_machine_line_names_this_cpu():
     machine = next(line for line in provenance("s", 1.0, "w") if line.startswith("- machine:"))
-    assert cpu_model() in machine
+    assert platform.machine() in machine
+    cpuinfo = Path("/proc/cpuinfo")
+    if cpuinfo.exists():
+        names = [line.split(":", 1)[1].strip() for line in cpuinfo.read_text().splitlines()
+                 if line.startswith("model name")]
+        if names:
+            assert names[0] in machine, machine

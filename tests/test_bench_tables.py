@@ -121,3 +121,21 @@ def test_encoder_table_shows_a_dash_where_a_row_was_not_measured_with_an_embedde
     assert noisy.split(" | ")[1:3] == ["-", "-"] and noisy.split(" | ")[3].startswith("100.0")
     # The main row per target family, by the shipped encoder (5 candidates)
     assert "| cup | 100.0 % | 1 |" in lines and "| superquadric | 0.0 % | 1 |" in lines
+
+
+@pytest.mark.parametrize("name", TABLES)
+def test_committed_table_rows_recompute_from_their_records(name):
+    """Every row of a committed results table is what its per-scene records give: the table's
+    render of benchmarks/results/NAME.json reproduces NAME.md's table lines."""
+    from pathlib import Path
+
+    from tactofind.bench.common import measured
+
+    results = Path(__file__).resolve().parents[1] / "benchmarks" / "results"
+    records = list(json.loads((results / f"{name}.json").read_text())["records"].values())
+    records.sort(key=lambda r: (r["row"], r["seed"]))
+    rendered = [line for line in table_module(name).render(measured(records), [])
+                if line.startswith("|")]
+    committed = [line for line in (results / f"{name}.md").read_text().splitlines()
+                 if line.startswith("|")]
+    assert rendered and rendered == committed

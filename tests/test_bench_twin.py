@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import json
-
 from benchmark_script import load_benchmark
 
 
@@ -23,4 +21,3 @@ def test_partial_records_resume_per_object_set_and_skip_cut_lines_and_errors(tmp
     assert [(r["seed"], r["scenario"], r["commit"]) for r in got] == [(1, "paper", "abc")]
     assert [r["seed"] for r in twin.load_partial(path, "primitives")] == [3]
     assert twin.load_partial(path, None, fresh=True) == [] and not path.exists()
-    assert json.loads(json.dumps(got))  # records stay JSON

@@ -43,8 +43,13 @@ def marking_sleeper(vertices, faces, seed, preprocess):
     time.sleep(600)
 
 
-def slow_coacd(vertices, faces, seed, preprocess):
-    time.sleep(1.0)  # keeps both importers of the concurrency test inside one build
+def gated_coacd(vertices, faces, seed, preprocess):
+    """coacd once the concurrency test opens the gate: the first importer's build stays under
+    way until the second importer has found its lock held."""
+    gate = Path(os.environ["TACTOFIND_TEST_GATE"])
+    deadline = time.monotonic() + 120
+    while not (gate / "open").exists() and time.monotonic() < deadline:
+        time.sleep(0.05)
     return coacd_decomposer(vertices, faces, seed, preprocess)
 
 
@@ -145,9 +150,19 @@ def test_a_hanging_decomposer_is_killed_within_the_time_limit(tmp_path, cache):
 
 
 _IMPORT_SCRIPT = """
-import json, sys
+import json, os, sys
+from pathlib import Path
 from tactofind_envs.objects.importer import import_folder
+from tactofind_envs.objects.cache import Cache
 sys.path.insert(0, {tests!r})
+if "TACTOFIND_TEST_GATE" in os.environ:  # say when a lock was found held by another process
+    take = Cache.lock
+    def watched(self, key):
+        lock = take(self, key)
+        if lock is None:
+            (Path(os.environ["TACTOFIND_TEST_GATE"]) / f"held-{{os.getpid()}}").touch()
+        return lock
+    Cache.lock = watched
 result = import_folder({folder!r}, jobs=1, timeout=60, progress=False, decomposer={dec!r})
 print(json.dumps({{r.name: [r.status, r.key] for r in result.reports}}))
 """
@@ -161,8 +176,18 @@ def _importer(folder, dec, env):
 
 def test_two_processes_importing_one_folder_agree(tmp_path, cache):
     folder = _bracket_folder(tmp_path / "shared", names=("a", "b", "c"))
-    env = dict(os.environ, PYTHONPATH=str(ROOT / "tests"))
-    procs = [_importer(folder, "test_objects_import:slow_coacd", env) for _ in range(2)]
+    gate = tmp_path / "gate"
+    gate.mkdir()
+    env = dict(os.environ, PYTHONPATH=str(ROOT / "tests"), TACTOFIND_TEST_GATE=str(gate))
+    procs = [_importer(folder, "test_objects_import:gated_coacd", env) for _ in range(2)]
+    # The builds wait at the gate until one importer has met the other's lock: then both were
+    # inside one build at once, whatever the machine's speed.
+    deadline = time.monotonic() + 120
+    while not list(gate.glob("held-*")) and time.monotonic() < deadline:
+        assert all(p.poll() is None for p in procs), "an importer exited before they met"
+        time.sleep(0.05)
+    assert list(gate.glob("held-*")), "neither importer found the other's lock held"
+    (gate / "open").touch()
     outs = []
     for proc in procs:
         out, err = proc.communicate(timeout=300)

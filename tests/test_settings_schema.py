@@ -14,7 +14,12 @@ from tactofind_envs.controllers import StopRule
 from tactofind_envs.tasks.localize import LocalizeEnv
 from tactofind_envs.world.scenarios import SCENARIOS
 from tactofind_envs.world.settings import (
-    WorldSettings, scenario_table, setting, settings_page, settings_table)
+    WorldSettings,
+    scenario_table,
+    setting,
+    settings_page,
+    settings_table,
+)
 
 DOCS_PAGE = Path(__file__).resolve().parents[1] / "docs" / "world_settings.md"
 

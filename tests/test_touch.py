@@ -117,7 +117,11 @@ def test_threshold_classifies_as_documented():
     np.testing.assert_array_equal(env.world.read_contacts(env.data), [False, False, True])
     env.data.sensordata[adr] = [5e-4, 0.05, 0.7]  # noise floor, light hold, first touch
     np.testing.assert_array_equal(env.world.read_contacts(env.data), [False, True, True])
-    assert C.CONTACT_THRESHOLD_N == pytest.approx(0.02)
+    # The threshold the docs state is the one that runs.
+    import tactofind_envs.world.sensing as sensing
+
+    documented = f"{C.CONTACT_THRESHOLD_N:g} N"
+    assert f"CONTACT_THRESHOLD_N ({documented})" in sensing.__doc__
     env.close()
 
 

@@ -76,7 +76,7 @@ def test_occupancy_agrees_with_physics(seed):
     over, the twin's assumption). Under the paper's world a probe without a force guard can
     tip a tall object, which the twin cannot follow: benchmarks/results/twin.md measures that.
     """
-    world = {"scenario": "ideal"} if _has_scenarios() else {}
+    world = {"scenario": "ideal"}
     occ_p, _ = _occupancy(_make("TactoFind/Localize-v0", "physics", **world), seed)
     occ_k, info = _occupancy(_make("TactoFind/Localize-v0", "kinematic", **world), seed)
     assert occ_k.any()
@@ -93,14 +93,6 @@ def test_occupancy_agrees_with_physics_in_the_paper_world_with_a_deflection_guar
     occ_k, _ = _occupancy(_make("TactoFind/Localize-v0", "kinematic", **world), 11)
     assert occ_k.any() and info["displacement"] < 0.005
     assert np.mean(occ_p == occ_k) >= 0.95, (occ_p.reshape(9, 9) * 1 - occ_k.reshape(9, 9) * 1)
-
-
-def _has_scenarios() -> bool:
-    import inspect
-
-    from tactofind_envs.base_env import TactoFindEnv
-
-    return "scenario" in inspect.signature(TactoFindEnv.__init__).parameters
 
 
 def test_probe_stops_on_box_top():
