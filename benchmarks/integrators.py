@@ -31,8 +31,9 @@ RESULTS = Path(__file__).resolve().parent / "results" / "integrators.md"
 SCENES = (("TactoFind/Localize-v0", "paper", {}), ("TactoFind/Retrieve-v0", "hard",
                                                   {"object_split": "val"}))
 # Table VI seeds of the hard row that raised PhysicsError under implicitfast (at 5686fdc).
-DIVERGED_SEEDS = (1_000_018, 1_000_049, 1_000_055, 1_000_102, 1_000_147, 1_000_151, 1_000_162,
-                  1_000_173, 1_000_178, 1_000_179, 1_000_192)
+# Found by resetting every Table VI seed (1,000,000..199) under implicitfast, after scenes
+# kept their drawn object order (before it, other seeds: 1,000,018, 1,000,049, ...).
+DIVERGED_SEEDS = (1_000_002, 1_000_012, 1_000_067, 1_000_163, 1_000_170)
 STEPS_PER_BLOCK = 2000
 
 

@@ -198,7 +198,7 @@ class Controller:
         """(known contact (3,), tip positions of that reading or None) after a substep."""
         known, tips = self.sensing.read(self.data.sensordata[self.hand.touch_slice],
                                         self._tips_now)
-        if tips is None and known.any():
+        if tips is None and (known[0] or known[1] or known[2]):  # cheaper than any() on 3
             tips = self.hand.tip_positions(self.data)
         return known, tips
 
@@ -256,44 +256,60 @@ class Controller:
         if deflection:
             joints_start = self.hand.finger_joints(self.data).reshape(-1).copy()
             joint_readings: deque = deque()
-        for _ in range(int(timeout / self.dt)):
-            delta = target - self.mount_setpoint
-            dist = math.sqrt(delta[0] ** 2 + delta[1] ** 2 + delta[2] ** 2)
+        # The loop runs once per physics substep, so it works on Python floats: the same
+        # operations in the same order as the vector form (bit-identical setpoints), at a
+        # fraction of numpy's per-call cost on 4-vectors. The finger targets do not change
+        # during the move: they are written once.
+        self._apply()
+        dt, ctrl, mount_act = self.dt, self.data.ctrl, self.hand.mount_act
+        lead_gain = self.hand.mount_lead
+        t0, t1, t2, t3 = (float(v) for v in target)
+        s0, s1, s2, s3 = (float(v) for v in self.mount_setpoint)
+        for _ in range(int(timeout / dt)):
+            d0, d1, d2, d3 = t0 - s0, t1 - s1, t2 - s2, t3 - s3
+            dist = math.sqrt(d0 ** 2 + d1 ** 2 + d2 ** 2)
             if stopping:
-                velocity = max(0.0, velocity - self.stop.stop_deceleration * self.dt)
+                velocity = max(0.0, velocity - self.stop.stop_deceleration * dt)
             else:
-                velocity = min(speed, velocity + MOUNT_ACCEL * self.dt,
-                               math.sqrt(2 * MOUNT_ACCEL * dist))
-            step = velocity * self.dt
-            move = delta.copy()
+                velocity = min(speed, velocity + MOUNT_ACCEL * dt, math.sqrt(2 * MOUNT_ACCEL * dist))
+            step = velocity * dt
+            m0, m1, m2 = d0, d1, d2
             if dist > step:
-                move[:3] *= step / dist
-            move[3] = 0.0 if stopping else min(max(delta[3], -yaw_step), yaw_step)
-            self.mount_setpoint += move
-            self._apply(move / self.dt)
+                scale = step / dist
+                m0, m1, m2 = m0 * scale, m1 * scale, m2 * scale
+            m3 = 0.0 if stopping else min(max(d3, -yaw_step), yaw_step)
+            s0, s1, s2, s3 = s0 + m0, s1 + m1, s2 + m2, s3 + m3
+            # the mount's velocity feed-forward (the yaw servo has its own kv: no lead)
+            ctrl[mount_act] = (s0 + lead_gain * (m0 / dt), s1 + lead_gain * (m1 / dt),
+                               s2 + lead_gain * (m2 / dt), s3)
+            if self.on_substep is not None:  # observers see the setpoint of every substep
+                self.mount_setpoint[:] = (s0, s1, s2, s3)
             self.substep()
             if guard and not stopping:
                 known, tips = self._sense()
+                contact = bool(known[0] or known[1] or known[2])
                 loaded = self._loaded() or (deflection
                                             and self._deflected(joints_start, joint_readings))
-                if known.any() or loaded:
-                    stopping, touched, force_stop = True, known.copy(), not known.any()
+                if contact or loaded:
+                    stopping, touched, force_stop = True, known.copy(), not contact
                     tips_at = self.sensing.noisy_tips(tips if tips is not None
                                                       else self.hand.tip_positions(self.data))
                     if math.isinf(self.stop.stop_deceleration):
                         velocity = 0.0
-                        self.mount_setpoint = self.hand.mount_position(self.data)
+                        s0, s1, s2, s3 = (float(v) for v in self.hand.mount_position(self.data))
             if stopping and velocity == 0.0:
+                self.mount_setpoint[:] = (s0, s1, s2, s3)
                 self._apply()
                 self.check_physics()
                 return ContactResult(touched, tips_at, True, force_stop,
                                      self.hand.contact_area(self.data))
-            if not move.any():
+            if not (m0 or m1 or m2 or m3):
                 settle_steps += 1
                 err = self.hand.mount_position(self.data) - target
                 arrived = np.linalg.norm(err[:3]) < POSITION_TOL and abs(err[3]) < ANGLE_TOL
-                if arrived or settle_steps * self.dt > SETTLE_TIME:
+                if arrived or settle_steps * dt > SETTLE_TIME:
                     break
+        self.mount_setpoint[:] = (s0, s1, s2, s3)
         self._apply()
         self.check_physics()
         return ContactResult(touched, self.hand.tip_positions(self.data), False)

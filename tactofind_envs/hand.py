@@ -50,7 +50,7 @@ class Hand:
 
     def tip_positions(self, data: mujoco.MjData) -> np.ndarray:
         """(3, 3) fingertip centers in the world frame (forward kinematics), m."""
-        return data.site_xpos[self.tip_sites].copy()
+        return data.site_xpos[self.tip_sites]  # fancy indexing: already a copy
 
     def touch_forces(self, data: mujoco.MjData) -> np.ndarray:
         """(3,) normal force inside each fingertip's sensing volume, N."""

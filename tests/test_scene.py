@@ -205,9 +205,11 @@ def test_joint_step_advances_dt_of_physics_with_contacts(kwargs):
 
 
 def test_hard_scenario_light_objects_present_without_diverging():
-    """Regression (found on table seed 1,000,018): a 49 g bottle lying on its side, parked
-    while the target is presented, spun up under implicitfast until MuJoCo diverged. The hard
-    scenario integrates Coriolis forces, so the reset succeeds and the bin comes to rest."""
+    """Regression (found on a table seed): a 49 g bottle lying on its side, parked while the
+    target is presented, spun up under implicitfast until MuJoCo diverged. The hard scenario
+    integrates Coriolis forces, so the reset succeeds and the bin comes to rest. Seed
+    1,000,002 is the first Table VI seed whose reset diverges under implicitfast
+    (benchmarks/integrators.py)."""
     import gymnasium as gym
     import mujoco
 
@@ -215,7 +217,7 @@ def test_hard_scenario_light_objects_present_without_diverging():
 
     env = gym.make("TactoFind/Retrieve-v0", scenario="hard", object_split="val").unwrapped
     assert env.config["integrator"] == "implicit"
-    env.reset(seed=1_000_018)
+    env.reset(seed=1_000_002)
     world = env.world
     assert world.model.opt.integrator == mujoco.mjtIntegrator.mjINT_IMPLICIT
     object_dofs = np.concatenate([np.arange(o.dof, o.dof + 6) for o in world.scene.objects])

@@ -78,7 +78,7 @@ class SensingModel:
         """One substep of a guarded move: classify now, deliver the reading made ``delay``
         substeps ago. ``tips()`` gives the tip positions now (called only when they must be
         logged). Returns (contact (3,) bool, tip positions (3, 3) of that reading's moment, or
-        None for "now" when there is no latency)."""
+        None for "now" when there is no latency or the reading has no contact)."""
         reading = self.classify(force)
         if self.fallible:
             if self._substep % self.frame == 0:
@@ -91,7 +91,8 @@ class SensingModel:
         self._substep += 1
         if self.delay == 0:
             return reading, None
-        self._pending.append((reading, tips()))
+        # Tips are logged only with a contact: every caller reads them only then.
+        self._pending.append((reading, tips() if reading[0] or reading[1] or reading[2] else None))
         if len(self._pending) <= self.delay:
             return np.zeros(C.NUM_FINGERS, bool), None
         return self._pending.popleft()
