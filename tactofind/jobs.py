@@ -155,10 +155,9 @@ class RayPool:
 
     def __init__(self, workers: int | None = None, address: str | None = None,
                  retries: int = DEFAULT_RETRIES):
-        try:
-            import ray
-        except ImportError as exc:
-            raise RuntimeError("--backend ray needs Ray: pip install 'ray[default]==2.60.0'") from exc
+        from tactofind_envs.extras import import_extra
+
+        ray = import_extra("ray", "ray")
         self._ray = ray
         self.address = address
         self.retries = int(retries)

@@ -19,13 +19,15 @@ from __future__ import annotations
 
 from typing import Any
 
-import dm_env
 import gymnasium as gym
 import numpy as np
-from dm_env import specs
 from gymnasium import spaces
 
 import tactofind_envs  # noqa: F401  (registers the task ids)
+from tactofind_envs.extras import import_extra
+
+dm_env = import_extra("dm_env", "dm")
+specs = import_extra("dm_env.specs", "dm")
 
 FLAT_KEY = "observation"
 

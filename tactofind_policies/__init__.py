@@ -7,6 +7,10 @@ and read observations only; the env is consulted once, for the layout of its act
 
 from __future__ import annotations
 
+from tactofind_envs.extras import require
+
+require("policies", ("torch", "stable_baselines3", "sb3_contrib", "matplotlib", "tqdm"))
+
 VARIANTS = ("tactofind", "particle_filter", "no_relocalization", "geometric", "high_grasp",
             "k_by_groups", "k_by_spread")
 

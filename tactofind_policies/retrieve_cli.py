@@ -86,8 +86,9 @@ def run(args) -> int:
     base = env.unwrapped
     writer = None
     if args.video:
-        import imageio.v2 as imageio
+        from tactofind_envs.extras import import_extra
 
+        imageio = import_extra("imageio.v2", "video")
         writer = imageio.get_writer(args.out / "retrieve.mp4", fps=VIDEO_FPS)
         every = int(round(VIDEO_SPEEDUP / (VIDEO_FPS * base.model.opt.timestep)))
         counter = {"n": 0}

@@ -12,7 +12,10 @@ from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
-import trimesh
+
+from tactofind_envs.extras import import_extra
+
+trimesh = import_extra("trimesh", "objects")
 
 
 def overlapping_primitives() -> trimesh.Trimesh:

@@ -31,9 +31,8 @@ import time
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
 
-from tqdm import tqdm
-
 from tactofind_envs.atomic import atomic_write
+from tactofind_envs.extras import import_extra
 from tactofind_envs.objects.catalog import (
     SPLITS,
     build_entry,
@@ -42,6 +41,8 @@ from tactofind_envs.objects.catalog import (
     read_catalog,
     write_catalog,
 )
+
+tqdm = import_extra("tqdm", "objects").tqdm
 
 # Families whose objects run coacd go first, so the slow ones do not finish last on one core.
 _SLOW_FIRST = ("mug", "cup", "ring", "bottle", "composite")

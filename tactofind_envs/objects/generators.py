@@ -14,8 +14,11 @@ from __future__ import annotations
 
 from collections.abc import Callable
 
-import manifold3d as mf
 import numpy as np
+
+from tactofind_envs.extras import import_extra
+
+mf = import_extra("manifold3d", "objects")
 
 SEGMENTS = 40  # circular resolution of revolved shapes (visual mesh; collision is decomposed)
 BANDS = {"train": (0.0, 0.70), "val": (0.70, 0.85), "test": (0.85, 1.0)}

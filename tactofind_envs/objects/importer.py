@@ -34,12 +34,13 @@ import time
 from collections import deque
 from pathlib import Path
 
-from tqdm import tqdm
-
+from tactofind_envs.extras import import_extra
 from tactofind_envs.objects.asset import ObjectAsset
 from tactofind_envs.objects.cache import CACHE_VERSION, ENTRY, Cache, object_key
 from tactofind_envs.objects.isolate import Call, wait_any, warm_up
 from tactofind_envs.objects.stages import DEFAULT_DECOMPOSER, FIRST_CHOICE, METHODS, resolve
+
+tqdm = import_extra("tqdm", "objects").tqdm
 
 DEFAULT_TIMEOUT = 120.0
 MIN_STEP = 0.5  # s: a step with less time than this left is skipped

@@ -19,14 +19,16 @@ from __future__ import annotations
 import colorsys
 from pathlib import Path
 
-import manifold3d as mf
 import mujoco
 import numpy as np
-import trimesh
 
+from tactofind_envs.extras import import_extra
 from tactofind_envs.objects.asset import object_spec
 from tactofind_envs.objects.meshio import quantize, write_obj
 from tactofind_envs.objects.physics import settle
+
+mf = import_extra("manifold3d", "objects")
+trimesh = import_extra("trimesh", "objects")
 
 MAX_PARTS = 8
 MAX_PART_VERTS = 64
@@ -109,7 +111,7 @@ def coacd_raw(vertices: np.ndarray, faces: np.ndarray, seed: int,
 
     coacd is imported here, not with the module: its OpenMP runtime reads OMP_NUM_THREADS when
     it loads, which an isolated worker sets first (see tactofind_envs.objects.isolate)."""
-    import coacd
+    coacd = import_extra("coacd", "objects")
 
     coacd.set_log_level("error")
     options = dict(COACD, preprocess_mode="on" if preprocess else "off")

@@ -20,12 +20,14 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import manifold3d as mf
 import numpy as np
-import trimesh
 from scipy import ndimage
 
+from tactofind_envs.extras import import_extra
 from tactofind_envs.objects.process import MeshError, manifold_to_trimesh
+
+mf = import_extra("manifold3d", "objects")
+trimesh = import_extra("trimesh", "objects")
 
 FLAT_RATIO = 1e-4  # thickness / largest dimension below which geometry is a sheet or a line
 VOXELS = 56  # cells along the largest dimension of a voxel remesh (about 2 mm at 12 cm)

@@ -14,11 +14,14 @@ from pathlib import Path
 
 import mujoco
 import numpy as np
-from PIL import Image, ImageDraw
 
 from tactofind_envs.atomic import atomic_write
+from tactofind_envs.extras import import_extra
 from tactofind_envs.objects.asset import ObjectAsset
 from tactofind_envs.objects.physics import table_scene
+
+Image = import_extra("PIL.Image", "objects")
+ImageDraw = import_extra("PIL.ImageDraw", "objects")
 
 LABEL_H = 14
 

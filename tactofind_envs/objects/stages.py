@@ -25,8 +25,8 @@ import importlib
 from pathlib import Path
 
 import numpy as np
-import trimesh
 
+from tactofind_envs.extras import import_extra
 from tactofind_envs.objects.process import (
     MeshError,
     capped_parts,
@@ -38,6 +38,8 @@ from tactofind_envs.objects.process import (
     prepare_visual,
 )
 from tactofind_envs.objects.repair import read_mesh, repair, solid_extents, voxel_remesh
+
+trimesh = import_extra("trimesh", "objects")
 
 METHODS = ("coacd", "coacd-preprocess", "voxel-coacd", "hull")
 FIRST_CHOICE = ("coacd", "convex")  # methods that are not a fallback (for --strict)
