@@ -10,6 +10,7 @@ import numpy as np
 PHASES = ("localize", "cluster", "identify", "grasp")
 VIDEO_FPS = 25
 VIDEO_SPEEDUP = 8  # the video runs this many times faster than simulated time
+GRASP_HOLD = "10 cm up for 1 s (the success test: tactofind_envs.grasping)"
 
 
 def add_subcommand(subparsers) -> None:
@@ -72,6 +73,67 @@ def _phase(base, action: int) -> str:
     return SEGMENT_PHASE[base.action_layout.decode(action)[0]]
 
 
+def _snapshot(base) -> tuple[np.ndarray, np.ndarray]:
+    """(candidate centers as the pipeline knows them, true object centers now), x-y in m."""
+    live = base.taps.buffers[:base.num_candidates]
+    return (np.array([b.center for b in live]).reshape(-1, 2),
+            base.world.object_positions()[:, :2].copy())
+
+
+def _candidate_lines(names, centers: np.ndarray, truth: np.ndarray, scores=None) -> list[str]:
+    lines = []
+    for j, c in enumerate(centers):
+        distance = np.linalg.norm(truth - c, axis=1)
+        nearest = int(np.argmin(distance))
+        score = "" if scores is None else f", similarity {scores[j]:.3f}"
+        lines.append(f"  candidate {j}: ({c[0]:+.3f}, {c[1]:+.3f}) m; nearest object "
+                     f"{names[nearest]} at ({truth[nearest][0]:+.3f}, {truth[nearest][1]:+.3f}), "
+                     f"{100 * distance[nearest]:.1f} cm away{score}")
+    return lines
+
+
+def _report(base, names, info: dict, seen: dict) -> None:
+    """Each phase's figures, at the moment the phase ended (the same moments as ``info``'s)."""
+    if "localized" in seen:
+        centers, truth = seen["localized"]
+        print(f"localization (K-means answer against the objects then): "
+              f"{'ok' if info.get('localized') else 'failed'}, K = {len(centers)}, mean center "
+              f"error {100 * info.get('center_error', float('nan')):.1f} cm")
+        print("\n".join(_candidate_lines(names, centers, truth)))
+    else:
+        print("localization: no answer (the episode ended before clustering)")
+    if "identified" in seen:
+        centers, truth = seen["identified"]
+        choice = seen["choice"]
+        target = base.target_index
+        print(f"identification (candidates as last relocalized, against the objects then): "
+              f"chose candidate {choice}, {'right' if info.get('identified') else 'wrong'} "
+              f"(the target {names[target]} is "
+              f"{100 * np.linalg.norm(truth[target] - centers[choice]):.1f} cm from it)")
+        print("\n".join(_candidate_lines(names, centers, truth, seen["scores"])))
+    grasped = info.get("grasped_index", -1)
+    if grasped >= 0:
+        print(f"grasp: lifted {names[grasped]} and held it {GRASP_HOLD}"
+              + ("" if grasped == base.target_index else ": not the target"))
+    elif "identified" in seen:
+        print(f"grasp: lifted nothing (no object held {GRASP_HOLD})")
+    else:
+        print("grasp: lifted nothing (the episode reached its time limit before a grasp)")
+
+
+def _summary(names, target: int, info: dict) -> str:
+    """One line: success, or the first phase that failed."""
+    if info.get("is_success"):
+        return f"SUCCESS: retrieved the target {names[target]}"
+    if not info.get("localized"):
+        phase = "localization"
+    elif not info.get("identified"):
+        phase = "identification"
+    else:
+        phase = "grasp"
+    return f"FAILURE at {phase}: the target {names[target]} was not retrieved"
+
+
 def run(args) -> int:
     import gymnasium as gym
     from tqdm import tqdm
@@ -107,37 +169,35 @@ def run(args) -> int:
     print(f"bin: {', '.join(names)}; target: {names[base.target_index]} "
           f"({len(base.taps.target.sequence()[0])} contacts at the known pose)")
     counts = dict.fromkeys(PHASES, 0)
+    seen: dict = {}  # what the pipeline knew, and where the objects were, as phases ended
     with tqdm(unit="action", desc="retrieve") as bar:
         while True:
             action, _ = policy.predict(obs, **{k: f() for k, f in masks.items()})
             phase = _phase(base, int(action))
+            if phase == "grasp":  # identification is over: the candidates as last known
+                seen["identified"] = _snapshot(base)
+                seen["choice"] = base.action_layout.decode(int(action))[1][0]
+                seen["scores"] = [_similarity(policy, obs, j) for j in range(base.num_candidates)]
             counts[phase] += 1
             bar.set_postfix_str(f"phase: {phase}", refresh=False)
             bar.update()
             obs, reward, terminated, truncated, info = env.step(action)
+            if phase == "cluster":  # the localization answer, at the moment it was given
+                seen["localized"] = _snapshot(base)
             if terminated or truncated:
                 break
-    print("actions per phase: " + ", ".join(f"{p} {n}" for p, n in counts.items()))
     wall = time.perf_counter() - start
+    print("actions per phase: " + ", ".join(f"{p} {n}" for p, n in counts.items()))
+    _report(base, names, info, seen)
+    print(f"{info.get('successful_taps')} contacts, {info.get('probes')} probes, mean "
+          f"displacement {100 * info['displacement']:.2f} cm; {base.data.time:.0f} s "
+          f"simulated in {wall:.1f} s")
+    print(_summary(names, base.target_index, info))
 
-    truth = base.world.initial_object_positions[:, :2]
-    predicted = np.array([b.center for b in base.taps.buffers])
-    print(f"localization: {'ok' if info.get('localized') else 'failed'}, center error "
-          f"{100 * info.get('center_error', float('nan')):.1f} cm")
-    for j, c in enumerate(predicted):
-        nearest = int(np.argmin(np.linalg.norm(truth - c, axis=1)))
-        score = _similarity(policy, obs, j)
-        print(f"  candidate {j}: center ({c[0]:+.3f}, {c[1]:+.3f}) m, nearest true object "
-              f"{names[nearest]} at ({truth[nearest][0]:+.3f}, {truth[nearest][1]:+.3f}), "
-              f"similarity {score:.3f}")
-    grasped = info.get("grasped_index", -1)
-    print(f"grasp: lifted {names[grasped] if grasped >= 0 else 'nothing'}; "
-          f"{'SUCCESS' if info.get('is_success') else 'FAILURE'} "
-          f"(target {names[base.target_index]}); {info.get('successful_taps')} contacts, "
-          f"{info.get('probes')} probes, mean displacement {100 * info['displacement']:.2f} cm; "
-          f"{base.data.time:.0f} s simulated in {wall:.1f} s")
-
-    plot_occupancy(base, predicted, truth, args.out / "occupancy.png")
+    localized = seen.get("localized")
+    predicted, truth = localized if localized else _snapshot(base)
+    plot_occupancy(base, predicted, truth, args.out / "occupancy.png",
+                   when=f"after {info.get('probes')} probes, at the K-means answer")
     plot_taps(base, args.out / "taps.png")
     written = ["occupancy.png", "taps.png"]
     if writer is not None:

@@ -11,9 +11,10 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 
-def plot_occupancy(env, predicted: np.ndarray, truth: np.ndarray, path: Path) -> None:
+def plot_occupancy(env, predicted: np.ndarray, truth: np.ndarray, path: Path,
+                   when: str = "at the end") -> None:
     """The paper's localization figure: occupied cells, predicted centers (dots), true
-    centers (triangles)."""
+    centers (triangles), all as they were ``when`` (said in the title)."""
     grid = env.grid
     n = grid.cells_per_side
     half = n * grid.cell_size / 2
@@ -21,11 +22,11 @@ def plot_occupancy(env, predicted: np.ndarray, truth: np.ndarray, path: Path) ->
     image = env.map.occupied.reshape(n, n).T.astype(float)
     ax.imshow(image, origin="lower", extent=(-half, half, -half, half), cmap="Greys", vmin=0,
               vmax=1.6)
-    ax.scatter(predicted[:, 0], predicted[:, 1], c="tab:blue", s=60, label="predicted center")
-    ax.scatter(truth[:, 0], truth[:, 1], c="tab:red", marker="^", s=70, label="true center")
+    ax.scatter(predicted[:, 0], predicted[:, 1], c="tab:blue", s=60, label="K-means center")
+    ax.scatter(truth[:, 0], truth[:, 1], c="tab:red", marker="^", s=70, label="true center then")
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")
-    ax.set_title("occupancy map")
+    ax.set_title(f"occupancy map, centers {when}", fontsize=9)
     ax.legend(loc="upper right", fontsize=8)
     fig.tight_layout()
     fig.savefig(path, dpi=120)

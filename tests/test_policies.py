@@ -280,3 +280,28 @@ def test_k_by_spread_variant_answers_its_rule_on_a_clutter_episode():
     assert index[0] + 1 == info["estimated_num_objects"] == 5
     assert estimate_num_objects(occupied, rule="spread") == 5
     assert estimate_num_objects(occupied, rule="area") == 6
+
+
+def test_retrieve_cli_reports_each_phase_consistently_with_info(tmp_path, capsys):
+    """The main job prints the K-means answer against the objects at that moment (so its
+    candidates' distances agree with the headline error), the identification's choice with
+    the scores, the grasp, and a one-line summary."""
+    import re
+
+    from tactofind.cli import main
+
+    assert main(["retrieve", "--seed", "0", "--out", str(tmp_path)]) == 0
+    out = capsys.readouterr().out
+    lines = out.splitlines()
+    head = next(i for i, line in enumerate(lines) if line.startswith("localization"))
+    error = float(re.search(r"mean center error ([\d.]+) cm", lines[head]).group(1))
+    k = int(re.search(r"K = (\d+)", lines[head]).group(1))
+    distances = [float(re.search(r"([\d.]+) cm away", line).group(1))
+                 for line in lines[head + 1:head + 1 + k]]
+    # each candidate's nearest object is at most as far as its matched one, whose mean is the
+    # headline error (to the printed 0.1 cm): both measured against the objects at one moment
+    assert len(distances) == k and np.mean(distances) <= error + 0.1, (distances, error)
+    assert any(line.startswith("identification") and "chose candidate" in line for line in lines)
+    assert any(line.startswith("grasp: lifted") for line in lines)
+    assert re.match(r"(SUCCESS: retrieved|FAILURE at (localization|identification|grasp))",
+                    [line for line in lines if not line.startswith("wrote")][-1])
