@@ -8,7 +8,8 @@ and encoder tables, then learned against scripted from the `tactofind bench rl` 
 (``rl_*.json``) of real budgets (at least 100k training steps). Each figure names its row, its
 scene count and the commit the records were measured at (stamped on each record; older
 records: the file's). An RL report whose agents observed the touch encoder is marked stale when
-it was measured before the shipped encoder weights last changed.
+it was measured before the shipped encoder weights last changed; an Identify-v0 report measured
+before scenes stopped leaking the target through candidate order is marked as such.
 """
 
 from __future__ import annotations
@@ -181,6 +182,10 @@ RL_EFFORT = {"Localize-v0": "probes", "Identify-v0": "taps", "Retrieve-v0": "pro
 
 ROOT = Path(__file__).resolve().parents[1]
 ENCODER_WEIGHTS = "tactofind_policies/encoder/weights/encoder.pt"
+# The commit after which scenes keep their drawn object order: before it, Identify-v0's
+# candidate index told an agent where the target's family sat (CHANGELOG, "Fixed").
+ORDER_FIX = "06ad4fb"
+ORDER_LEAK_TASKS = ("Identify-v0",)
 
 
 def _git(*args: str) -> subprocess.CompletedProcess:
@@ -237,6 +242,9 @@ def rl_lines(results: Path) -> list[str]:
             training += (f"; **stale**: its agents observed the touch encoder replaced at {since} "
                          "(the shipped agents are re-scored in "
                          "[shipped_agents.md](benchmarks/results/shipped_agents.md))")
+        if cfg["task"] in ORDER_LEAK_TASKS and match and measured_before(match.group(1), ORDER_FIX):
+            training += (f"; **measured before the order fix** ({ORDER_FIX}): its agents could "
+                         "read the target's family from the candidate index")
         lines.append(f"| {cfg['task']} | {training} | {cells[0]} | {cells[1]} | {link} |")
     return lines if len(lines) > 3 else []
 

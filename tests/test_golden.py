@@ -20,6 +20,18 @@ Identify-v0 and Retrieve-v0. Their scenes place the objects in the order drawn, 
 the same objects in other places (and, where a placement is redrawn, draws another set); nothing
 else changed. Grasp-v0 (one object) and every joint episode reproduced unchanged.
 
+Re-recorded in the two physics worlds (``ideal`` and ``paper/``) when island sleeping came on
+(world setting ``island_sleep``): a resting object stops being simulated, so the first touch
+finds it exactly at rest. Every joint episode and most scripted ones keep their actions; the
+joint Grasp-v0 rewards (lift shaping) moved by at most 2e-6, most displacements by under a
+millimetre, and a few pushes amplified the difference (``paper/`` Localize-v0 seed 1: 4.7 to
+7.0 cm). The scripted actions diverge from some tap on in Identify-v0 seeds 0 and 2 (the
+answer changes: failure to success, success to failure), ``paper/`` Identify-v0 seed 1 (same
+answer) and ``paper/`` Retrieve-v0 seed 1 (success to failure). Over 30 development scenes per
+task the success rates agree (benchmarks/results/agreement_island_sleep.md). The faster
+per-substep loop of guarded moves, just before, reproduced every golden bit for bit. The twin,
+which never steps physics, keeps every body awake and reproduced unchanged.
+
 Actions must match exactly; rewards and info values to 1e-9 (sums may reorder).
 """
 

@@ -30,3 +30,11 @@ def test_a_report_measured_before_the_encoder_changed_is_marked_stale(tmp_path):
     assert "**stale**" in _report(script, tmp_path, "a18fc55")  # before cf24138's encoder
     assert "**stale**" not in _report(script, tmp_path, since)
     assert "**stale**" not in _report(script, tmp_path, "a18fc55", similarity="histogram")
+
+
+def test_an_identify_report_measured_before_the_order_fix_is_marked(tmp_path):
+    script = load_benchmark("readme_results")
+    if not script.measured_before("a18fc55", script.ORDER_FIX):
+        pytest.skip("needs the project's git history (a shallow clone lacks it)")
+    assert "before the order fix" in _report(script, tmp_path, "a18fc55")
+    assert "before the order fix" not in _report(script, tmp_path, script.ORDER_FIX)

@@ -34,6 +34,8 @@ PARK_X, PARK_Y0, PARK_DY = 0.6, -0.3, 0.15
 class PhysicsWorld(World):
     """The D'Claw on its mount over the bin, K free objects drawn from ``pool`` per episode."""
 
+    steps_physics = True  # macro actions run mj_step (island sleeping applies)
+
     def __init__(self, settings: WorldSettings, pool: tuple):
         self.settings = settings
         self.pool = pool
@@ -58,6 +60,10 @@ class PhysicsWorld(World):
         self.scene = scene.compile_scene(assets, static=self.settings.static_objects)
         self.model = self.scene.model
         self.model.opt.integrator = INTEGRATORS[self.settings.integrator]
+        if self.settings.island_sleep and self.steps_physics:
+            # resting objects stop being simulated until touched or moved; the hand's actuated
+            # tree never sleeps (MuJoCo's rule)
+            self.model.opt.enableflags |= int(mujoco.mjtEnableBit.mjENBL_SLEEP)
         self.data = mujoco.MjData(self.model)
         self.hand = Hand(self.model)
         self.objects = list(assets)

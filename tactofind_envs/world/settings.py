@@ -183,6 +183,9 @@ class WorldSettings:
     integrator: str = setting("implicitfast", "MuJoCo integrator; implicit integrates Coriolis "
                               "forces (light objects), 15-30 % slower", kind="choice",
                               choices=INTEGRATORS)
+    island_sleep: bool = setting(
+        True, "MuJoCo island sleeping: objects at rest stop being simulated until something "
+        "touches them or they are moved (sleep tolerance 1 mm/s); a speed lever", kind="bool")
 
     def __post_init__(self):
         for f in fields(self):  # normalise the validated values of a frozen dataclass

@@ -1,0 +1,239 @@
+"""Physics speed side by side across commits: primitive and joint steps/s and where a step's time goes.
+
+Each code tree (the checkout, and git worktrees of earlier commits) runs the same scripted
+episodes on development seeds in its own process, one after the other on one core, so every
+figure of one results file comes from one run on one machine:
+
+    git worktree add /tmp/wt_0313bd4 0313bd4
+    python benchmarks/physics_speed.py --tree 0313bd4=/tmp/wt_0313bd4 --tree HEAD=.
+
+Per tree and task: primitive env steps per second of the scripted policy (the paper's method,
+default world, resets not timed), the share of a step spent in ``mujoco.mj_step``, in the
+sensing model and in Python around them (a second, instrumented pass), physics substeps per
+primitive step, and the step's cost in raw ``mj_step`` substep-equivalents (step time over the
+raw substep time of the same scene after reset). Joint control: Localize-v0 with seeded random
+actions. Only public interfaces of 0313bd4 are used, so old trees run the same code.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+RESULTS = ROOT / "benchmarks" / "results" / "physics_speed.md"
+TASKS = ("Localize-v0", "Identify-v0", "Grasp-v0", "Retrieve-v0")
+JOINT_STEPS = 300
+
+
+class Clock:
+    """Wall time spent inside wrapped callables (``mujoco.mj_step``, the sensing model)."""
+
+    def __init__(self):
+        self.seconds = {"mujoco": 0.0, "sensing": 0.0}
+        self.substeps = 0
+
+    def wrap(self, owner, name: str, bucket: str, counts_substeps: bool = False):
+        inner = getattr(owner, name)
+
+        def timed(*args, **kwargs):
+            start = time.perf_counter()
+            try:
+                return inner(*args, **kwargs)
+            finally:
+                self.seconds[bucket] += time.perf_counter() - start
+                if counts_substeps:
+                    self.substeps += kwargs.get("nstep", args[2] if len(args) > 2 else 1)
+
+        setattr(owner, name, timed)
+
+
+def _episode(task: str, seed: int, max_steps: int):
+    """(primitive steps, seconds in env.step) of one scripted episode."""
+    import gymnasium as gym
+
+    from tactofind_policies import scripted_policy
+
+    env = gym.make(f"TactoFind/{task}")
+    policy = scripted_policy(env)
+    obs, _ = env.reset(seed=seed)
+    steps, seconds = 0, 0.0
+    while steps < max_steps:
+        action, _ = policy.predict(obs)
+        start = time.perf_counter()
+        obs, _, terminated, truncated, _ = env.step(action)
+        seconds += time.perf_counter() - start
+        steps += 1
+        if terminated or truncated:
+            break
+    world = env.unwrapped.world
+    env.close()
+    return steps, seconds, world
+
+
+def _raw_substep_seconds(task: str, seed: int, substeps: int = 2000) -> float:
+    """Seconds per bare ``mj_step`` of the task's scene just after reset, hand at rest."""
+    import gymnasium as gym
+    import mujoco
+
+    env = gym.make(f"TactoFind/{task}")
+    env.reset(seed=seed)
+    world = env.unwrapped.world
+    start = time.perf_counter()
+    mujoco.mj_step(world.model, world.data, nstep=substeps)
+    seconds = (time.perf_counter() - start) / substeps
+    env.close()
+    return seconds
+
+
+def _joint_rate(seed: int) -> float:
+    import gymnasium as gym
+    import numpy as np
+
+    env = gym.make("TactoFind/Localize-v0", control="joint")
+    env.reset(seed=seed)
+    rng = np.random.default_rng(seed)
+    start = time.perf_counter()
+    for _ in range(JOINT_STEPS):
+        _, _, terminated, truncated, _ = env.step(
+            rng.uniform(-1, 1, env.action_space.shape).astype(np.float32))
+        if terminated or truncated:
+            env.reset()
+    rate = JOINT_STEPS / (time.perf_counter() - start)
+    env.close()
+    return rate
+
+
+def measure(seeds: list[int], max_steps: int) -> dict:
+    """This process's tree: the figures of every task (run with PYTHONPATH set to the tree)."""
+    import mujoco
+
+    import tactofind_envs  # noqa: F401
+    from tactofind_envs.world import sensing
+
+    out = {"tree": str(Path(tactofind_envs.__file__).resolve().parents[1]), "tasks": {}}
+    for task in TASKS:
+        steps = seconds = 0.0
+        for seed in seeds:
+            n, s, _ = _episode(task, seed, max_steps)
+            steps, seconds = steps + n, seconds + s
+        out["tasks"][task] = {"steps": steps, "rate": steps / seconds,
+                              "raw_substep": _raw_substep_seconds(task, seeds[0])}
+    out["joint_rate"] = _joint_rate(seeds[0])
+    # Instrumented pass: where the time of a primitive step goes.
+    clock = Clock()
+    clock.wrap(mujoco, "mj_step", "mujoco", counts_substeps=True)
+    for name in ("read", "classify", "noisy_tips", "begin"):
+        if hasattr(sensing.SensingModel, name):
+            clock.wrap(sensing.SensingModel, name, "sensing")
+    for task in TASKS:
+        clock.seconds = {"mujoco": 0.0, "sensing": 0.0}
+        clock.substeps, steps, seconds = 0, 0, 0.0
+        for seed in seeds:
+            n, s, _ = _episode(task, seed, max_steps)
+            steps, seconds = steps + n, seconds + s
+        figures = out["tasks"][task]
+        figures["substeps_per_step"] = clock.substeps / steps
+        figures["share"] = {k: v / seconds for k, v in clock.seconds.items()}
+        figures["share"]["python"] = 1 - sum(figures["share"].values())
+    return out
+
+
+def _run_tree(path: Path, seeds: list[int], max_steps: int) -> dict:
+    env = dict(os.environ, PYTHONPATH=str(path), MUJOCO_GL=os.environ.get("MUJOCO_GL", "egl"),
+               OMP_NUM_THREADS="1", MKL_NUM_THREADS="1")
+    done = subprocess.run(
+        [sys.executable, str(Path(__file__).resolve()), "--measure", "--seeds", ",".join(map(str, seeds)),
+         "--max-steps", str(max_steps)], env=env, cwd=path, capture_output=True, text=True)
+    if done.returncode != 0:
+        raise SystemExit(f"tree {path}: measurement failed:\n{done.stderr[-3000:]}")
+    return json.loads(done.stdout.strip().splitlines()[-1])
+
+
+def _tree_commit(path: Path) -> str:
+    done = subprocess.run(["git", "-C", str(path), "describe", "--always", "--dirty"],
+                          capture_output=True, text=True)
+    return done.stdout.strip() or "unknown"
+
+
+def render(results: dict[str, dict], seeds: list[int], max_steps: int, wall: float) -> list[str]:
+    from tactofind.bench.common import provenance
+
+    names = list(results)
+    base = names[0]
+    lines = ["# Physics speed, side by side", "",
+             f"Scripted policy (the paper's method), default world, development seeds "
+             f"{', '.join(map(str, seeds))}, at most {max_steps} primitive steps per episode; "
+             "each tree in its own process on one core, one after the other in this run. "
+             f"Ratios against `{base}`.", "",
+             "## Primitive steps per second", "",
+             "| task | " + " | ".join(f"`{n}`" for n in names) + " | "
+             + " | ".join(f"`{n}` / `{base}`" for n in names[1:]) + " |",
+             "|---|" + "---|" * (2 * len(names) - 1)]
+    for task in TASKS:
+        rates = [results[n]["tasks"][task]["rate"] for n in names]
+        lines.append(f"| {task} | " + " | ".join(f"{r:.2f}" for r in rates) + " | "
+                     + " | ".join(f"{r / rates[0]:.2f}x" for r in rates[1:]) + " |")
+    joints = [results[n]["joint_rate"] for n in names]
+    lines.append("| Localize-v0, joint control (random actions) | "
+                 + " | ".join(f"{r:.1f}" for r in joints) + " | "
+                 + " | ".join(f"{r / joints[0]:.2f}x" for r in joints[1:]) + " |")
+    lines += ["", "## Where a primitive step's time goes", "",
+              "Instrumented pass (the timers add about 1 µs per call): share of `env.step` "
+              "time inside `mujoco.mj_step`, inside the sensing model, and in Python around them; "
+              "substeps simulated per primitive step; the step's cost in raw substep-equivalents "
+              "(step time / raw `mj_step` time of the scene after reset, the bound the env "
+              "approaches when Python costs nothing and every substep costs what a resting "
+              "scene's does).", "",
+              "| tree | task | MuJoCo | sensing | Python | substeps / step | raw µs / substep "
+              "| step in raw substeps |", "|---|---|---|---|---|---|---|---|"]
+    for n in names:
+        for task in TASKS:
+            f = results[n]["tasks"][task]
+            share = f["share"]
+            equivalents = (1 / f["rate"]) / f["raw_substep"]
+            lines.append(f"| `{n}` | {task} | {share['mujoco']:.0%} | {share['sensing']:.0%} | "
+                         f"{share['python']:.0%} | {f['substeps_per_step']:.0f} | "
+                         f"{f['raw_substep'] * 1e6:.1f} | {equivalents:.0f} |")
+    lines += ["", *provenance(", ".join(map(str, seeds)), wall, "1 process per tree, in turn")]
+    lines += ["- trees: " + "; ".join(f"`{n}` = {results[n]['commit']}" for n in names)]
+    return lines
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--tree", action="append", default=[], metavar="NAME=PATH",
+                        help="a code tree to measure (the first is the baseline); default: HEAD=.")
+    parser.add_argument("--seeds", default="100,101,102")
+    parser.add_argument("--max-steps", type=int, default=60)
+    parser.add_argument("--out", type=Path, default=RESULTS)
+    parser.add_argument("--measure", action="store_true", help=argparse.SUPPRESS)
+    args = parser.parse_args()
+    seeds = [int(s) for s in args.seeds.split(",")]
+    if args.measure:
+        print(json.dumps(measure(seeds, args.max_steps)))
+        return
+    start = time.perf_counter()
+    results = {}
+    for spec in args.tree or ["HEAD=."]:
+        name, _, path = spec.partition("=")
+        path = Path(path).resolve()
+        results[name] = _run_tree(path, seeds, args.max_steps)
+        results[name]["commit"] = _tree_commit(path)
+        print(name, {t: round(v["rate"], 2) for t, v in results[name]["tasks"].items()},
+              file=sys.stderr)
+    from tactofind_envs.atomic import atomic_write
+
+    lines = render(results, seeds, args.max_steps, time.perf_counter() - start)
+    atomic_write(args.out, "\n".join(lines) + "\n")
+    args.out.with_suffix(".json").write_text(json.dumps(results, indent=1) + "\n")
+    print(args.out)
+
+
+if __name__ == "__main__":
+    main()
