@@ -1,6 +1,6 @@
-"""How much of the scripted identification's accuracy survives fewer taps (issue 13's goal).
+"""How much of the scripted identification's accuracy survives fewer taps (a learned agent's goal).
 
-Issue 13 asks a learned Identify-v0 agent for the scripted accuracy with at most 60 % of the
+A learned Identify-v0 agent's goal is the scripted accuracy with at most 60 % of the
 scripted taps. This measures what stopping early costs when the answer is the scripted one
 (the candidate most similar to the target by the shipped touch encoder, ``candidate_similarity``
 of ``tactofind_policies.rl.features``), with the taps an agent in candidate actions can choose

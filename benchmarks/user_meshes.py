@@ -1,4 +1,4 @@
-"""Benchmark: import a folder of 60 mixed user meshes with jobs 1 and 2 (issue 10).
+"""Benchmark: import a folder of 60 mixed user meshes with jobs 1 and 2.
 
 The folder holds the adversarial meshes of ``tactofind_envs.objects.adversarial`` (open shell,
 overlapping primitives, flipped and mixed normals, duplicate and degenerate faces, 200k faces,
@@ -230,7 +230,7 @@ def render(doc: dict, meta: dict) -> str:
     methods = ["convex", *METHODS, "refused", "failed"]
     methods += sorted(seen - set(methods))
     lines = [
-        "# User meshes: import of a mixed folder (issue 10)", "",
+        "# User meshes: import of a mixed folder", "",
         "Written by `benchmarks/user_meshes.py` from the records in `user_meshes.json`.", "",
         f"- Command: `{doc['command']}`", f"- Commit: {doc['commit']}",
         f"- Machine: {doc['machine']}",

@@ -48,8 +48,8 @@ SAFE_TIP_HEIGHT = 0.23
 GRID_WALL_MARGIN = 0.025
 
 # Touch: a finger is in contact when its touch sensor reads more than this normal force (N).
-# physics_notes.md: first contact at 1 cm/s reads ~0.7 N, light held contacts 0.05-0.35 N,
-# numerical noise stays below 5e-4 N and free air reads exactly 0.
+# Measured on this model: first contact at 1 cm/s reads ~0.7 N, light held contacts
+# 0.05-0.35 N, numerical noise stays below 5e-4 N and free air reads exactly 0 (tests/test_touch.py).
 CONTACT_THRESHOLD_N = 0.02
 TIP_RADIUS = 0.011
 MAX_CONTACT_AREA = 50.0  # cm^2, upper bound of the contact-area observation

@@ -33,10 +33,10 @@ from tactofind_envs.hand import Hand
 
 MOUNT_SPEED = 0.40  # m/s, free moves above the objects (speed limit of the stand-in arm)
 MOUNT_ACCEL = 4.0  # m/s^2, setpoints ramp their speed up and down (no velocity steps)
-PROBE_SPEED = 0.15  # m/s, guarded descents (physics_notes: 0.5 mm overtravel at 10 cm/s)
+PROBE_SPEED = 0.15  # m/s, guarded descents (measured: 0.5 mm overtravel at 10 cm/s)
 YAW_SPEED = 1.5  # rad/s
 FINGER_SPEED = 6.0  # rad/s, unguarded finger moves (opening, pre-shaping)
-TAP_SPEED = 2.0  # rad/s, guarded finger closing (physics_notes: < 0.04 mm push per tap)
+TAP_SPEED = 2.0  # rad/s, guarded finger closing (measured: < 0.04 mm push per tap)
 TABLE_MARGIN = 0.003  # m, a descent stops with the tips this far above the table
 POSITION_TOL = 0.001  # m, a free move has arrived when the mount is this close
 ANGLE_TOL = 0.02  # rad
@@ -346,40 +346,55 @@ class Controller:
         held there. Ends when every finger touched or reached the closed pose."""
         target = np.broadcast_to(np.asarray(closed_pose, float), (3, 3)).reshape(3, 3)
         target = np.clip(target, self.hand.ctrl_low[4:].reshape(3, 3), self.hand.ctrl_high[4:].reshape(3, 3))
-        setpoint = self.finger_setpoint.reshape(3, 3)
         speed = self.stop.capped(speed, FINGER_LEVER)
-        omega = np.full(C.NUM_FINGERS, float(speed))  # each finger's sweep speed, rad/s
         alpha = self.stop.stop_deceleration / FINGER_LEVER
         instant = math.isinf(alpha)
-        touched = np.zeros(C.NUM_FINGERS, bool)
         tips_at = self.hand.tip_positions(self.data)
         done_since = None
         self.sensing.begin()
-        for i in range(int(timeout / self.dt)):
-            if not instant:
-                omega[touched] = np.maximum(0.0, omega[touched] - alpha * self.dt)
-            moving = omega > 0
-            step = (omega * self.dt)[:, None]
-            setpoint[moving] += np.clip(target[moving] - setpoint[moving], -step[moving], step[moving])
-            self._apply()
+        # Per substep, on Python floats (as move_mount): the same operations in the same order
+        # as the vector form. Finger j's joints are entries 3j..3j+2; the mount holds still.
+        self._apply()
+        dt, ctrl, finger_act = self.dt, self.data.ctrl, self.hand.finger_act.reshape(-1)
+        goal = [float(v) for v in target.reshape(-1)]
+        setpoint = [float(v) for v in self.finger_setpoint]
+        omega = [float(speed)] * C.NUM_FINGERS  # each finger's sweep speed, rad/s
+        touched = [False] * C.NUM_FINGERS
+        fingers = range(C.NUM_FINGERS)
+        for i in range(int(timeout / dt)):
+            for j in fingers:
+                if touched[j] and not instant:
+                    omega[j] = max(0.0, omega[j] - alpha * dt)
+                if omega[j] > 0:
+                    step = omega[j] * dt
+                    for k in range(3 * j, 3 * j + 3):
+                        setpoint[k] += min(max(goal[k] - setpoint[k], -step), step)
+            ctrl[finger_act] = setpoint
+            if self.on_substep is not None:  # observers see the setpoint of every substep
+                self.finger_setpoint[:] = setpoint
             self.substep()
             known, tips = self._sense()
-            now = known & ~touched
-            if now.any():
-                tips_at[now] = self.sensing.noisy_tips(tips)[now]
-                touched |= now
+            now = [bool(known[j]) and not touched[j] for j in fingers]
+            if now[0] or now[1] or now[2]:
+                new = np.array(now)
+                tips_at[new] = self.sensing.noisy_tips(tips)[new]
+                touched = [t or n for t, n in zip(touched, now, strict=True)]
                 if instant:
-                    omega[now] = 0.0
-                    setpoint[now] = self.hand.finger_joints(self.data)[now]
-                    self._apply()
-            if touched.all() and not omega.any():
+                    joints = self.hand.finger_joints(self.data)
+                    for j in np.flatnonzero(new):
+                        omega[j] = 0.0
+                        setpoint[3 * j:3 * j + 3] = (float(v) for v in joints[j])
+                    ctrl[finger_act] = setpoint
+            if all(touched) and not any(omega):
                 break
-            reached = np.all(setpoint[~touched] == target[~touched])
-            if reached and not omega[touched].any():
+            reached = all(setpoint[k] == goal[k] for j in fingers if not touched[j]
+                          for k in range(3 * j, 3 * j + 3))
+            if reached and not any(omega[j] for j in fingers if touched[j]):
                 done_since = i if done_since is None else done_since
-                if (i - done_since) * self.dt > 0.1:
+                if (i - done_since) * dt > 0.1:
                     break
-        self.finger_setpoint = setpoint.reshape(-1)
+        self.finger_setpoint[:] = setpoint
+        touched = np.array(touched)
         self.check_physics()
         untouched = ~touched
         tips_at[untouched] = self.hand.tip_positions(self.data)[untouched]

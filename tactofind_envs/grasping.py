@@ -14,7 +14,7 @@ from tactofind_envs.tapping import Tapper, closed_pose
 
 GRASP_CLOSE_SPEED = 2.0  # rad/s
 SQUEEZE_STEP = 0.06  # rad added to every J1 setpoint per squeeze
-MAX_SQUEEZE = 0.24  # rad (physics_notes: +0.15-0.2 rad on J1 after contact lifts and holds)
+MAX_SQUEEZE = 0.24  # rad (measured: +0.15-0.2 rad on J1 after contact lifts and holds)
 MIN_SQUEEZE = 0.12  # rad, always squeezed at least this much past first contact
 MIN_CONTACT_AREA = 0.02  # cm^2 per fingertip, "a sufficient amount of contact area"
 LIFT_HEIGHT = 0.15  # m

@@ -104,7 +104,7 @@ def test_shipped_agents_are_small_and_say_how_they_were_trained():
     from tactofind_policies.learned import AGENTS_DIR
 
     zips = list(AGENTS_DIR.glob("*.zip"))
-    assert sum(p.stat().st_size for p in zips) <= 10e6  # issue 13: at most 10 MB in all
+    assert sum(p.stat().st_size for p in zips) <= 10e6  # the shipped agents' budget: at most 10 MB in all
     for path in zips:
         info = json.loads(path.with_suffix(".json").read_text())
         for key in ("algo", "steps", "fidelity", "env_kwargs", "trained_at", "evaluation"):

@@ -27,7 +27,7 @@ from pathlib import Path
 from tactofind.jobs import add_backend_arguments, make_pool, pool_from_args
 
 TABLES = ("localization", "interaction", "encoder", "retrieval", "grasp")
-PUBLISHED_SEED_START = 1_000_000  # DESIGN.md: published tables use seeds from 1,000,000 up
+PUBLISHED_SEED_START = 1_000_000  # published tables use seeds from 1,000,000 up (development below)
 
 
 def table_module(name: str):

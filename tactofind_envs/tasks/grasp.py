@@ -75,9 +75,9 @@ class GraspEnv(TactoFindEnv):
     ## Version History
     - v0: initial release. Observation key ``centre`` renamed ``center`` (one spelling in
       every public name).
-    - v0, 0.2 (unreleased): the paper's world by default (TactoFindEnv, "Scenarios");
+    - v0 (unreleased): the paper's world by default (TactoFindEnv, "Scenarios");
       joint control's reach and touch shaping terms added.
-    - v0, 0.2 (unreleased): info ``surface_tilt`` after a primitive grasp.
+    - v0 (unreleased): info ``surface_tilt`` after a primitive grasp.
     """
 
     time_limits = {"primitive": 20, "joint": 300}

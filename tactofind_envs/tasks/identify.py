@@ -108,7 +108,7 @@ class IdentifyEnv(TactoFindEnv):
     - v0: initial release. Observation key ``candidate_centres`` renamed
       ``candidate_centers`` (one spelling, ``center``, in every public name); joint control's
       600-step limit now truncates (it terminated before; same answer and metrics).
-    - v0, 0.2 (unreleased): the paper's world by default (TactoFindEnv, "Scenarios");
+    - v0 (unreleased): the paper's world by default (TactoFindEnv, "Scenarios");
       observation key ``candidate_taps`` added (an agent could not tell an untouched level
       from an untapped one).
     - v0 (unreleased): a scene's objects are in the order drawn, not the pool's

@@ -90,8 +90,8 @@ class LocalizeEnv(TactoFindEnv):
     ## Version History
     - v0: initial release. Joint control's 400-step limit now truncates (it terminated
       before the World refactor; same step count and metrics).
-    - v0, 0.2 (unreleased): the paper's world by default (TactoFindEnv, "Scenarios").
-    - v0, 0.2 (unreleased): the answer's and the progress reward's K-means is
+    - v0 (unreleased): the paper's world by default (TactoFindEnv, "Scenarios").
+    - v0 (unreleased): the answer's and the progress reward's K-means is
       ``metrics.fast_kmeans_centers`` instead of scikit-learn's ``KMeans(n_init=4)`` (~15x
       cheaper a call). On the final maps of development scenes (1,200 of the twin: six table
       rows, seeds 0-199; 12 of physics) success is the same on every scene and the mean

@@ -2,7 +2,7 @@
 
 A fresh Identify-v0 agent with candidate actions declares at once half the time (half its
 actions are declares), so its episodes last about two steps, resets dominate the cost, and
-declaring at random (1 in 5) is the best it finds: the run of issue 13 collapsed there. The
+declaring at random (1 in 5) is the best it finds: a first run without it collapsed there. The
 usual remedy in robot learning is to start from demonstrations. ``teacher_data(cfg, episodes)``
 runs the scripted teacher (``teacher_action``: tap the first unfinished candidate, then declare
 the most similar one: the paper's method in candidate actions) on ``episodes`` training scenes;
@@ -13,7 +13,7 @@ discounted returns, and leaves the rest to PPO, which may then learn to stop ear
 Demonstration scenes are resets seeded ``WARM_START_SEED_BASE + i``: development seeds, below
 the published ones (1,000,000 and up).
 
-Cloning only at the start was not enough: the first 1M-step run (issue 13) agreed with the
+Cloning only at the start was not enough: the first 1M-step run agreed with the
 teacher on 99.98 % of steps after the warm start, then PPO's updates (with an entropy bonus)
 drifted from it to a policy worse by its own reward (twin return 0.47 against the teacher's
 0.71). ``KeepClone`` keeps the cloning term during RL, as DAPG does (Rajeswaran et al., 2018):
