@@ -170,7 +170,10 @@ def render(results: dict[str, dict], seeds: list[int], max_steps: int, wall: flo
              f"Scripted policy (the paper's method), default world, development seeds "
              f"{', '.join(map(str, seeds))}, at most {max_steps} primitive steps per episode; "
              "each tree in its own process on one core, one after the other in this run. "
-             f"Ratios against `{base}`.", "",
+             f"Ratios against `{base}`. Scenes keep their drawn object order since 06ad4fb, so "
+             "a tree before it runs other scenes of the same seeds; the trees after it run the "
+             "same scenes. Three seeds of at most 60 steps: two runs of this benchmark differ "
+             "by up to about 15 % per cell.", "",
              "## Primitive steps per second", "",
              "| task | " + " | ".join(f"`{n}`" for n in names) + " | "
              + " | ".join(f"`{n}` / `{base}`" for n in names[1:]) + " |",
@@ -200,8 +203,36 @@ def render(results: dict[str, dict], seeds: list[int], max_steps: int, wall: flo
             lines.append(f"| `{n}` | {task} | {share['mujoco']:.0%} | {share['sensing']:.0%} | "
                          f"{share['python']:.0%} | {f['substeps_per_step']:.0f} | "
                          f"{f['raw_substep'] * 1e6:.1f} | {equivalents:.0f} |")
+    lines += _target_lines(results, names)
     lines += ["", *provenance(", ".join(map(str, seeds)), wall, "1 process per tree, in turn")]
     lines += ["- trees: " + "; ".join(f"`{n}` = {results[n]['commit']}" for n in names)]
+    return lines
+
+
+TARGETS = {"Localize-v0": 5.0, "Identify-v0": 5.0, "Retrieve-v0": 5.0}  # x the first tree
+JOINT_TARGET, PYTHON_SHARE_TARGET = 2.0, 0.20
+
+
+def _target_lines(results: dict, names: list[str]) -> list[str]:
+    """The fast-physics targets, for the last tree against the first."""
+    base, last = results[names[0]], results[names[-1]]
+    lines = ["", f"## Targets: `{names[-1]}` against `{names[0]}`", "",
+             "Bound: the ratio if the step cost only its time inside `mj_step` (no Python, no "
+             "sensing), from the instrumented pass: what the same substeps allow at best.", "",
+             "| target | measured | bound | met |", "|---|---|---|---|"]
+    for task, goal in TARGETS.items():
+        figures = last["tasks"][task]
+        ratio = figures["rate"] / base["tasks"][task]["rate"]
+        bound = figures["rate"] / figures["share"]["mujoco"] / base["tasks"][task]["rate"]
+        lines.append(f"| {task} primitive steps ≥ {goal:.0f}x | {ratio:.2f}x | {bound:.2f}x | "
+                     f"{'yes' if ratio >= goal else 'no'} |")
+    ratio = last["joint_rate"] / base["joint_rate"]
+    lines.append(f"| joint steps ≥ {JOINT_TARGET:.0f}x | {ratio:.2f}x | - | "
+                 f"{'yes' if ratio >= JOINT_TARGET else 'no'} |")
+    for task in TASKS:
+        share = last["tasks"][task]["share"]["python"]
+        lines.append(f"| Python ≤ {PYTHON_SHARE_TARGET:.0%} of a {task} step | {share:.0%} | - | "
+                     f"{'yes' if share <= PYTHON_SHARE_TARGET else 'no'} |")
     return lines
 
 
@@ -213,10 +244,20 @@ def main() -> None:
     parser.add_argument("--max-steps", type=int, default=60)
     parser.add_argument("--out", type=Path, default=RESULTS)
     parser.add_argument("--measure", action="store_true", help=argparse.SUPPRESS)
+    parser.add_argument("--render", action="store_true",
+                        help="rewrite the .md from the .json of the last run (no measuring)")
     args = parser.parse_args()
     seeds = [int(s) for s in args.seeds.split(",")]
     if args.measure:
         print(json.dumps(measure(seeds, args.max_steps)))
+        return
+    if args.render:
+        from tactofind_envs.atomic import atomic_write
+
+        saved = json.loads(args.out.with_suffix(".json").read_text())
+        lines = render(saved["results"], saved["seeds"], saved["max_steps"], saved["wall"])
+        lines = [saved["command"] if line.startswith("- command:") else line for line in lines]
+        atomic_write(args.out, "\n".join(lines) + "\n")
         return
     start = time.perf_counter()
     results = {}
@@ -229,9 +270,13 @@ def main() -> None:
               file=sys.stderr)
     from tactofind_envs.atomic import atomic_write
 
-    lines = render(results, seeds, args.max_steps, time.perf_counter() - start)
+    wall = time.perf_counter() - start
+    lines = render(results, seeds, args.max_steps, wall)
     atomic_write(args.out, "\n".join(lines) + "\n")
-    args.out.with_suffix(".json").write_text(json.dumps(results, indent=1) + "\n")
+    command = next(line for line in lines if line.startswith("- command:"))
+    args.out.with_suffix(".json").write_text(json.dumps(
+        {"command": command, "seeds": seeds, "max_steps": args.max_steps, "wall": wall,
+         "results": results}, indent=1) + "\n")
     print(args.out)
 
 
