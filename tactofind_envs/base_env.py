@@ -316,10 +316,13 @@ class TactoFindEnv(gym.Env, EzPickle):
 
 
 def _render_settings_doc(doc: str) -> str:
-    """The base env's docstring with its settings and scenario tables generated from the schema."""
-    indent = "\n    "
-    return (doc.replace("{settings_table}", settings_table().replace("\n", indent))
-               .replace("{scenario_table}", scenario_table().replace("\n", indent)))
+    """The base env's docstring with its settings and scenario tables generated from the schema,
+    each table indented as its placeholder's line (Python 3.13 dedents docstrings itself)."""
+    for name, table in (("settings_table", settings_table()), ("scenario_table", scenario_table())):
+        at = doc.index("{" + name + "}")
+        indent = doc[doc.rindex("\n", 0, at) + 1:at]
+        doc = doc.replace("{" + name + "}", table.replace("\n", "\n" + indent))
+    return doc
 
 
 TactoFindEnv.__doc__ = _render_settings_doc(TactoFindEnv.__doc__)
