@@ -1,15 +1,17 @@
-"""Write README.md's results table from the records in benchmarks/results/ (never typed).
+"""Write the results tables of README.md and docs/results.md from benchmarks/results/ (never typed).
 
     python benchmarks/readme_results.py [--results benchmarks/results] [--readme README.md]
+                                        [--docs docs/results.md]
 
-Replaces the lines between ``<!-- results:start -->`` and ``<!-- results:end -->`` with a
-table computed from the per-scene records of the localization, interaction, retrieval, grasp
-and encoder tables, then learned against scripted from the `tactofind bench rl` reports
-(``rl_*.json``) of real budgets (at least 100k training steps). Each figure names its row, its
-scene count and the commit the records were measured at (stamped on each record; older
-records: the file's). An RL report whose agents observed the touch encoder is marked stale when
-it was measured before the shipped encoder weights last changed; an Identify-v0 report measured
-before scenes stopped leaking the target through candidate order is marked as such.
+Replaces the lines between ``<!-- results:start -->`` and ``<!-- results:end -->``: in README
+with the HEADLINE rows, in docs/results.md with every row of a table computed from the
+per-scene records of the localization, interaction, retrieval, grasp and encoder tables, then
+learned against scripted from the `tactofind bench rl` reports (``rl_*.json``) of real budgets
+(at least 100k training steps). Each figure names its row, its scene count and the commit the
+records were measured at (stamped on each record; older records: the file's). An RL report whose
+agents observed the touch encoder is marked stale when it was measured before the shipped
+encoder weights last changed; an Identify-v0 report measured before scenes stopped leaking the
+target through candidate order is marked as such.
 """
 
 from __future__ import annotations
@@ -153,9 +155,16 @@ def row_commit(records: dict, row: str, file_commit: str) -> str:
     return ", ".join(stamped) if stamped else file_commit
 
 
-def table_lines(results: Path) -> list[str]:
+# The rows README shows (indices into LINES); docs/results.md shows every row and the RL table.
+HEADLINE = (0, 1, 2, 11, 18, 25)
+
+
+def table_lines(results: Path, only: tuple[int, ...] | None = None,
+                links_to: str = "benchmarks/results/") -> list[str]:
     lines = ["| what | ours (scenes) | paper (sim) | file |", "|---|---|---|---|"]
-    for label, table, rows, metrics, paper in LINES:
+    for index, (label, table, rows, metrics, paper) in enumerate(LINES):
+        if only is not None and index not in only:
+            continue
         rows = (rows,) if isinstance(rows, str) else rows
         rows = [(table, row) if isinstance(row, str) else row for row in rows]
         cells, commits = [], {}  # source -> the commits of its rows, in row order
@@ -166,7 +175,7 @@ def table_lines(results: Path) -> list[str]:
             seen = commits.setdefault(source, [])
             if commit and commit not in seen:
                 seen.append(commit)
-        links = [f"[{source}.md](benchmarks/results/{source}.md)"
+        links = [f"[{source}.md]({links_to}{source}.md)"
                  + (f", measured at {', '.join(seen)}" if seen else "")
                  for source, seen in commits.items()]
         ours = " / ".join(text for text, _ in cells)
@@ -206,7 +215,7 @@ def measured_before(commit: str, ref: str) -> bool:
     return not same and _git("merge-base", "--is-ancestor", commit, ref).returncode == 0
 
 
-def rl_lines(results: Path) -> list[str]:
+def rl_lines(results: Path, links_to: str = "benchmarks/results/") -> list[str]:
     """Learned vs scripted per real-budget RL report: success and the task's effort metric."""
     since = encoder_since()
     lines = ["", "| learned vs scripted | training | learned | scripted | file |",
@@ -227,7 +236,7 @@ def rl_lines(results: Path) -> list[str]:
             cells.append(f"{success}, {effort} {spent} ({len(episodes)})")
         md = path.with_suffix(".md")
         match = re.search(r"- commit: (\w+)", md.read_text()) if md.exists() else None
-        link = f"[{md.name}](benchmarks/results/{md.name})" + (
+        link = f"[{md.name}]({links_to}{md.name})" + (
             f", measured at {match.group(1)}" if match else "")
         training = (f"{cfg['algo']}, {cfg['steps']:,} {cfg['fidelity']} steps, "
                     f"{len(cfg['seeds'])} seed(s); {cfg['control']} control"
@@ -241,7 +250,7 @@ def rl_lines(results: Path) -> list[str]:
                 measured_before(match.group(1), since):
             training += (f"; **stale**: its agents observed the touch encoder replaced at {since} "
                          "(the shipped agents are re-scored in "
-                         "[shipped_agents.md](benchmarks/results/shipped_agents.md))")
+                         f"[shipped_agents.md]({links_to}shipped_agents.md))")
         if cfg["task"] in ORDER_LEAK_TASKS and match and measured_before(match.group(1), ORDER_FIX):
             training += (f"; **measured before the order fix** ({ORDER_FIX}): its agents could "
                          "read the target's family from the candidate index")
@@ -249,19 +258,28 @@ def rl_lines(results: Path) -> list[str]:
     return lines if len(lines) > 3 else []
 
 
+def write_between_markers(path: Path, body: list[str]) -> None:
+    """Replace the lines between START and END in ``path`` with ``body``."""
+    text = path.read_text()
+    if START not in text or END not in text:
+        raise SystemExit(f"{path} lacks the markers {START} ... {END}")
+    head, rest = text.split(START, 1)
+    _, tail = rest.split(END, 1)
+    atomic_write(path, head + START + "\n".join(["", *body, ""]) + END + tail)
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--results", type=Path, default=Path("benchmarks/results"))
     parser.add_argument("--readme", type=Path, default=Path("README.md"))
+    parser.add_argument("--docs", type=Path, default=Path("docs/results.md"),
+                        help="the docs page that shows every row and the RL table")
     args = parser.parse_args()
-    text = args.readme.read_text()
-    if START not in text or END not in text:
-        raise SystemExit(f"{args.readme} lacks the markers {START} ... {END}")
-    head, rest = text.split(START, 1)
-    _, tail = rest.split(END, 1)
-    body = "\n".join(["", *table_lines(args.results), *rl_lines(args.results), ""])
-    atomic_write(args.readme, head + START + body + END + tail)
-    print(f"wrote the results table of {args.readme}")
+    write_between_markers(args.readme, table_lines(args.results, HEADLINE))
+    docs = "../benchmarks/results/"  # from docs/, as its other pages link the reports
+    write_between_markers(args.docs, [*table_lines(args.results, links_to=docs),
+                                      *rl_lines(args.results, links_to=docs)])
+    print(f"wrote the results tables of {args.readme} (headline rows) and {args.docs} (all)")
 
 
 if __name__ == "__main__":

@@ -69,20 +69,26 @@ def test_every_table_runs_from_the_command_line(tmp_path, name):
 
 
 def test_readme_results_table_is_the_scripts_output(tmp_path):
-    """README's results table is generated from benchmarks/results, never typed: rerunning the
-    script on a copy of README changes nothing."""
+    """README's headline table and docs/results.md's full one are generated from
+    benchmarks/results, never typed: rerunning the script on copies changes nothing."""
     import subprocess
     import sys
     from pathlib import Path
 
     root = Path(__file__).resolve().parents[1]
-    copy = tmp_path / "README.md"
-    copy.write_text((root / "README.md").read_text())
+    readme, docs = tmp_path / "README.md", tmp_path / "results.md"
+    readme.write_text((root / "README.md").read_text())
+    docs.write_text((root / "docs" / "results.md").read_text())
     subprocess.run([sys.executable, str(root / "benchmarks" / "readme_results.py"), "--results",
-                    str(root / "benchmarks" / "results"), "--readme", str(copy)],
-                   check=True, capture_output=True, cwd=root)
-    assert copy.read_text() == (root / "README.md").read_text(), \
+                    str(root / "benchmarks" / "results"), "--readme", str(readme),
+                    "--docs", str(docs)], check=True, capture_output=True, cwd=root)
+    assert readme.read_text() == (root / "README.md").read_text(), \
         "README's results table differs from `python benchmarks/readme_results.py`"
+    assert docs.read_text() == (root / "docs" / "results.md").read_text(), \
+        "docs/results.md's table differs from `python benchmarks/readme_results.py`"
+    table = [line for line in docs.read_text().splitlines() if line.startswith("| ")]
+    headline = [line for line in readme.read_text().splitlines() if line.startswith("| ")]
+    assert len(headline) < len(table)
 
 
 def test_encoder_trial_among_distractors_scores_every_embedder():
