@@ -22,6 +22,7 @@ it was trained in is replaced by physics). Joint-control agents have no twin.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import sys
 import time
@@ -49,9 +50,11 @@ def agent_config(meta: dict, episodes: int, fidelity: str = "physics"):
                     eval_seed_base=meta["evaluation"]["seeds"][0], log_dir=None, progress=False)
 
 
-def score(name: str, episodes: int | None = None, fidelity: str = "physics") -> dict:
+def score(name: str, episodes: int | None = None, fidelity: str = "physics",
+          world: dict | None = None) -> dict:
     """The agent ``name`` and the scripted policy on the agent's published evaluation seeds
-    (the first ``episodes`` of them, default all), in the world ``fidelity``."""
+    (the first ``episodes`` of them, default all), in the world ``fidelity``, with the world
+    keywords ``world`` on top of the agent's own (e.g. the settings it was trained under)."""
     from tactofind.bench.common import commit
     from tactofind_policies.learned import AGENTS_DIR
     from tactofind_policies.rl.harness import (
@@ -69,6 +72,8 @@ def score(name: str, episodes: int | None = None, fidelity: str = "physics") -> 
     if episodes is not None:
         last = min(last, first + episodes - 1)
     cfg = agent_config(meta, last - first + 1, fidelity)
+    if world:
+        cfg = dataclasses.replace(cfg, env_kwargs={**cfg.env_kwargs, **world})
     start = time.perf_counter()
     env = make_vec(cfg, fidelity=fidelity)
     try:

@@ -29,8 +29,10 @@ millimetre, and a few pushes amplified the difference (``paper/`` Localize-v0 se
 answer changes: failure to success, success to failure), ``paper/`` Identify-v0 seed 1 (same
 answer) and ``paper/`` Retrieve-v0 seed 1 (success to failure). Over 30 development scenes per
 task the success rates agree (benchmarks/results/agreement_island_sleep.md). The faster
-per-substep loop of guarded moves, just before, reproduced every golden bit for bit. The twin,
-which never steps physics, keeps every body awake and reproduced unchanged.
+per-substep loop of guarded moves, just before, reproduced every golden bit for bit. The
+twin's nine goldens were re-recorded once its reset settles as the physics world's does, with
+island sleeping (so a seed gives both fidelities the same scene): every action and outcome is
+the same, only the figures moved with the settled poses (by about 0.01 mm).
 
 Actions must match exactly; rewards and info values to 1e-9 (sums may reorder).
 """

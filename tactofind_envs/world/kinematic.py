@@ -67,8 +67,7 @@ class KinematicWorld(PhysicsWorld):
 
     Shared with PhysicsWorld (inherited): the object draw, placements, per-episode friction
     and mass, the 0.3 s physics settle at reset (so a seed gives the same settled scene in
-    both fidelities: the twin settles every body awake, the physics world lets resting objects
-    sleep, and the poses agree to about 0.01 mm), ground truth, and the robot readings (``robot_observation``,
+    both fidelities, island sleeping included), ground truth, and the robot readings (``robot_observation``,
     ``tip_positions``, with the sensing model's tip-position noise where set). The macro
     actions never call ``mj_step``: they write the hand's end state (mount x, y, z, yaw and
     the nine finger joints into ``qpos`` and the actuator targets) and run ``mj_kinematics``.
@@ -130,8 +129,6 @@ class KinematicWorld(PhysicsWorld):
     ``joint_step`` raises: the twin serves primitive control only.
     """
 
-    steps_physics = False  # writes poses and runs mj_kinematics: island sleeping never applies
-
     # -- scene --------------------------------------------------------------------------------
     def _load_scene(self, assets: tuple) -> None:
         super()._load_scene(assets)
@@ -163,7 +160,8 @@ class KinematicWorld(PhysicsWorld):
         self._prepared_model = model
 
     def reset(self, rng: np.random.Generator, options: dict | None = None) -> None:
-        super().reset(rng, options)
+        super().reset(rng, options)  # the physics world's settle, island sleeping included
+        self.set_island_sleep(False)  # no mj_step from here on: mj_kinematics moves every body
         self._settled_qpos = self.data.qpos.copy()
         self._level: int | None = None
 

@@ -34,8 +34,6 @@ PARK_X, PARK_Y0, PARK_DY = 0.6, -0.3, 0.15
 class PhysicsWorld(World):
     """The D'Claw on its mount over the bin, K free objects drawn from ``pool`` per episode."""
 
-    steps_physics = True  # macro actions run mj_step (island sleeping applies)
-
     def __init__(self, settings: WorldSettings, pool: tuple):
         self.settings = settings
         self.pool = pool
@@ -60,10 +58,6 @@ class PhysicsWorld(World):
         self.scene = scene.compile_scene(assets, static=self.settings.static_objects)
         self.model = self.scene.model
         self.model.opt.integrator = INTEGRATORS[self.settings.integrator]
-        if self.settings.island_sleep and self.steps_physics:
-            # resting objects stop being simulated until touched or moved; the hand's actuated
-            # tree never sleeps (MuJoCo's rule)
-            self.model.opt.enableflags |= int(mujoco.mjtEnableBit.mjENBL_SLEEP)
         self.data = mujoco.MjData(self.model)
         self.hand = Hand(self.model)
         self.objects = list(assets)
@@ -132,6 +126,7 @@ class PhysicsWorld(World):
                     raise
                 assets = self._draw_assets(rng)
         self._load_scene(assets)
+        self.set_island_sleep(self.settings.island_sleep)
         mujoco.mj_resetData(self.model, self.data)
         self.sensing.rng = rng
         self._randomise_physics(rng)
@@ -148,6 +143,15 @@ class PhysicsWorld(World):
         self.tapper = Tapper(self.controller)
         self.controller.hold(SETTLE_SECONDS)
         self.mark_start()
+
+    def set_island_sleep(self, on: bool) -> None:
+        """MuJoCo's island sleeping: resting objects stop being simulated until touched or
+        moved (the hand's actuated tree never sleeps, MuJoCo's rule); off, every body is awake."""
+        flag = int(mujoco.mjtEnableBit.mjENBL_SLEEP)
+        if on:
+            self.model.opt.enableflags |= flag
+        else:
+            self.model.opt.enableflags &= ~flag
 
     def place(self, placements, settle: float = SETTLE_SECONDS) -> None:
         """Put the objects at these poses (scene.Placement, one per object) and let them settle."""
