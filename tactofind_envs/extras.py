@@ -25,6 +25,11 @@ class MissingExtraError(ModuleNotFoundError):
     """A package of an optional part of the suite is not installed."""
 
 
+def _missing(extra: str, package: str) -> MissingExtraError:
+    return MissingExtraError(f"{EXTRAS[extra]} needs the package {package!r}, which the {extra!r} "
+                             f"extra installs: pip install 'tactofind[{extra}]'", name=package)
+
+
 def import_extra(module: str, extra: str) -> ModuleType:
     """``importlib.import_module(module)``, or MissingExtraError naming the extra to install."""
     if extra not in EXTRAS:
@@ -32,9 +37,7 @@ def import_extra(module: str, extra: str) -> ModuleType:
     try:
         return importlib.import_module(module)
     except ModuleNotFoundError as error:
-        raise MissingExtraError(
-            f"{EXTRAS[extra]} needs the package {error.name!r}, which the {extra!r} extra "
-            f"installs: pip install 'tactofind[{extra}]'", name=error.name) from error
+        raise _missing(extra, error.name) from error
 
 
 def require(extra: str, modules: tuple[str, ...]) -> None:
@@ -47,6 +50,4 @@ def require(extra: str, modules: tuple[str, ...]) -> None:
         except ModuleNotFoundError:  # a dotted name whose parent is missing
             found = False
         if not found:
-            raise MissingExtraError(
-                f"{EXTRAS[extra]} needs the package {module!r}, which the {extra!r} extra "
-                f"installs: pip install 'tactofind[{extra}]'", name=module)
+            raise _missing(extra, module)

@@ -17,13 +17,13 @@ from types import MappingProxyType
 import numpy as np
 
 from tactofind_envs import constants as C
+from tactofind_envs.objects.catalog import SPLITS
 from tactofind_envs.world.scenarios import DEFAULT, PAPER_LOCALIZATION_ERROR, SCENARIOS
 
 MAX_NUM_OBJECTS = 8
 # rad: kp 5 N m/rad x 0.5 rad = 2.5 N m at J1, about the stall torque of the hand's XH430 servos
 MAX_GRASP_SQUEEZE = 0.5
 MAX_DEBOUNCE = 5  # readings; 5 camera frames are 0.13 s of extra delay on every stop
-SPLITS = ("train", "val", "test")
 POSES = ("stable", "any")
 # MuJoCo integrators a world may use. implicitfast drops the Coriolis derivatives: fast, but a
 # light (< ~0.1 kg) object rolling on its side can spin up until the solver diverges; implicit
