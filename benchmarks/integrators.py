@@ -31,9 +31,10 @@ RESULTS = Path(__file__).resolve().parent / "results" / "integrators.md"
 SCENES = (("TactoFind/Localize-v0", "paper", {}), ("TactoFind/Retrieve-v0", "hard",
                                                   {"object_split": "val"}))
 # Table VI seeds of the hard row that raised PhysicsError under implicitfast (at 5686fdc).
-# Found by resetting every Table VI seed (1,000,000..199) under implicitfast, after scenes
-# kept their drawn object order (before it, other seeds: 1,000,018, 1,000,049, ...).
-DIVERGED_SEEDS = (1_000_002, 1_000_012, 1_000_067, 1_000_163, 1_000_170)
+# Found by resetting every Table VI seed (1,000,000..199) under implicitfast with every body
+# awake, after scenes kept their drawn object order (before it, other seeds: 1,000,018, ...);
+# of the five found, 1,000,067 no longer diverges with island sleeping, the default since.
+DIVERGED_SEEDS = (1_000_002, 1_000_012, 1_000_163, 1_000_170)
 STEPS_PER_BLOCK = 2000
 
 

@@ -27,7 +27,7 @@ MAX_DEBOUNCE = 5  # readings; 5 camera frames are 0.13 s of extra delay on every
 POSES = ("stable", "any")
 # MuJoCo integrators a world may use. implicitfast drops the Coriolis derivatives: fast, but a
 # light (< ~0.1 kg) object rolling on its side can spin up until the solver diverges; implicit
-# keeps them, at 15-30 % fewer steps/s (benchmarks/results/integrators.md).
+# keeps them, at 35-41 % fewer raw steps/s with island sleeping (benchmarks/results/integrators.md).
 INTEGRATORS = ("implicitfast", "implicit")
 
 
@@ -181,7 +181,7 @@ class WorldSettings:
         0.002, "guarded moves slow down so that a late stop travels at most this far past "
         "contact; None: nominal speeds", unit="m", low=0.0001, high=0.05, optional=True)
     integrator: str = setting("implicitfast", "MuJoCo integrator; implicit integrates Coriolis "
-                              "forces (light objects), 15-30 % slower", kind="choice",
+                              "forces (light objects), 35-41 % fewer raw steps/s", kind="choice",
                               choices=INTEGRATORS)
     island_sleep: bool = setting(
         True, "MuJoCo island sleeping: objects at rest stop being simulated until something "
