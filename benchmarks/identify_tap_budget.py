@@ -93,7 +93,9 @@ def main(argv=None) -> int:
     args = parser.parse_args(argv)
     if args.episodes < 1:
         parser.error(f"--episodes={args.episodes}: must be at least 1")
-    from tactofind.bench.common import mean_se, provenance, single_threaded
+    from tactofind.bench.provenance import provenance
+    from tactofind.bench.stats import mean_se
+    from tactofind.bench.threads import single_threaded
     from tactofind_envs.atomic import atomic_write
 
     single_threaded()

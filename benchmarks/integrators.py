@@ -22,7 +22,7 @@ import mujoco
 import numpy as np
 
 import tactofind_envs  # noqa: F401
-from tactofind.bench.common import provenance
+from tactofind.bench.provenance import provenance
 from tactofind_envs.atomic import atomic_write
 from tactofind_envs.controllers import PhysicsError
 from tactofind_envs.world.physics import INTEGRATORS

@@ -36,7 +36,7 @@ def _value(text: str):
 
 
 def episode(task: str, keywords: dict, seed: int, error_key: str | None) -> dict:
-    from tactofind.bench.common import scripted_episode
+    from tactofind.bench.runner import scripted_episode
 
     info, steps, wall, _, _ = scripted_episode(task, "tactofind", seed, **keywords)
     return {"seed": seed, "is_success": bool(info["is_success"]), "steps": steps,
@@ -65,7 +65,7 @@ def run(keyword: str, value, scenes: int, path: Path, seed_start: int = SEED_STA
 
 def _mean_se(values) -> tuple[float, float]:
     """The bench layer's mean ± SE, with None (a row without that figure) as missing."""
-    from tactofind.bench.common import mean_se
+    from tactofind.bench.stats import mean_se
 
     return mean_se([float("nan") if v is None else float(v) for v in values])
 
@@ -83,7 +83,7 @@ def _figure(a: list[dict], b: list[dict], key: str, scale: float = 100.0) -> tup
 
 
 def summarise(keyword: str, values: tuple[str, str], out: Path) -> None:
-    from tactofind.bench.common import provenance
+    from tactofind.bench.provenance import provenance
 
     def load(value):
         path = RESULTS / f"agreement_{keyword}_{value}.jsonl"

@@ -162,7 +162,7 @@ def _tree_commit(path: Path) -> str:
 
 
 def render(results: dict[str, dict], seeds: list[int], max_steps: int, wall: float) -> list[str]:
-    from tactofind.bench.common import provenance
+    from tactofind.bench.provenance import provenance
 
     names = list(results)
     base = names[0]

@@ -22,7 +22,7 @@ import re
 import subprocess
 from pathlib import Path
 
-from tactofind.bench.common import fmt_mean_se
+from tactofind.bench.stats import fmt_mean_se
 from tactofind_envs.atomic import atomic_write
 
 START, END = "<!-- results:start -->", "<!-- results:end -->"

@@ -21,7 +21,9 @@ from pathlib import Path
 import numpy as np
 
 from tactofind.bench import localization
-from tactofind.bench.common import plain, provenance, run_table, without_timing
+from tactofind.bench.provenance import provenance
+from tactofind.bench.records import plain, without_timing
+from tactofind.bench.runner import run_table
 from tactofind.jobs import make_pool
 from tactofind_envs.atomic import atomic_write
 

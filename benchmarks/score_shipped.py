@@ -55,7 +55,7 @@ def score(name: str, episodes: int | None = None, fidelity: str = "physics",
     """The agent ``name`` and the scripted policy on the agent's published evaluation seeds
     (the first ``episodes`` of them, default all), in the world ``fidelity``, with the world
     keywords ``world`` on top of the agent's own (e.g. the settings it was trained under)."""
-    from tactofind.bench.common import commit
+    from tactofind.bench.provenance import commit
     from tactofind_policies.learned import AGENTS_DIR
     from tactofind_policies.rl.harness import (
         METRICS,
@@ -187,7 +187,8 @@ def main(argv=None) -> int:
     if args.episodes is not None and args.episodes < 1:
         parser.error(f"--episodes must be at least 1, got {args.episodes}")
 
-    from tactofind.bench.common import provenance, single_threaded
+    from tactofind.bench.provenance import provenance
+    from tactofind.bench.threads import single_threaded
     from tactofind_envs.atomic import atomic_write
 
     single_threaded()

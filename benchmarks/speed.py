@@ -33,11 +33,12 @@ import mujoco
 import numpy as np
 
 import tactofind_envs  # noqa: F401
-from tactofind.bench.common import provenance, run_episode
+from tactofind.bench.provenance import provenance
 from tactofind_envs import constants as C
 from tactofind_envs import scene
 from tactofind_envs.atomic import atomic_write
 from tactofind_envs.world.physics import SETTLE_SECONDS
+from tactofind_policies.base import run_episode
 
 RESULTS = Path(__file__).resolve().parent / "results" / "speed.md"
 TASK = "TactoFind/Localize-v0"

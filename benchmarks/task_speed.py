@@ -19,7 +19,7 @@ import gymnasium as gym
 import numpy as np
 
 import tactofind_envs
-from tactofind.bench.common import provenance
+from tactofind.bench.provenance import provenance
 from tactofind_envs.atomic import atomic_write
 
 RESULTS = Path(__file__).resolve().parent / "results" / "task_speed.md"

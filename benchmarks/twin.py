@@ -239,7 +239,8 @@ def main() -> None:
                         help="discard the scenes recorded in OUT.partial.jsonl")
     args = parser.parse_args()
     sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-    from tactofind.bench.common import commit, plain, provenance
+    from tactofind.bench.provenance import commit, provenance
+    from tactofind.bench.records import plain
     from tactofind_envs.atomic import atomic_write
 
     out = Path(args.out)
@@ -322,7 +323,7 @@ def load_partial(path: Path, object_set, fresh: bool = False) -> list[dict]:
 
 def append_partial(path: Path, record: dict, object_set) -> None:
     """Append one scene record (it names the commit that measured it)."""
-    from tactofind.bench.common import plain
+    from tactofind.bench.records import plain
 
     path.parent.mkdir(parents=True, exist_ok=True)
     with path.open("a") as f:

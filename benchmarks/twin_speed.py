@@ -148,7 +148,7 @@ def main() -> None:
     args = parser.parse_args()
     os.environ.setdefault("MUJOCO_GL", "egl")
     sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-    from tactofind.bench.common import provenance
+    from tactofind.bench.provenance import provenance
     from tactofind_envs.atomic import atomic_write
 
     start = time.perf_counter()

@@ -17,7 +17,7 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
-from tactofind.bench.common import provenance
+from tactofind.bench.provenance import provenance
 from tactofind_envs import constants as C
 from tactofind_envs.atomic import atomic_write
 from tactofind_envs.controllers import MOUNT_SPEED, PROBE_SPEED

@@ -104,7 +104,7 @@ def test_false_contacts_stop_closing_fingers_unless_debounced():
     """The hard scenario's failure mode, isolated: 1 % false contacts per reading stop the
     fingers of a caging grasp short, so none of these grasps cages; a contact that must hold
     over 2 readings cages half of them again (the grasp table's "hard, contact debounce 2")."""
-    from tactofind.bench.common import scripted_episode
+    from tactofind.bench.runner import scripted_episode
 
     def caged(**kwargs):
         return sum(bool(scripted_episode("TactoFind/Grasp-v0", "tactofind", seed,

@@ -6,7 +6,7 @@ from __future__ import annotations
 import platform
 from pathlib import Path
 
-from tactofind.bench.common import cpu_model, provenance
+from tactofind.bench.provenance import cpu_model, provenance
 
 
 def test_cpu_model_names_the_cpu_and_its_widest_simd(tmp_path):

@@ -8,8 +8,8 @@ import types
 import pytest
 
 from tactofind.bench import grasp
-from tactofind.bench.common import run_table
 from tactofind.bench.replay import render, replay_seeds, replay_table, verdict
+from tactofind.bench.runner import run_table
 from tactofind.cli import main
 from tactofind.jobs import make_pool
 

@@ -9,7 +9,9 @@ import pytest
 
 from tactofind.bench import localization
 from tactofind.bench.cli import TABLES, table_module
-from tactofind.bench.common import mean_se, run_table, without_timing
+from tactofind.bench.records import without_timing
+from tactofind.bench.runner import run_table
+from tactofind.bench.stats import mean_se
 from tactofind.cli import build_parser, main
 from tactofind.jobs import make_pool
 
@@ -135,7 +137,7 @@ def test_committed_table_rows_recompute_from_their_records(name):
     render of benchmarks/results/NAME.json reproduces NAME.md's table lines."""
     from pathlib import Path
 
-    from tactofind.bench.common import measured
+    from tactofind.bench.records import measured
 
     results = Path(__file__).resolve().parents[1] / "benchmarks" / "results"
     records = list(json.loads((results / f"{name}.json").read_text())["records"].values())

@@ -14,7 +14,8 @@ from pathlib import Path
 
 import pytest
 
-from tactofind.bench.common import RecordStore, run_table, without_timing
+from tactofind.bench.records import RecordStore, without_timing
+from tactofind.bench.runner import run_table
 from tactofind.jobs import LocalPool, make_pool
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -151,7 +152,7 @@ def test_encoder_data_gets_the_application_pools():
 
 
 def test_render_only_merges_the_records_of_split_runs(tmp_path):
-    from tactofind.bench.common import render_table
+    from tactofind.bench.runner import render_table
 
     table = fake_table(tmp_path)
     with make_pool("local", workers=1) as pool:
@@ -165,7 +166,7 @@ def test_render_only_merges_the_records_of_split_runs(tmp_path):
 def test_render_only_refuses_records_of_another_configuration(tmp_path):
     """Records run with other options (other encoder weights, say) would be dropped from the
     rendered table without a word: rendering stops, names the file, and writes nothing."""
-    from tactofind.bench.common import render_table
+    from tactofind.bench.runner import render_table
 
     table = fake_table(tmp_path)
     with make_pool("local", workers=1) as pool:
@@ -215,7 +216,7 @@ def test_a_scene_whose_simulation_diverges_is_kept_named_and_left_out_of_the_tab
 def test_records_carry_the_commit_they_were_measured_at(tmp_path):
     """Every new record is stamped with the commit it ran at, so a report resumed across
     commits, or rendered from several runs, says which records came from where."""
-    from tactofind.bench.common import commit, measured_at_summary
+    from tactofind.bench.provenance import commit, measured_at_summary
 
     out = tmp_path / "out"
     first = run_table(fake_table(tmp_path), 2, 0, LocalPool(1), out, progress=False)

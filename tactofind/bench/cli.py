@@ -140,14 +140,14 @@ def _give_pools_to_encoder_data(subparsers) -> None:
 
 
 def run_tables(args) -> int:
-    from tactofind.bench.common import run_table
+    from tactofind.bench.runner import run_table
 
     if args.scenes < 1:
         print("--scenes must be at least 1", file=sys.stderr)
         return 2
     weights = dict(item.partition("=")[::2] for item in args.weights)
     if args.render_only is not None:
-        from tactofind.bench.common import render_table
+        from tactofind.bench.runner import render_table
 
         for name in args.only:
             options = {"weights": weights} if name == "encoder" and weights else {}
@@ -172,7 +172,7 @@ def run_tables(args) -> int:
 def run_replay(args) -> int:
     import time
 
-    from tactofind.bench.common import provenance
+    from tactofind.bench.provenance import provenance
     from tactofind.bench.replay import render, replay_table
     from tactofind_envs.atomic import atomic_write
 
@@ -257,7 +257,7 @@ def run_rl(args) -> int:
     path = write_report(results, args.out, rl_provenance(results, args, workers), png)
     print(Path(path).read_text())
     if args.ship:
-        from tactofind.bench.common import commit
+        from tactofind.bench.provenance import commit
         from tactofind_policies.learned import ship_agent
 
         shipped = ship_agent(results, measured_at=commit())
@@ -295,7 +295,7 @@ def _json_object(flag: str, text: str | None) -> dict:
 
 
 def rl_provenance(results: dict, args, workers: str) -> list[str]:
-    from tactofind.bench.common import provenance
+    from tactofind.bench.provenance import provenance
     from tactofind.bench.rl import vec_text
 
     cfg = results["config"]

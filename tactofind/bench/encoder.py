@@ -17,7 +17,9 @@ import time
 
 import numpy as np
 
-from tactofind.bench.common import family_rates, fmt_mean_se, select_rows, single_threaded
+from tactofind.bench.runner import select_rows
+from tactofind.bench.stats import family_rates, fmt_mean_se
+from tactofind.bench.threads import single_threaded
 
 NAME = "encoder"
 CANDIDATES = 5

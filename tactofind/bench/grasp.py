@@ -24,14 +24,10 @@ from __future__ import annotations
 
 import math
 
-from tactofind.bench.common import (
-    GRASP_SQUEEZE,
-    family_rates,
-    fmt_mean_se,
-    scripted_episode,
-    select_rows,
-    single_threaded,
-)
+from tactofind.bench.ablations import GRASP_SQUEEZE
+from tactofind.bench.runner import scripted_episode, select_rows
+from tactofind.bench.stats import family_rates, fmt_mean_se
+from tactofind.bench.threads import single_threaded
 from tactofind_envs.world.settings import tip_object_friction
 
 NAME = "grasp"

@@ -10,14 +10,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from tactofind.bench.common import (
-    DEFLECTION_GUARD,
-    family_rates,
-    metric_cells,
-    scripted_episode,
-    select_rows,
-    target_family,
-)
+from tactofind.bench.ablations import DEFLECTION_GUARD
+from tactofind.bench.runner import scripted_episode, select_rows, target_family
+from tactofind.bench.stats import family_rates, metric_cells
 
 NAME = "interaction"
 NOISY_SIGMA = 1.0  # N, sensor_noise of the noisy-sensors row

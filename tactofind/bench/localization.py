@@ -9,13 +9,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from tactofind.bench.common import (
-    DEFLECTION_GUARD,
-    fmt_mean_se,
-    metric_cells,
-    scripted_episode,
-    select_rows,
-)
+from tactofind.bench.ablations import DEFLECTION_GUARD
+from tactofind.bench.runner import scripted_episode, select_rows
+from tactofind.bench.stats import fmt_mean_se, metric_cells
 
 NAME = "localization"
 CONFIG = {"env": "TactoFind/Localize-v0", "object_split": "test"}

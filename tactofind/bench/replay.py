@@ -23,7 +23,9 @@ from pathlib import Path
 
 import numpy as np
 
-from tactofind.bench.common import Timed, measured_at_summary, plain, without_timing
+from tactofind.bench.provenance import measured_at_summary
+from tactofind.bench.records import plain, without_timing
+from tactofind.bench.runner import Timed
 
 SHOWN_DIGITS = 10  # significant digits of a differing float in the report
 DRIFT = 1e-6  # relative: floats this close, all else equal, differ by rounding only

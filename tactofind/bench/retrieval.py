@@ -9,16 +9,10 @@ wall time.
 
 from __future__ import annotations
 
-from tactofind.bench.common import (
-    DEFLECTION_GUARD,
-    GRASP_SQUEEZE,
-    family_rates,
-    fmt_mean_se,
-    scripted_episode,
-    select_rows,
-    single_threaded,
-    target_family,
-)
+from tactofind.bench.ablations import DEFLECTION_GUARD, GRASP_SQUEEZE
+from tactofind.bench.runner import scripted_episode, select_rows, target_family
+from tactofind.bench.stats import family_rates, fmt_mean_se
+from tactofind.bench.threads import single_threaded
 
 NAME = "retrieval"
 CONFIG = {"env": "TactoFind/Retrieve-v0", "object_split": "val"}

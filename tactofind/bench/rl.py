@@ -1,7 +1,7 @@
 """The `tactofind bench rl` report: learned vs scripted on the same seeded evaluation episodes.
 
 Written from the results of ``tactofind_policies.rl.train_and_evaluate``: a Markdown table, the
-raw episodes as JSON beside it, and the provenance lines of ``tactofind.bench.common``.
+raw episodes as JSON beside it, and the provenance lines of ``tactofind.bench.provenance``.
 """
 
 from __future__ import annotations
@@ -11,7 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
-from tactofind.bench.common import mean_se
+from tactofind.bench.stats import mean_se
 from tactofind_envs.atomic import atomic_write
 from tactofind_policies.rl.harness import learned_rows, summarize
 

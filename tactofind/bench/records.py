@@ -1,0 +1,121 @@
+"""Per-scene records: ``NAME.json`` and its journal, so an interrupted run resumes where it stopped."""
+
+from __future__ import annotations
+
+import json
+import os
+import time
+from pathlib import Path
+
+import numpy as np
+
+from tactofind_envs.atomic import atomic_write
+
+# Fields that may differ between runs of the same seeds: timings, and the commit a record was
+# measured at (``run_table`` stamps it on every new record).
+TIMING_FIELDS = ("wall", "cpu", "commit")
+SAVE_EVERY_S = 5.0
+
+
+def unit_key(unit: dict) -> str:
+    return f"{unit['row']}|{unit['seed']}"
+
+
+def without_timing(record: dict) -> dict:
+    return {k: v for k, v in record.items() if k not in TIMING_FIELDS}
+
+
+def measured(records: list[dict]) -> list[dict]:
+    """The records a table reports: those whose scene did not end in a PhysicsError."""
+    return [r for r in records if "physics_error" not in r]
+
+
+def physics_error_lines(records: list[dict]) -> list[str]:
+    """A provenance line naming the scenes left out because the simulation diverged."""
+    failed = [r for r in records if "physics_error" in r]
+    if not failed:
+        return []
+    return [f"- left out, the simulation diverged (PhysicsError): {len(failed)} scene(s): "
+            + "; ".join(f"{r['row']} seed {r['seed']} ({r['physics_error']})" for r in failed)]
+
+
+def plain(value):
+    """JSON-ready: numpy scalars and arrays to Python numbers and lists."""
+    if isinstance(value, dict):
+        return {str(k): plain(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [plain(v) for v in value]
+    if isinstance(value, np.ndarray):
+        return plain(value.tolist())
+    if isinstance(value, np.bool_):
+        return bool(value)
+    if isinstance(value, np.integer):
+        return int(value)
+    if isinstance(value, np.floating):
+        return float(value)
+    return value
+
+
+class RecordStore:
+    """``NAME.json`` (``{"table", "config", "records": {key: record}}``) plus its journal
+    ``NAME.json.partial`` (one JSON line appended per finished unit)."""
+
+    def __init__(self, path: Path, table: str, config: dict, fresh: bool = False):
+        self.path = Path(path)
+        self.journal = self.path.with_name(self.path.name + ".partial")
+        self.table, self.config = table, plain(config)
+        self.records: dict[str, dict] = {}
+        self.other_configs: list[dict] = []  # configs of records ignored for not matching
+        self._saved_at = 0.0
+        if fresh:
+            self.journal.unlink(missing_ok=True)
+        else:
+            self._load()
+
+    def _load(self) -> None:
+        if self.path.is_file():
+            try:
+                data = json.loads(self.path.read_text())
+            except ValueError:
+                data = {}
+            if data.get("table") == self.table and data.get("config") == self.config:
+                self.records.update(data.get("records", {}))
+            elif data.get("table") == self.table and data.get("records"):
+                self.other_configs.append(data.get("config"))
+        if self.journal.is_file():
+            for line in self.journal.read_text().splitlines():
+                try:
+                    entry = json.loads(line)
+                except ValueError:  # a line cut short by a kill: that unit runs again
+                    continue
+                if entry.get("config") == self.config:
+                    self.records[entry["key"]] = entry["record"]
+                elif entry.get("config") not in self.other_configs:
+                    self.other_configs.append(entry.get("config"))
+
+    def add(self, key: str, record: dict) -> None:
+        record = plain(record)
+        self.records[key] = record
+        line = json.dumps({"key": key, "config": self.config, "record": record}) + "\n"
+        fd = os.open(self.journal, os.O_WRONLY | os.O_APPEND | os.O_CREAT, 0o644)
+        try:
+            os.write(fd, line.encode())  # one write of one line: whole or cut, never mixed
+        finally:
+            os.close(fd)
+        if time.monotonic() - self._saved_at > SAVE_EVERY_S:
+            self.save()
+
+    def save(self, keys: list[str] | None = None) -> None:
+        records = self.records if keys is None else {k: self.records[k] for k in keys}
+        atomic_write(self.path, json.dumps({"table": self.table, "config": self.config,
+                                            "records": records}, indent=1) + "\n")
+        self._saved_at = time.monotonic()
+
+    def finish(self, keys: list[str]) -> None:
+        """Write the records (this run's units, ``keys``, first; then every other record of
+        the same configuration, such as another ``--rows`` run into the same folder) and drop
+        the journal. Records of other units are kept: a run on some rows must not erase the
+        rows an earlier run measured there."""
+        others = sorted(k for k in self.records if k not in set(keys))
+        self.save([*keys, *others])
+        self.journal.unlink(missing_ok=True)

@@ -1,0 +1,60 @@
+"""Mean ± standard error, and the Markdown a table is written in: every table's numbers and
+lines come from here."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from scipy import stats
+
+
+def mean_se(values) -> tuple[float, float]:
+    """Mean and standard error of the mean (``scipy.stats.sem``) of the finite values;
+    NaN for an empty list, SE NaN for a single value."""
+    values = np.asarray(values, float).ravel()
+    values = values[np.isfinite(values)]
+    if len(values) == 0:
+        return float("nan"), float("nan")
+    se = float(stats.sem(values)) if len(values) > 1 else float("nan")
+    return float(values.mean()), se
+
+
+def fmt_mean_se(values, scale: float = 1.0, digits: int = 1, unit: str = "") -> str:
+    """'12.3 ± 0.4 unit' (values times ``scale``); '-' when there are none."""
+    mean, se = mean_se(np.asarray(values, float) * scale)
+    if not math.isfinite(mean):
+        return "-"
+    se_txt = f" ± {se:.{digits}f}" if math.isfinite(se) else ""
+    return f"{mean:.{digits}f}{se_txt}{(' ' + unit) if unit else ''}"
+
+
+def metric_cells(records: list[dict], columns) -> str:
+    """``| a | b | ...`` cells of mean ± SE, one per (record key, scale, digits, unit)."""
+    return " | ".join(fmt_mean_se([r[key] for r in records], scale, digits, unit)
+                      for key, scale, digits, unit in columns)
+
+
+def family_rates(records: list[dict], key: str = "is_success", family_key: str = "family") -> list[str]:
+    """Markdown rows ``| family | rate | n |`` of ``key`` per ``record[family_key]``."""
+    groups: dict[str, list] = {}
+    for record in records:
+        groups.setdefault(record[family_key], []).append(record[key])
+    return [table_row(family, fmt_mean_se(groups[family], 100, 1, "%"), len(groups[family]))
+            for family in sorted(groups)]
+
+
+# -- Markdown ------------------------------------------------------------------------------
+def table_row(*cells) -> str:
+    """``| a | b | c |``: one Markdown table row of the cells (each written with ``str``)."""
+    return "| " + " | ".join(str(cell) for cell in cells) + " |"
+
+
+def table_head(*columns) -> list[str]:
+    """A Markdown table's header row and its ``|---|`` rule."""
+    return [table_row(*columns), "|" + "---|" * len(columns)]
+
+
+def markdown_table(columns, rows) -> list[str]:
+    """A whole Markdown table: the header of ``columns``, then one line per row of cells."""
+    return [*table_head(*columns), *(table_row(*row) for row in rows)]
