@@ -33,9 +33,9 @@ import numpy as np
 
 from tactofind_envs.atomic import atomic_write
 from tactofind_envs.objects import SPLITS, load_object_set
+from tactofind_envs.objects.builder.cli import build
+from tactofind_envs.objects.builder.settle import place_in_grid, table_scene
 from tactofind_envs.objects.catalog import default_root, read_catalog
-from tactofind_envs.objects.cli import build
-from tactofind_envs.objects.physics import place_in_grid, table_scene
 
 RESULTS = Path(__file__).resolve().parent / "results" / "objects.md"
 

@@ -1,6 +1,6 @@
 """Benchmark: import a folder of 60 mixed user meshes with jobs 1 and 2.
 
-The folder holds the adversarial meshes of ``tactofind_envs.objects.adversarial`` (open shell,
+The folder holds the adversarial meshes of ``tests/fixtures/adversarial.py`` (open shell,
 overlapping primitives, flipped and mixed normals, duplicate and degenerate faces, 200k faces,
 a flat sheet, millimetres, kilometres), 45 meshes of the generated families in four file
 formats, and six generated meshes with defects (holes punched, vertices jittered into
@@ -30,14 +30,15 @@ import time
 from pathlib import Path
 
 os.environ.setdefault("MUJOCO_GL", "egl")
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))  # the adversarial meshes
 
 import numpy as np  # noqa: E402
 import trimesh  # noqa: E402
+from fixtures.adversarial import EXPECTED, write_adversarial  # noqa: E402
 
 from tactofind_envs.atomic import atomic_write  # noqa: E402
-from tactofind_envs.objects.adversarial import EXPECTED, write_adversarial  # noqa: E402
-from tactofind_envs.objects.generators import FAMILIES, generate  # noqa: E402
-from tactofind_envs.objects.process import manifold_to_trimesh  # noqa: E402
+from tactofind_envs.objects.builder.generators import FAMILIES, generate  # noqa: E402
+from tactofind_envs.objects.builder.process import manifold_to_trimesh  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 RESULTS = ROOT / "benchmarks" / "results"
@@ -83,7 +84,7 @@ def build_folder(folder: Path) -> dict[str, dict]:
 
 
 def _run(folder: Path, jobs: int, timeout: float):
-    from tactofind_envs.objects.importer import import_folder
+    from tactofind_envs.objects.builder.importer import import_folder
 
     with tempfile.TemporaryDirectory(prefix="tf-bench-cache-") as cache:
         os.environ["TACTOFIND_CACHE"] = cache
@@ -101,7 +102,7 @@ def _checks(assets) -> dict[str, dict]:
     import gymnasium as gym
 
     import tactofind_envs  # noqa: F401
-    from tactofind_envs.objects.physics import settle
+    from tactofind_envs.objects.builder.settle import settle
 
     out = {}
     for asset in assets:
@@ -154,7 +155,7 @@ def _commit() -> str:
         head = subprocess.run(["git", "rev-parse", "HEAD"], cwd=ROOT, capture_output=True,
                               text=True, check=True).stdout.strip()
         dirty = subprocess.run(["git", "status", "--porcelain", "--", "tactofind_envs/objects",
-                                "benchmarks/user_meshes.py"], cwd=ROOT, capture_output=True,
+                                "tests/fixtures", "benchmarks/user_meshes.py"], cwd=ROOT, capture_output=True,
                                text=True).stdout.strip()
         return head + (" (objects/ modified)" if dirty else "")
     except (OSError, subprocess.CalledProcessError):  # a clean export of a commit (git archive)
@@ -224,7 +225,7 @@ def main(argv=None) -> int:
 def render(doc: dict, meta: dict) -> str:
     s = doc["summaries"]
     jobs = list(s)
-    from tactofind_envs.objects.stages import METHODS
+    from tactofind_envs.objects.builder.stages import METHODS
 
     seen = {m for v in s.values() for m in v["methods"]}
     methods = ["convex", *METHODS, "refused", "failed"]

@@ -17,7 +17,7 @@ from tactofind.jobs import make_pool
 def command_modules() -> tuple:
     """The subcommand modules (imported here, so ``main`` can set MUJOCO_GL before mujoco)."""
     from tactofind.bench import cli as bench_cli
-    from tactofind_envs.objects import cli as objects_cli
+    from tactofind_envs.objects.builder import cli as objects_cli
     from tactofind_policies import retrieve_cli
     from tactofind_policies.encoder import cli as encoder_cli
 

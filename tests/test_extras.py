@@ -41,7 +41,7 @@ try:
 except ModuleNotFoundError as error:
     print("policies:", error)
 try:
-    import tactofind_envs.objects.importer
+    import tactofind_envs.objects.builder.importer
 except ModuleNotFoundError as error:
     print("objects:", error)
 print("OK")

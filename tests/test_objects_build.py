@@ -7,9 +7,10 @@ import json
 import pytest
 
 from tactofind.cli import main
-from tactofind_envs.objects.catalog import build_entry, default_root, plan, read_catalog
-from tactofind_envs.objects.cli import build
-from tactofind_envs.objects.generators import FAMILIES, generate
+from tactofind_envs.objects.builder.cli import build
+from tactofind_envs.objects.builder.generators import FAMILIES, generate
+from tactofind_envs.objects.builder.plan import build_entry, plan
+from tactofind_envs.objects.catalog import default_root, read_catalog
 
 
 def _committed(name):
@@ -28,7 +29,7 @@ def test_rebuilding_an_object_gives_identical_bytes(tmp_path, name):
 
 
 def test_full_build_removes_only_stale_object_folders(tmp_path, monkeypatch):
-    import tactofind_envs.objects.cli as cli
+    import tactofind_envs.objects.builder.cli as cli
 
     (tmp_path / "old_object").mkdir()
     (tmp_path / "old_object" / "visual.obj").write_text("o visual\n")

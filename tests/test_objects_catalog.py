@@ -11,9 +11,10 @@ import numpy as np
 import pytest
 
 from tactofind_envs.objects import SPLITS, ObjectAsset, load_object_set
-from tactofind_envs.objects.catalog import HELD_OUT_FAMILY, default_root, plan, read_catalog
+from tactofind_envs.objects.builder.plan import HELD_OUT_FAMILY, plan
+from tactofind_envs.objects.builder.process import MAX_PART_VERTS, MAX_PARTS
+from tactofind_envs.objects.catalog import default_root, read_catalog
 from tactofind_envs.objects.meshio import file_sha256, read_obj
-from tactofind_envs.objects.process import MAX_PART_VERTS, MAX_PARTS
 
 ALL = {s: load_object_set(split=s) for s in SPLITS}
 EVERY = [a for s in SPLITS for a in ALL[s]]

@@ -1,7 +1,7 @@
 """Importing user meshes never ends the caller's process: adversarial meshes, crashing and
 hanging decomposers, concurrent imports of one folder, a build killed with SIGKILL, the CLI.
 
-Every mesh is made here (tactofind_envs.objects.adversarial and the generated families). The
+Every mesh is made here (fixtures/adversarial.py and the generated families). The
 fake decomposers below are found by the workers as ``f"{__name__}:<function>"``.
 """
 
@@ -17,14 +17,14 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from fixtures.adversarial import EXPECTED, write_adversarial
 
-from tactofind_envs.objects.adversarial import EXPECTED, write_adversarial
+from tactofind_envs.objects.builder.generators import generate
+from tactofind_envs.objects.builder.importer import import_folder
+from tactofind_envs.objects.builder.process import MASS_RANGE, manifold_to_trimesh
+from tactofind_envs.objects.builder.settle import settle
+from tactofind_envs.objects.builder.stages import coacd_decomposer
 from tactofind_envs.objects.cache import Cache, cache_root
-from tactofind_envs.objects.generators import generate
-from tactofind_envs.objects.importer import import_folder
-from tactofind_envs.objects.physics import settle
-from tactofind_envs.objects.process import MASS_RANGE, manifold_to_trimesh
-from tactofind_envs.objects.stages import coacd_decomposer
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -152,7 +152,7 @@ def test_a_hanging_decomposer_is_killed_within_the_time_limit(tmp_path, cache):
 _IMPORT_SCRIPT = """
 import json, os, sys
 from pathlib import Path
-from tactofind_envs.objects.importer import import_folder
+from tactofind_envs.objects.builder.importer import import_folder
 from tactofind_envs.objects.cache import Cache
 sys.path.insert(0, {tests!r})
 if "TACTOFIND_TEST_GATE" in os.environ:  # say when a lock was found held by another process
@@ -275,7 +275,7 @@ def test_bad_parameters_are_named(tmp_path, cache, kwargs, message):
 
 
 def test_unit_guess_and_rescale():
-    from tactofind_envs.objects.stages import unit_scale
+    from tactofind_envs.objects.builder.stages import unit_scale
 
     assert unit_scale(0.12, None) == (1.0, None)
     factor, note = unit_scale(120.0, None)
@@ -290,7 +290,7 @@ def test_unit_guess_and_rescale():
 
 
 def test_punched_holes_are_filled_and_reported():
-    from tactofind_envs.objects.repair import repair
+    from tactofind_envs.objects.builder.repair import repair
 
     mesh = manifold_to_trimesh(generate("bottle", 5, "train")[0])
     volume = mesh.volume

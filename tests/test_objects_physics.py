@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 from tactofind_envs.objects import SPLITS, load_object_set
-from tactofind_envs.objects.physics import place_in_grid, settle, table_scene
+from tactofind_envs.objects.builder.settle import place_in_grid, settle, table_scene
 
 EVERY = [a for s in SPLITS for a in load_object_set(split=s)]
 

@@ -10,14 +10,14 @@ import signal
 from pathlib import Path
 
 import pytest
+from fixtures.adversarial import write_adversarial
 
 from tactofind.cli import main
-from tactofind_envs.objects.adversarial import write_adversarial
+from tactofind_envs.objects.builder.generators import generate
+from tactofind_envs.objects.builder.importer import import_folder
+from tactofind_envs.objects.builder.process import manifold_to_trimesh
+from tactofind_envs.objects.builder.stages import coacd_decomposer
 from tactofind_envs.objects.cache import Cache
-from tactofind_envs.objects.generators import generate
-from tactofind_envs.objects.importer import import_folder
-from tactofind_envs.objects.process import manifold_to_trimesh
-from tactofind_envs.objects.stages import coacd_decomposer
 
 TESTS = str(Path(__file__).resolve().parent)
 

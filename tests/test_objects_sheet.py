@@ -44,7 +44,7 @@ def gl():
 
 
 def test_tile_shows_the_object(gl):
-    from tactofind_envs.objects.sheet import render_tile
+    from tactofind_envs.objects.builder.sheet import render_tile
 
     tile = render_tile(load_object_set(split="val")[0], size=64)
     assert tile.shape == (64, 64, 3) and tile.dtype == np.uint8

@@ -10,11 +10,12 @@ import numpy as np
 import pytest
 import trimesh
 
-from tactofind_envs.objects import importer as importer_mod
 from tactofind_envs.objects import load_object_set
-from tactofind_envs.objects.generators import generate
-from tactofind_envs.objects.physics import settle
-from tactofind_envs.objects.process import MeshError, manifold_to_trimesh
+from tactofind_envs.objects.builder import importer as importer_mod
+from tactofind_envs.objects.builder.generators import generate
+from tactofind_envs.objects.builder.process import manifold_to_trimesh
+from tactofind_envs.objects.builder.settle import settle
+from tactofind_envs.objects.errors import MeshError
 
 
 @pytest.fixture

@@ -1,12 +1,13 @@
-"""The object set: generated household-like objects, novel-object splits, and user meshes.
+"""The object set as the simulator loads it: the committed set's assets, or the user's meshes.
 
 ``load_object_set(split="train")`` returns the committed set's assets (from
-``meshes/catalog.json``); ``load_object_set(object_set="path/to/folder")`` imports the user's own
-meshes on first use (repair, decomposition in isolated worker processes with a time limit and a
-fallback chain: :mod:`tactofind_envs.objects.importer`) into the cache under
-``$TACTOFIND_CACHE`` (:mod:`tactofind_envs.objects.cache`); ``tactofind objects import FOLDER``
-does the same and writes a report. Each :class:`ObjectAsset` builds a MuJoCo spec of one
-jointless body.
+``meshes/catalog.json``: :mod:`tactofind_envs.objects.catalog`); each :class:`ObjectAsset`
+builds a MuJoCo spec of one jointless body (:mod:`tactofind_envs.objects.asset`). This part
+needs only the core install. ``load_object_set(object_set="path/to/folder")`` imports the
+user's own meshes on first use into the cache under ``$TACTOFIND_CACHE``
+(:mod:`tactofind_envs.objects.cache`) with the offline builder,
+:mod:`tactofind_envs.objects.builder` (the ``objects`` extra), which also builds the committed
+set (``tactofind objects build``) and writes import reports (``tactofind objects import``).
 """
 
 from __future__ import annotations
@@ -24,7 +25,7 @@ def load_object_set(split: str = "train", object_set: str | None = None,
     """
     if object_set is None:
         return committed_assets(split)
-    from tactofind_envs.objects.user import load_user_set
+    from tactofind_envs.objects.builder.user import load_user_set
 
     return load_user_set(object_set, rescale=rescale, split=split)
 

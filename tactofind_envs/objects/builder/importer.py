@@ -1,10 +1,10 @@
 """Import a folder of user meshes: isolated workers, a fallback chain, a time limit per mesh.
 
-:func:`import_folder` finds the objects of a folder (:func:`tactofind_envs.objects.user.scan`),
+:func:`import_folder` finds the objects of a folder (:func:`tactofind_envs.objects.builder.folder.scan`),
 reuses finished cache entries and imports the rest, ``jobs`` at a time. Each object is a small
 state machine whose every step runs in a fresh worker process
-(:mod:`tactofind_envs.objects.isolate`): ``prepare`` (read, repair, scale), then the methods of
-:data:`tactofind_envs.objects.stages.METHODS` until one passes the physical checks. A crash, a
+(:mod:`tactofind_envs.objects.builder.isolate`): ``prepare`` (read, repair, scale), then the methods of
+:data:`tactofind_envs.objects.builder.stages.METHODS` until one passes the physical checks. A crash, a
 timeout or an error of a step is recorded in the object's ``attempts`` and the next method
 runs; the caller's process never ends because of a mesh.
 
@@ -36,9 +36,10 @@ from pathlib import Path
 
 from tactofind_envs.extras import import_extra
 from tactofind_envs.objects.asset import ObjectAsset
+from tactofind_envs.objects.builder.folder import scan
+from tactofind_envs.objects.builder.isolate import Call, wait_any, warm_up
+from tactofind_envs.objects.builder.stages import DEFAULT_DECOMPOSER, FIRST_CHOICE, METHODS, resolve
 from tactofind_envs.objects.cache import CACHE_VERSION, ENTRY, Cache, object_key
-from tactofind_envs.objects.isolate import Call, wait_any, warm_up
-from tactofind_envs.objects.stages import DEFAULT_DECOMPOSER, FIRST_CHOICE, METHODS, resolve
 
 tqdm = import_extra("tqdm", "objects").tqdm
 
@@ -146,11 +147,11 @@ class _Job:
                 continue
             if step == "prepare":
                 args = ([str(f) for f in self.files], self.rescale, str(self.build))
-                return Call("tactofind_envs.objects.stages:prepare", args, limit, tag=self,
+                return Call("tactofind_envs.objects.builder.stages:prepare", args, limit, tag=self,
                             threads=self.threads)
             args = (str(self.build), step, self.seed, self.decomposer,
                     bool(self.prepared.get("convex")))
-            return Call("tactofind_envs.objects.stages:decompose", args, limit, tag=self,
+            return Call("tactofind_envs.objects.builder.stages:decompose", args, limit, tag=self,
                         threads=self.threads)
         return None
 
@@ -253,8 +254,6 @@ def import_folder(folder, rescale: float | None = None, jobs: int | None = None,
     ``map_fn(fn, units)``, yielding ``(index, fn(units[index]))`` in any order (a Ray pool's
     ``imap_unordered``), runs one :func:`import_unit` per mesh instead of the ``jobs`` local
     workers; ``jobs`` is then only the worker count the report names."""
-    from tactofind_envs.objects.user import scan
-
     if rescale is not None and not 0.005 <= float(rescale) <= 1.0:
         raise ValueError(f"rescale={rescale!r}: give the target size in metres (0.005-1.0)")
     if not float(timeout) > 0:

@@ -12,7 +12,7 @@ import json
 from pathlib import Path
 
 from tactofind_envs.atomic import atomic_write
-from tactofind_envs.objects.importer import ImportResult
+from tactofind_envs.objects.builder.importer import ImportResult
 
 
 def summary_table(result: ImportResult) -> str:
@@ -73,7 +73,7 @@ def write_report(result: ImportResult, out: Path, command: str = "", sheet: bool
              atomic_write(out / "import_report.json",
                           json.dumps(report_json(result, command), indent=1) + "\n")]
     if sheet and result.assets:
-        from tactofind_envs.objects.sheet import contact_sheet
+        from tactofind_envs.objects.builder.sheet import contact_sheet
 
         paths.append(contact_sheet(result.assets, out / "sheet.png", size=size))
     return paths

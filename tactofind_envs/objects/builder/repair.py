@@ -24,7 +24,8 @@ import numpy as np
 from scipy import ndimage
 
 from tactofind_envs.extras import import_extra
-from tactofind_envs.objects.process import MeshError, manifold_to_trimesh
+from tactofind_envs.objects.builder.process import manifold_to_trimesh
+from tactofind_envs.objects.errors import MeshError
 
 mf = import_extra("manifold3d", "objects")
 trimesh = import_extra("trimesh", "objects")

@@ -33,14 +33,8 @@ from pathlib import Path
 
 from tactofind_envs.atomic import atomic_write
 from tactofind_envs.extras import import_extra
-from tactofind_envs.objects.catalog import (
-    SPLITS,
-    build_entry,
-    default_root,
-    plan,
-    read_catalog,
-    write_catalog,
-)
+from tactofind_envs.objects.builder.plan import build_entry, plan, write_catalog
+from tactofind_envs.objects.catalog import SPLITS, default_root, read_catalog
 
 tqdm = import_extra("tqdm", "objects").tqdm
 
@@ -147,7 +141,7 @@ def _cmd_build(args: argparse.Namespace) -> int:
 
 def _cmd_show(args: argparse.Namespace) -> int:
     from tactofind_envs.objects import load_object_set
-    from tactofind_envs.objects.sheet import contact_sheet
+    from tactofind_envs.objects.builder.sheet import contact_sheet
 
     assets = load_object_set(split=args.split, object_set=args.object_set)
     path = contact_sheet(assets, Path(args.out), size=args.size)
@@ -158,9 +152,9 @@ def _cmd_show(args: argparse.Namespace) -> int:
 def _cmd_import(args: argparse.Namespace) -> int:
     import shlex
 
-    from tactofind_envs.objects.importer import import_folder
-    from tactofind_envs.objects.process import MeshError
-    from tactofind_envs.objects.report import summary_table, write_report
+    from tactofind_envs.objects.builder.importer import import_folder
+    from tactofind_envs.objects.builder.report import summary_table, write_report
+    from tactofind_envs.objects.errors import MeshError
 
     folder = Path(args.folder)
     if not folder.exists():

@@ -32,7 +32,7 @@ from multiprocessing.connection import wait as mp_wait
 
 STARTUP_GRACE = 60.0  # s a worker may take to start (the first one starts the forkserver)
 # Not coacd: its OpenMP runtime must load in the worker, after OMP_NUM_THREADS is set there.
-PRELOAD = ["numpy", "trimesh", "manifold3d", "mujoco", "tactofind_envs.objects.stages"]
+PRELOAD = ["numpy", "trimesh", "manifold3d", "mujoco", "tactofind_envs.objects.builder.stages"]
 _CONTEXT = None
 
 
@@ -70,8 +70,8 @@ def _worker(conn, fn_name: str, args: tuple, parent_pid: int, threads: int | Non
     if threads is not None:  # jobs workers x threads each = the cores, not jobs x cores
         os.environ["OMP_NUM_THREADS"] = str(threads)
     conn.send(("started", None, ""))  # the time limit runs from here
-    from tactofind_envs.objects.process import MeshError
-    from tactofind_envs.objects.stages import resolve
+    from tactofind_envs.objects.builder.stages import resolve
+    from tactofind_envs.objects.errors import MeshError
 
     try:
         reply = ("ok", resolve(fn_name)(*args), "")
@@ -204,7 +204,7 @@ def warm_up() -> None:
     limit runs, so the first mesh of a process is not charged for it."""
     global _WARM
     if not _WARM:
-        run_isolated("tactofind_envs.objects.isolate:_noop", (), STARTUP_GRACE)
+        run_isolated("tactofind_envs.objects.builder.isolate:_noop", (), STARTUP_GRACE)
         _WARM = True
 
 

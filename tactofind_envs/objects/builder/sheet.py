@@ -18,7 +18,7 @@ import numpy as np
 from tactofind_envs.atomic import atomic_write
 from tactofind_envs.extras import import_extra
 from tactofind_envs.objects.asset import ObjectAsset
-from tactofind_envs.objects.physics import table_scene
+from tactofind_envs.objects.builder.settle import table_scene
 
 Image = import_extra("PIL.Image", "objects")
 ImageDraw = import_extra("PIL.ImageDraw", "objects")

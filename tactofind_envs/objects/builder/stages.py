@@ -1,7 +1,7 @@
 """The steps of importing one user mesh, each run in an isolated worker process.
 
 :func:`prepare` reads the file(s), guesses the unit when the size is implausible, repairs the
-mesh into one closed solid (:mod:`tactofind_envs.objects.repair`), scales it and writes the
+mesh into one closed solid (:mod:`tactofind_envs.objects.builder.repair`), scales it and writes the
 visual mesh to ``prepared.npz`` in the object's build folder. A :class:`MeshError` here is a
 refusal (no usable geometry). Then :func:`decompose` tries the methods of :data:`METHODS` in
 order, each in a fresh worker, until one yields an object that passes the physical checks of
@@ -27,8 +27,7 @@ from pathlib import Path
 import numpy as np
 
 from tactofind_envs.extras import import_extra
-from tactofind_envs.objects.process import (
-    MeshError,
+from tactofind_envs.objects.builder.process import (
     capped_parts,
     coacd_raw,
     convex_part,
@@ -37,13 +36,14 @@ from tactofind_envs.objects.process import (
     nearly_convex,
     prepare_visual,
 )
-from tactofind_envs.objects.repair import read_mesh, repair, solid_extents, voxel_remesh
+from tactofind_envs.objects.builder.repair import read_mesh, repair, solid_extents, voxel_remesh
+from tactofind_envs.objects.errors import MeshError
 
 trimesh = import_extra("trimesh", "objects")
 
 METHODS = ("coacd", "coacd-preprocess", "voxel-coacd", "hull")
 FIRST_CHOICE = ("coacd", "convex")  # methods that are not a fallback (for --strict)
-DEFAULT_DECOMPOSER = "tactofind_envs.objects.stages:coacd_decomposer"
+DEFAULT_DECOMPOSER = "tactofind_envs.objects.builder.stages:coacd_decomposer"
 PREPARED = "prepared.npz"
 MAX_VISUAL_FACES = 20_000
 MIN_COVERAGE = 0.6  # parts' total volume / object volume below which a decomposition lost shape

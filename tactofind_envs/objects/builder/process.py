@@ -11,7 +11,7 @@ Steps, in order (every one deterministic, so the same input gives byte-identical
    0.05-0.6 kg, like the paper's light household items;
 5. stable poses from trimesh on the collision hull, merged when they rest on nearly the same
    side (neighbouring facets of a curved flank), kept only if the object, dropped in MuJoCo in
-   that pose, lands and stays (:func:`tactofind_envs.objects.physics.settle`).
+   that pose, lands and stays (:func:`tactofind_envs.objects.builder.settle.settle`).
 """
 
 from __future__ import annotations
@@ -24,8 +24,9 @@ import numpy as np
 
 from tactofind_envs.extras import import_extra
 from tactofind_envs.objects.asset import object_spec
+from tactofind_envs.objects.builder.settle import settle
+from tactofind_envs.objects.errors import MeshError
 from tactofind_envs.objects.meshio import quantize, write_obj
-from tactofind_envs.objects.physics import settle
 
 mf = import_extra("manifold3d", "objects")
 trimesh = import_extra("trimesh", "objects")
@@ -43,22 +44,10 @@ MAX_POSES = 6
 SAME_POSE_ANGLE = 0.45  # rad: poses whose down directions differ less are merged
 
 
-class MeshError(ValueError):
-    """A mesh that cannot become an object (empty, open, zero volume...); names its source."""
-
-
 def manifold_to_trimesh(solid: mf.Manifold) -> trimesh.Trimesh:
     mesh = solid.to_mesh()
     return trimesh.Trimesh(np.asarray(mesh.vert_properties, np.float64)[:, :3],
                            np.asarray(mesh.tri_verts, np.int64), process=False)
-
-
-def trimesh_to_manifold(mesh: trimesh.Trimesh) -> mf.Manifold:
-    solid = mf.Manifold(mf.Mesh(np.asarray(mesh.vertices, np.float32),
-                                np.asarray(mesh.faces, np.uint32)))
-    if solid.status() != mf.Error.NoError or solid.is_empty():
-        raise MeshError(f"not a closed manifold ({solid.status().name})")
-    return solid
 
 
 def fit_scale(extents: np.ndarray, volume: float) -> float:
@@ -110,7 +99,7 @@ def coacd_raw(vertices: np.ndarray, faces: np.ndarray, seed: int,
     own manifold preprocessing (slower, more forgiving of self-intersections).
 
     coacd is imported here, not with the module: its OpenMP runtime reads OMP_NUM_THREADS when
-    it loads, which an isolated worker sets first (see tactofind_envs.objects.isolate)."""
+    it loads, which an isolated worker sets first (see tactofind_envs.objects.builder.isolate)."""
     coacd = import_extra("coacd", "objects")
 
     coacd.set_log_level("error")
@@ -272,7 +261,7 @@ def process_solid(solid: mf.Manifold, out_dir: Path, rel_dir: str, seed: int,
     ``rescale``: ``"fit"`` (generated objects: into the size range), a float (scale so the
     largest dimension equals it, in m) or None (keep the size). Raises MeshError when the solid
     cannot make an object (for example, no pose in which it rests). User meshes take the same
-    steps one by one in isolated workers (:mod:`tactofind_envs.objects.stages`).
+    steps one by one in isolated workers (:mod:`tactofind_envs.objects.builder.stages`).
     """
     visual = prepare_visual(solid, rescale)
     return finish_object(visual, decompose(visual, seed), seed, out_dir, rel_dir)
