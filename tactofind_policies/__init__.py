@@ -22,10 +22,10 @@ def scripted_policy(env, variant: str = "tactofind"):
     - ``particle_filter``: Localize-v0 only, Murali et al. (2018)-style probing.
     - ``no_relocalization``: tapping without moving the hand to follow the object.
     - ``geometric``: identification by the non-learned radial-histogram matcher.
-    - ``high_grasp``: Grasp-v0 and Retrieve-v0 with release 0.2's grasp height (level 3; in
-      Retrieve 40 % of the tapped height) instead of the low cage (tactofind_policies.grasping).
+    - ``high_grasp``: Grasp-v0 and Retrieve-v0 with a higher grasp (level 3; in Retrieve 40 %
+      of the tapped height) instead of the low cage (tactofind_policies.grasping).
     - ``k_by_groups``: Localize-v0 and Retrieve-v0 with K hidden, answered as the number of
-      groups of occupied cells (release 0.2) instead of splitting groups by area
+      groups of occupied cells instead of splitting groups by area
       (tactofind_policies.localization).
     - ``k_by_spread``: the same envs, K answered from the map's shape (the k whose K-means
       clusters are compact enough; ``estimate_num_objects(rule="spread")``).

@@ -1,13 +1,13 @@
 """Grasping: the paper's caging grasp, low on the object.
 
 The paper closes the fingers "until the fingertips touch the object" and lifts; it does not say
-at what height. Release 0.2 caged at level 3 (tips 4.5 cm above the table) in Grasp-v0 and at
-40 % of the highest tap level that touched in Retrieve-v0. In the paper's world (objects in any
-stable pose, many under 6 cm tall, tapered cones and bottles) that height slips off: on 200
+at what height. Caging higher, at level 3 (tips 4.5 cm above the table) in Grasp-v0 and at 40 %
+of the highest tap level that touched in Retrieve-v0, slips off in the paper's world (objects
+in any stable pose, many under 6 cm tall, tapered cones and bottles): on 200
 development scenes of Grasp-v0 (seeds 600,000..600,199) the grasp lifted 81 % at level 0,
 77 % at level 1 and, on the first 80 of them, 54 % at level 3 and 19 % at level 6. So the
 scripted grasp cages at level 0, tips 1.5 cm above the table (they do not touch it: the lowest
-tip stayed above 1.4 cm through the close, squeeze and lift). The previous rule remains as the
+tip stayed above 1.4 cm through the close, squeeze and lift). The higher cage remains as the
 ``high_grasp`` policy variant, the ablation row of the tables.
 """
 
@@ -17,7 +17,7 @@ from tactofind_envs.actions import ActionLayout
 from tactofind_policies.base import ScriptedPolicy
 
 DEFAULT_GRASP_LEVEL = 0  # fingertips 1.5 cm above the table: under the widest part of most objects
-HIGH_GRASP_LEVEL = 3  # release 0.2's Grasp-v0 height, 4.5 cm (the high_grasp variant)
+HIGH_GRASP_LEVEL = 3  # the high_grasp variant's Grasp-v0 height, 4.5 cm
 
 
 class CagingGraspPolicy(ScriptedPolicy):
@@ -33,8 +33,8 @@ class CagingGraspPolicy(ScriptedPolicy):
 
 
 def grasp_level_from_taps(levels_touched) -> int:
-    """Release 0.2's Retrieve grasp height (the high_grasp variant): about 40 % up the object,
-    from the tap levels that touched."""
+    """The high_grasp variant's Retrieve grasp height: about 40 % up the object, from the tap
+    levels that touched."""
     if len(levels_touched) == 0:
         return HIGH_GRASP_LEVEL
     return int(min(max(1, round(0.4 * max(levels_touched))), 9))

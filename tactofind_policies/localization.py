@@ -48,7 +48,7 @@ def estimate_num_objects(occupied: np.ndarray, cell_size: float = 0.05, rule: st
       development clutter maps it gets K exactly in 52 % of 200 twin scenes (K-means then
       localizes 43 %; 77 % with the true K) and in 33 % of 30 physics scenes (20 %
       localized): the map's area varies with the objects' sizes.
-    - ``"groups"``: one object per group (release 0.2's rule, the ``k_by_groups`` variant).
+    - ``"groups"``: one object per group (the ``k_by_groups`` variant).
       It answered 1 for 6 touching objects (0 % clutter localization).
     - ``"spread"`` (the ``k_by_spread`` variant): the k that minimises the occupied area's
       second moment about its k K-means centers plus k x SPLIT_COST. It reads the map's

@@ -18,7 +18,7 @@ from tactofind_policies.localization import answer_k, check_k_rule
 class RetrievePolicy(ScriptedPolicy):
     """Grid-probe every cell, cluster, tap every candidate (with relocalization), grasp the
     candidate most similar to the target at ``grasp_level`` (None: at 40 % of the height its
-    taps touched, release 0.2's rule; see tactofind_policies.grasping). With K hidden the
+    taps touched, the high_grasp rule; see tactofind_policies.grasping). With K hidden the
     cluster action answers estimate_num_objects of the map by ``k_rule``."""
 
     def __init__(self, layout: ActionLayout, num_candidates: int, matcher=None,

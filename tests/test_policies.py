@@ -203,7 +203,8 @@ def test_hidden_k_counts_separate_groups_and_splits_merged_ones_by_area():
 
 def test_clutter_localization_answers_more_than_one_object_for_a_touching_group():
     """Twin clutter scenes (6 touching objects, K hidden): the map is one group of cells, and
-    the scripted answer is no longer 1 object (release 0.2 counted groups: 0 % success)."""
+    the scripted answer is no longer 1 object (counting groups, the k_by_groups rule, answered 1:
+    0 % success)."""
     env = gym.make("TactoFind/Localize-v0", scenario="clutter", fidelity="kinematic")
     layout = env.unwrapped.action_layout
     answers = []

@@ -1,39 +1,15 @@
 """Warm start: behaviour cloning of the scripted method before reinforcement learning.
 
-A fresh Identify-v0 agent with candidate actions declares at once half the time (half its
-actions are declares), so its episodes last about two steps, resets dominate the cost, and
-declaring at random (1 in 5) is the best it finds: a first run without it collapsed there. The
-usual remedy in robot learning is to start from demonstrations. ``teacher_data(cfg, episodes)``
-runs the scripted teacher (``teacher_action``: tap the first unfinished candidate, then declare
-the most similar one: the paper's method in candidate actions) on ``episodes`` training scenes;
+Agents trained from scratch settle early on these tasks (a fresh Identify-v0 agent declares at
+random; Retrieve-v0 learns to grasp without tapping), so a run may start from demonstrations.
+``teacher_data(cfg, episodes)`` runs the run's scripted teacher (``teacher_for``) on scenes
+seeded ``WARM_START_SEED_BASE + i`` (development seeds, below the published ones);
 ``behaviour_clone(model, data)`` fits the policy to its choices (cross-entropy under the action
-masks, declares weighted as much as all taps together) and the value head to the episodes'
-discounted returns, and leaves the rest to PPO, which may then learn to stop earlier.
-
-Demonstration scenes are resets seeded ``WARM_START_SEED_BASE + i``: development seeds, below
-the published ones (1,000,000 and up).
-
-Cloning only at the start was not enough: the first 1M-step run agreed with the
-teacher on 99.98 % of steps after the warm start, then PPO's updates (with an entropy bonus)
-drifted from it to a policy worse by its own reward (twin return 0.47 against the teacher's
-0.71). ``KeepClone`` keeps the cloning term during RL, as DAPG does (Rajeswaran et al., 2018):
-after every PPO update it takes ``CLONE_BATCHES`` cloning steps on the demonstrations at
-``weight`` times PPO's learning rate, the weight halving every ``half_life`` env steps, so the
-teacher anchors the early updates and RL owns the late ones.
-
-Joint-control Grasp-v0 (PPO, continuous actions) clones the same way from
-``tactofind_policies.joint_grasp.JointCagingGraspPolicy``, the caging grasp as setpoint deltas:
-``teacher_for(cfg, env)`` picks the teacher. For continuous actions the cloning loss is the squared
-error of the policy's mean action to the teacher's (every sample weighted alike); the Gaussian's
-spread is left to PPO (set it with ``log_std_init``), since the likelihood would shrink it to
-nothing and leave RL no exploration. A sample agrees when each action component is within
-``AGREE_TOLERANCE``.
-
-Retrieve-v0 in the env's own actions (MaskablePPO) clones the whole scripted pipeline
-(``tactofind_policies.retrieval.RetrievePolicy``: probe every cell, cluster, tap, grasp). Its
-run without a warm start learned to probe and grasp without tapping (17 % against the
-pipeline's 54 %). Its deciding actions, weighted like Identify's declares, are the cluster
-(the K answer) and the grasp (which candidate, at which height).
+masks with the deciding actions weighted as much as all the others, or for continuous actions
+the squared error of the mean action, leaving the spread to PPO) and the value head to the
+discounted returns. ``KeepClone`` keeps the cloning term during RL, as DAPG does (Rajeswaran et
+al., 2018), at a weight that halves every ``half_life`` env steps. The runs that led here are
+in CHANGELOG.md (``tactofind bench rl --warm-start``).
 """
 
 from __future__ import annotations
