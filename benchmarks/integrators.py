@@ -25,7 +25,7 @@ import tactofind_envs  # noqa: F401
 from tactofind.bench.provenance import provenance
 from tactofind_envs.atomic import atomic_write
 from tactofind_envs.controllers import PhysicsError
-from tactofind_envs.world.physics import INTEGRATORS
+from tactofind_envs.world.bin_scene import INTEGRATORS
 
 RESULTS = Path(__file__).resolve().parent / "results" / "integrators.md"
 SCENES = (("TactoFind/Localize-v0", "paper", {}), ("TactoFind/Retrieve-v0", "hard",

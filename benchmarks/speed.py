@@ -37,7 +37,7 @@ from tactofind.bench.provenance import provenance
 from tactofind_envs import constants as C
 from tactofind_envs import scene
 from tactofind_envs.atomic import atomic_write
-from tactofind_envs.world.physics import SETTLE_SECONDS
+from tactofind_envs.world.bin_scene import SETTLE_SECONDS
 from tactofind_policies.base import run_episode
 
 RESULTS = Path(__file__).resolve().parent / "results" / "speed.md"

@@ -32,8 +32,8 @@ TASKS = ("TactoFind/Localize-v0", "TactoFind/Identify-v0")
 TARGETS = {"TactoFind/Localize-v0": 5000, "TactoFind/Identify-v0": 1000}
 # (label, function name as cProfile shows it, file suffix) for the twin's breakdown
 PARTS = (
-    ("KinematicWorld.probe (rays, state write)", "probe", "world/kinematic.py"),
-    ("KinematicWorld.tap (approach, sweep, state write)", "tap", "world/kinematic.py"),
+    ("World.probe on GeometricMotion (rays, state writes)", "probe", "world/base.py"),
+    ("World.tap on GeometricMotion (approach, sweep, state writes)", "tap", "world/base.py"),
     ("  of which mj_multiRay", "<built-in method mujoco._functions.mj_multiRay>", ""),
     ("  of which FingerSweep.sweep (mj_geomDistance loop)", "sweep", "kinematic_geometry.py"),
     ("  of which mj_kinematics (state writes)", "<built-in method mujoco._functions.mj_kinematics>", ""),

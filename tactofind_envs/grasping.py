@@ -3,13 +3,13 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import mujoco
 import numpy as np
 
 from tactofind_envs import constants as C
-from tactofind_envs.controllers import Controller
 from tactofind_envs.tapping import Tapper, closed_pose
 
 GRASP_CLOSE_SPEED = 2.0  # rad/s
@@ -31,47 +31,47 @@ class GraspAttempt:
     surface_tilt: float  # deg, ground truth when the lift started (see surface_tilt)
 
 
-def cage_and_lift(tapper: Tapper, center: np.ndarray, level: int,
-                  squeeze: float | None = None) -> GraspAttempt:
-    """Hand to ``center`` at tap ``level`` with open fingers, close, squeeze, lift and hold.
+def cage_and_lift(tapper: Tapper, center: np.ndarray, level: int, squeeze: float | None,
+                  tilt_now: Callable[[], float]) -> GraspAttempt:
+    """Hand to ``center`` at tap ``level`` with open fingers, close, squeeze, lift.
 
-    Only what the robot senses decides. With ``squeeze`` None (release 0.2's adaptive rule) the
-    squeeze grows by SQUEEZE_STEP until every tip reports at least MIN_CONTACT_AREA past
-    MIN_SQUEEZE (or MAX_SQUEEZE is reached); that area comes early, so most grasps lift at
-    0.12 rad, 0.6 N m per J1, and heavy or tapered objects slip out (``tactofind.bench.grasp``).
-    A number (rad) squeezes every J1 that far past first contact, in SQUEEZE_STEP steps. The
-    lift happens either way, and the task judges the outcome from the object's height.
+    Written once against the motion interface (``tapper.motion``). Only what the robot senses
+    decides. With ``squeeze`` None (the adaptive rule) the squeeze grows by SQUEEZE_STEP until
+    every tip reports at least MIN_CONTACT_AREA past MIN_SQUEEZE (or MAX_SQUEEZE is reached);
+    that area comes early, so most grasps lift at 0.12 rad, 0.6 N m per J1, and heavy or
+    tapered objects slip out (``tactofind.bench.grasp``). A number (rad) squeezes every J1
+    that far past first contact, in SQUEEZE_STEP steps. ``tilt_now()`` gives the surface tilt
+    under the tips when the lift starts (ground truth, for diagnosis). The lift happens
+    either way; the world's lift judge decides the outcome.
     """
-    ctl: Controller = tapper.ctl
+    motion = tapper.motion
     tapper.go_to(center, level)
-    result = ctl.close_fingers(closed_pose(), speed=GRASP_CLOSE_SPEED)
+    result = motion.close_fingers(closed_pose(), speed=GRASP_CLOSE_SPEED)
     for _ in range(RECENTRE_TRIES):
         if not result.contact.all():
             break
         # Three contacts around the object: their centroid is a better center; close again.
         centroid = result.tips[:, :2].mean(axis=0)
-        if np.linalg.norm(centroid - ctl.hand.mount_position(ctl.data)[:2]) < 0.003:
+        if np.linalg.norm(centroid - motion.mount_position()[:2]) < 0.003:
             break
-        ctl.move_fingers(C.OPEN_FINGER_POSE)
-        ctl.move_mount((centroid[0], centroid[1], ctl.mount_setpoint[2]))
-        result = ctl.close_fingers(closed_pose(), speed=GRASP_CLOSE_SPEED)
+        motion.move_fingers(C.OPEN_FINGER_POSE)
+        motion.move_mount((centroid[0], centroid[1], motion.mount_setpoint[2]))
+        result = motion.close_fingers(closed_pose(), speed=GRASP_CLOSE_SPEED)
     squeezed = 0.0
-    area = ctl.hand.contact_area(ctl.data)
+    area = motion.contact_area()
     limit = MAX_SQUEEZE if squeeze is None else squeeze
     while squeezed < limit - 1e-9:
         step = min(SQUEEZE_STEP, limit - squeezed)
         squeezed += step
-        setpoint = ctl.finger_setpoint.reshape(3, 3)
-        setpoint[:, 1] += step
-        ctl.finger_setpoint = setpoint.reshape(-1)
-        ctl.hold(0.1)
-        area = ctl.hand.contact_area(ctl.data)
+        motion.tighten(step)
+        motion.hold(0.1)
+        area = motion.contact_area()
         if squeeze is None and squeezed >= MIN_SQUEEZE and np.all(area >= MIN_CONTACT_AREA):
             break
     caged = bool(result.contact.all() and np.all(area >= MIN_CONTACT_AREA))
-    tilt = surface_tilt(ctl.model, ctl.data, ctl.hand.tip_geoms)
-    mount = ctl.hand.mount_position(ctl.data)
-    ctl.move_mount((mount[0], mount[1], mount[2] + LIFT_HEIGHT), speed=LIFT_SPEED)
+    tilt = tilt_now()
+    mount = motion.mount_position()
+    motion.move_mount((mount[0], mount[1], mount[2] + LIFT_HEIGHT), speed=LIFT_SPEED)
     tapper.level = None
     return GraspAttempt(caged, area, tilt)
 
@@ -104,13 +104,12 @@ def surface_tilt(model: mujoco.MjModel, data: mujoco.MjData, tip_geoms: np.ndarr
     return float("nan") if steepest == -np.inf else steepest
 
 
-def hold_lifted(controller: Controller, heights, rest: np.ndarray,
-                seconds: float = HOLD_SECONDS) -> np.ndarray:
+def hold_lifted(motion, heights, rest: np.ndarray, seconds: float = HOLD_SECONDS) -> np.ndarray:
     """Hold for ``seconds``; which objects stayed at least SUCCESS_LIFT above ``rest`` the
     whole time (``heights()`` gives their current heights, checked every 50 ms)."""
     lifted = np.ones(len(rest), bool)
     for _ in range(int(round(seconds / 0.05))):
-        controller.hold(0.05)
+        motion.hold(0.05)
         lifted &= heights() - rest >= SUCCESS_LIFT
     return lifted
 

@@ -15,7 +15,7 @@ import numpy as np
 
 from tactofind_envs import constants as C
 from tactofind_envs import paths
-from tactofind_envs.controllers import TAP_SPEED, Controller
+from tactofind_envs.controllers import TAP_SPEED
 
 TAP_STEP = 0.01  # m between tap levels
 TAP_BASE = 0.015  # m, lowest fingertip-center height of the lowest tap's sweep
@@ -68,18 +68,21 @@ def closed_pose() -> np.ndarray:
 
 
 class Tapper:
-    """Moves the hand for taps: to a level on a center, one guarded closing, open again."""
+    """Moves the hand for taps: to a level on a center, one guarded closing, open again.
+    Written once against the motion interface (tactofind_envs.world.motion.Motion), so both
+    backends tap by the same algorithm."""
 
-    def __init__(self, controller: Controller):
-        self.ctl = controller
+    def __init__(self, motion):
+        self.motion = motion
         self.level: int | None = None  # level the hand is at, None when lifted clear
 
     def lift_clear(self) -> None:
-        ctl = self.ctl
-        mount = ctl.hand.mount_position(ctl.data)
-        tips = ctl.hand.tip_positions(ctl.data)[:, 2].min() - C.TIP_RADIUS
-        ctl.move_fingers(C.OPEN_FINGER_POSE)
-        ctl.move_mount((mount[0], mount[1], mount[2] + C.SAFE_TIP_HEIGHT - tips))
+        """Open the fingers and lift the hand until its lowest tip is SAFE_TIP_HEIGHT up."""
+        motion = self.motion
+        mount = motion.mount_position()
+        tips = motion.tip_positions()[:, 2].min() - C.TIP_RADIUS
+        motion.move_fingers(C.OPEN_FINGER_POSE)
+        motion.move_mount((mount[0], mount[1], mount[2] + C.SAFE_TIP_HEIGHT - tips))
         self.level = None
 
     def go_to(self, center: np.ndarray, level: int) -> np.ndarray:
@@ -90,30 +93,31 @@ class Tapper:
         object reaches further that way) lifts 1 cm, moves the center BLOCKED_SHIFT towards
         the touching fingers and tries again. Returns the center the hand ended on.
         """
-        ctl = self.ctl
+        motion = self.motion
         z = level_mount_z(level)
         center = np.asarray(center, float).copy()
-        mount = ctl.hand.mount_position(ctl.data)
+        mount = motion.mount_position()
         if self.level is None or np.linalg.norm(mount[:2] - center) > 0.03:
             self.lift_clear()
-            ctl.move_mount((center[0], center[1], ctl.mount_setpoint[2]), yaw=wall_safe_yaw(center))
+            motion.move_mount((center[0], center[1], motion.mount_setpoint[2]),
+                              yaw=wall_safe_yaw(center))
         for _ in range(BLOCKED_RETRIES + 1):
-            descending = z < ctl.hand.mount_position(ctl.data)[2] - 0.002
-            result = ctl.move_mount((center[0], center[1], z), speed=APPROACH_SPEED,
-                                    guard=descending)
+            descending = z < motion.mount_position()[2] - 0.002
+            result = motion.move_mount((center[0], center[1], z), speed=APPROACH_SPEED,
+                                       guard=descending)
             if not (descending and result.contact.any()):
                 break  # arrived (or a force or deflection guard stopped it: stay there)
             away = result.tips[result.contact, :2].mean(axis=0) - center
             center = center + BLOCKED_SHIFT * away / max(np.linalg.norm(away), 1e-6)
-            here = ctl.hand.mount_position(ctl.data)
-            ctl.move_mount((here[0], here[1], here[2] + 0.01))
-            ctl.move_mount((center[0], center[1], here[2] + 0.01))
+            here = motion.mount_position()
+            motion.move_mount((here[0], here[1], here[2] + 0.01))
+            motion.move_mount((center[0], center[1], here[2] + 0.01))
         self.level = level
         return center
 
     def tap(self):
         """Close until each finger touches, open again; returns the closing's ContactResult
         (contacts, tip positions at contact, contact area before opening)."""
-        result = self.ctl.close_fingers(closed_pose(), speed=TAP_SPEED)
-        self.ctl.move_fingers(C.OPEN_FINGER_POSE)
+        result = self.motion.close_fingers(closed_pose(), speed=TAP_SPEED)
+        self.motion.move_fingers(C.OPEN_FINGER_POSE)
         return result

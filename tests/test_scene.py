@@ -112,8 +112,8 @@ def test_friction_and_mass_randomised_without_recompiling():
     bodies = [o.body for o in env.world.scene.objects]
     geoms = np.concatenate([o.geoms for o in env.world.scene.objects])
     masses = env.model.body_mass[bodies].copy()
-    ratio = env.model.body_inertia[bodies] / env.world._base_inertia
-    np.testing.assert_allclose(ratio, np.repeat((masses / env.world._base_mass)[:, None], 3, axis=1))
+    ratio = env.model.body_inertia[bodies] / env.world.bin_scene.base_inertia
+    np.testing.assert_allclose(ratio, np.repeat((masses / env.world.bin_scene.base_mass)[:, None], 3, axis=1))
     assert ((masses >= 0.05) & (masses <= 0.4)).all()
     np.testing.assert_array_equal(env.model.geom_friction[geoms, 0], 0.3)
     for seed in (1, 2, 3):

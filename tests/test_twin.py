@@ -14,9 +14,11 @@ import tactofind_envs  # noqa: F401  (registers the ids)
 from tactofind_envs import constants as C
 from tactofind_envs.primitives import PrimitiveAsset
 from tactofind_envs.tapping import CLOSED_J1, level_mount_z
-from tactofind_envs.world.kinematic import OPEN, KinematicWorld
+from tactofind_envs.world.kinematic import KinematicWorld
 from tactofind_envs.world.kinematic_geometry import axis_rotation
 from tactofind_policies import scripted_policy
+
+OPEN = np.array(C.OPEN_FINGER_POSE, float)
 
 TWIN_TASKS = ("TactoFind/Localize-v0", "TactoFind/Identify-v0", "TactoFind/Retrieve-v0")
 BOX = PrimitiveAsset("twin_box", "box", (0.04, 0.03, 0.035))
@@ -159,11 +161,11 @@ def test_sweep_is_forward_kinematics():
     env = _single(CYLINDER)
     world = env.unwrapped.world
     mount = np.array([0.05, -0.02, 0.2, 0.4])
-    frames = world.frames.world(OPEN, mount)
+    frames = world.motion.frames.world(OPEN, mount)
     delta = 0.3
     fingers = np.tile(OPEN, (3, 1))
     fingers[:, 1] += delta
-    world._set_hand(mount, fingers)
+    world.motion.set_hand(mount, fingers)
     for f in range(3):
         a, u = frames["anchor"][f], frames["axis"][f]
         tip = a + axis_rotation(u, delta) @ (frames["tips"][f] - a)
@@ -264,16 +266,16 @@ def test_skipped_ray_calls_give_the_cast_heights(split):
         world = base.world
         walls = [world.model.geom(n).id for n in C.BIN_WALL_GEOMS]
         cast_all = RayCaster(world.model, world.data, walls)  # no geoms to check: casts all
-        assert world.rays.object_geoms is not None and cast_all.object_geoms is None
+        assert world.motion.rays.object_geoms is not None and cast_all.object_geoms is None
         xs = np.linspace(-0.27, 0.27, 19)
-        for pose in (world.frames.world(np.array(C.PROBE_FINGER_POSE, float), (0, 0, 0.3, 0)),
-                     world.frames.world(OPEN, (0, 0, 0.3, 0.7))):
+        for pose in (world.motion.frames.world(np.array(C.PROBE_FINGER_POSE, float), (0, 0, 0.3, 0)),
+                     world.motion.frames.world(OPEN, (0, 0, 0.3, 0.7))):
             for name in ("points", "tip_points"):
                 for x in xs:
                     for y in xs:
                         xy = pose[name][:, :2] + (x, y)
-                        got = world.rays.heights(xy)
+                        got = world.motion.rays.heights(xy)
                         np.testing.assert_array_equal(got, cast_all.heights(xy))
-                        skipped += not world.rays._any_near(xy.min(axis=0), xy.max(axis=0))
+                        skipped += not world.motion.rays._any_near(xy.min(axis=0), xy.max(axis=0))
     assert skipped > 0
     env.close()

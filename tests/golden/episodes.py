@@ -7,7 +7,8 @@ primitive tasks (keys ``twin/...``). Recorded with
 (before the World refactor, and once more under scenario="ideal": see tests/test_golden.py;
 ``--only Grasp-v0/joint`` after joint Grasp's shaping terms changed its rewards;
 ``--only Identify-v0/scripted`` after the pooled touch encoder named another candidate on
-seed 0) and replayed by
+seed 0; ``--only twin/`` after the world layer was composed: the twin's clock sums its moves
+as physics runs them, same actions and outcomes) and replayed by
 tests/test_golden.py: a change that claims "behaviour unchanged" must reproduce the same
 actions, rewards and end-of-episode info.
 """
