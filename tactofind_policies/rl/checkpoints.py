@@ -101,24 +101,3 @@ def _save_renamed(save, path: Path) -> None:
     tmp = path.with_name(f".{path.stem}.partial{path.suffix}")
     save(tmp)
     os.replace(tmp, path)
-
-
-def checkpoint_callback(run: SeedRun, every: int, curve: list):
-    """An SB3 callback saving ``run`` every ``every`` env steps."""
-    from stable_baselines3.common.callbacks import BaseCallback
-
-    class _Checkpoint(BaseCallback):
-        def __init__(self):
-            super().__init__()
-            self.next_at = 0
-
-        def _on_training_start(self):
-            self.next_at = (self.num_timesteps // every + 1) * every
-
-        def _on_step(self):
-            if self.num_timesteps >= self.next_at:
-                self.next_at += every
-                run.save(self.model, curve)
-            return True
-
-    return _Checkpoint()

@@ -4,7 +4,7 @@
 (``SubprocVecEnv``, forkserver, one worker per core), logs to TensorBoard under ``runs/``,
 evaluates periodically for the learning curve, and finally scores the learned agents and the
 scripted reference policy on the same seeded evaluation episodes: episode ``i`` is the env reset
-with seed ``EVAL_SEED_BASE + i`` (``VecEnv.seed`` before each ``evaluate_policy`` call, one
+with seed ``EVAL_SEED_START + i`` (``VecEnv.seed`` before each ``evaluate_policy`` call, one
 episode per worker), so both policies face the same scenes. Joint-control agents are compared
 with the scripted policy run in primitive control on those same seeds (same scenes: the reset
 does not depend on the control mode).
@@ -15,17 +15,22 @@ from __future__ import annotations
 import dataclasses
 import multiprocessing
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import gymnasium as gym
 import numpy as np
 
+from tactofind_envs.seeds import EVAL_SEED_START  # evaluation scenes: never a training reset
+from tactofind_envs.world import FIDELITIES
+from tactofind_policies.options import option
+from tactofind_policies.rl.teachers import runs_with_a_teacher, teacher_of
+
 ALGOS = ("ppo", "maskable_ppo", "sac")
 CONTROLS = ("primitive", "joint")
 TASKS = ("Localize-v0", "Identify-v0", "Grasp-v0", "Retrieve-v0")
+VEC_ENVS = ("subproc", "dummy")
 FORKSERVER_PRELOAD = ("stable_baselines3.common.vec_env", "tactofind_envs.tasks.retrieve",
                       "tactofind_policies.rl.harness")
-EVAL_SEED_BASE = 1_000_000  # evaluation scenes: the published seeds, never a training reset
 # The metrics each task reports in its final info (SI units), as table columns.
 METRICS = {
     "Localize-v0": ("center_error", "displacement", "probes"),
@@ -35,36 +40,78 @@ METRICS = {
 }
 
 
+def _matchers():
+    from tactofind_policies.rl.features import MATCHERS
+
+    return MATCHERS
+
+
+def _actions():
+    from tactofind_policies.rl.candidate_tapping import ACTIONS
+
+    return ACTIONS
+
+
 @dataclass
 class RLConfig:
     """One benchmark run: an algorithm on a task, trained with ``len(seeds)`` seeds."""
 
-    task: str = "Localize-v0"
-    algo: str = "ppo"
-    control: str = "primitive"
-    steps: int = 4096
-    seeds: tuple = (0, 1, 2)
-    eval_episodes: int = 20
-    n_envs: int = 2
-    vec_env: str = "subproc"  # "dummy": every env in the training process (fast envs: the
-    #                           batched policy forward pass is then the cost, not the env)
-    curve_points: int = 5  # periodic evaluations during training (plus one at step 0)
-    curve_episodes: int = 6  # episodes per periodic evaluation
-    object_set: str | None = None
-    max_episode_steps: int | None = None
-    env_kwargs: dict = field(default_factory=dict)
-    fidelity: str = "physics"  # the world agents train in ("kinematic": the fast twin)
-    eval_fidelity: str = "physics"  # the world every evaluation runs in
-    eval_seed_base: int = EVAL_SEED_BASE  # evaluation episode i is the reset with this + i
-    hyperparams: dict = field(default_factory=dict)  # override the algorithm's defaults
-    similarity: str = "histogram"  # the touch-similarity feature's matcher (rl.features)
-    actions: str = "env"  # "candidate": Identify-v0 agents choose candidates (rl.candidate_tapping)
-    warm_start: int = 0  # scripted demonstration episodes cloned before RL (rl.warm_start)
-    keep_clone: float = 0.0  # cloning weight kept during RL, halving every 200k steps (DAPG)
-    log_dir: str | None = "runs"
-    checkpoint_every: int = 0  # env steps between checkpoints in log_dir (0: none; resumes)
-    verbose: int = 0
-    progress: bool = True
+    task: str = option("Localize-v0", help="the task",
+                       choices=TASKS + tuple(f"TactoFind/{t}" for t in TASKS))
+    algo: str = option("ppo", help="the SB3 algorithm", choices=ALGOS)
+    control: str = option("primitive", help="the action space", choices=CONTROLS)
+    steps: int = option(4096, help="env steps per training seed")
+    seeds: tuple = option((0, 1, 2), help="training seeds 0..N-1", metavar="N",
+                          from_field=len, to_field=lambda n: tuple(range(n)))
+    eval_episodes: int = option(20, help="seeded evaluation episodes (rounded up to a multiple "
+                                         "of --n-envs)")
+    n_envs: int = option(2, help="vector env workers per seed")
+    vec_env: str = option("subproc", choices=VEC_ENVS,
+                          help="envs in worker processes (SubprocVecEnv), or all in the training "
+                               "process (dummy: fast envs, where the batched policy forward "
+                               "pass is the cost, not the env)")
+    curve_points: int = option(5, help="periodic evaluations during training, plus one at step "
+                                       "0 (0: none)")
+    curve_episodes: int = option(6, help="episodes per periodic evaluation")
+    object_set: str | None = option(None, help="'primitives' (5 quick shapes), a mesh folder, "
+                                               "or omit for the mesh set")
+    max_episode_steps: int | None = option(None, help="the episode's step limit (default: the "
+                                                      "registered one)")
+    env_kwargs: dict = option(factory=dict, metavar="JSON",
+                              help="env keywords for training and evaluation, e.g. "
+                                   "'{\"success_reward\": 2.0}' (the scripted reference gets "
+                                   "them too)")
+    fidelity: str = option("physics", choices=FIDELITIES,
+                           help="the world agents train in (kinematic: the fast twin)")
+    eval_fidelity: str = option("physics", choices=FIDELITIES,
+                                help="the world learned and scripted policies are evaluated in")
+    eval_seed_base: int = option(EVAL_SEED_START, flag="--eval-seed-start",
+                                 help="evaluation episode i is the reset with this seed + i")
+    hyperparams: dict = option(factory=dict, metavar="JSON",
+                               help="algorithm settings over the defaults, e.g. "
+                                    "'{\"n_epochs\": 10}'")
+    similarity: str = option("histogram", choices=_matchers,
+                             help="matcher of the candidate_similarity feature (Identify, "
+                                  "Retrieve; rl.features)")
+    actions: str = option("env", choices=_actions,
+                          help="candidate: Identify-v0 agents choose which candidate to tap "
+                               "and when to declare, the paper's rule picks the level "
+                               "(rl.candidate_tapping)")
+    warm_start: int = option(0, metavar="EPISODES",
+                             help="clone the scripted method on this many demonstration "
+                                  "episodes before RL (rl.warm_start): "
+                                  + runs_with_a_teacher())
+    keep_clone: float = option(0.0, metavar="WEIGHT",
+                               help="with --warm-start: keep cloning the demonstrations during "
+                                    "RL at this weight x the learning rate, halving every 200k "
+                                    "steps (DAPG; rl.warm_start)")
+    log_dir: str | None = option("runs", help="TensorBoard log folder ('' for none)",
+                                 from_field=lambda v: v or "", to_field=lambda v: v or None)
+    checkpoint_every: int = option(0, cli_default=50_000,
+                                   help="env steps between checkpoints in --log-dir (a rerun "
+                                        "resumes; 0: none)")
+    verbose: int = option(0, help="SB3's verbosity")
+    progress: bool = option(True, help="a progress bar per seed")
 
     def __post_init__(self):
         if self.task.startswith("TactoFind/"):
@@ -80,30 +127,23 @@ class RLConfig:
         if self.algo == "sac" and self.control != "joint":
             raise ValueError("algo='sac' needs control='joint' (continuous Box actions)")
         for name in ("fidelity", "eval_fidelity"):
-            if getattr(self, name) not in ("physics", "kinematic"):
-                raise ValueError(f"{name}={getattr(self, name)!r} is not one of ('physics', 'kinematic')")
-        from tactofind_policies.rl.features import MATCHERS
-
-        if self.similarity not in MATCHERS:
-            raise ValueError(f"similarity={self.similarity!r} is not one of {MATCHERS}")
-        from tactofind_policies.rl.candidate_tapping import ACTIONS
-
-        if self.actions not in ACTIONS:
-            raise ValueError(f"actions={self.actions!r} is not one of {ACTIONS}")
+            if getattr(self, name) not in FIDELITIES:
+                raise ValueError(f"{name}={getattr(self, name)!r} is not one of {FIDELITIES}")
+        if self.similarity not in _matchers():
+            raise ValueError(f"similarity={self.similarity!r} is not one of {_matchers()}")
+        if self.actions not in _actions():
+            raise ValueError(f"actions={self.actions!r} is not one of {_actions()}")
         if self.actions == "candidate" and (self.task != "Identify-v0" or self.control != "primitive"):
             raise ValueError("actions='candidate' is for Identify-v0 in primitive control, "
                              f"not {self.task} in {self.control} control")
         if self.warm_start < 0 or (self.warm_start and not self.has_teacher):
             raise ValueError(f"warm_start={self.warm_start}: demonstration episodes (>= 0) "
-                             "need a teacher: Identify-v0 with actions='candidate' and "
-                             "algo='maskable_ppo', Retrieve-v0 in primitive control with "
-                             "algo='maskable_ppo', or Grasp-v0 with control='joint' and "
-                             "algo='ppo'")
+                             f"need a teacher: {runs_with_a_teacher()}")
         if self.keep_clone < 0 or (self.keep_clone and not self.warm_start):
             raise ValueError(f"keep_clone={self.keep_clone}: a cloning weight (>= 0) kept "
                              "during RL needs the warm start's demonstrations (warm_start > 0)")
-        if self.vec_env not in ("subproc", "dummy"):
-            raise ValueError(f"vec_env={self.vec_env!r} is not one of ('subproc', 'dummy')")
+        if self.vec_env not in VEC_ENVS:
+            raise ValueError(f"vec_env={self.vec_env!r} is not one of {VEC_ENVS}")
         if self.steps < 1 or self.n_envs < 1 or self.eval_episodes < 1:
             raise ValueError("steps, n_envs and eval_episodes must be positive")
         self.seeds = tuple(int(s) for s in self.seeds)
@@ -113,12 +153,8 @@ class RLConfig:
 
     @property
     def has_teacher(self) -> bool:
-        """Is there a scripted teacher to clone (rl.warm_start.teacher_for)?"""
-        candidate = self.actions == "candidate" and self.algo == "maskable_ppo"
-        joint_grasp = self.task == "Grasp-v0" and self.control == "joint" and self.algo == "ppo"
-        pipeline = (self.task == "Retrieve-v0" and self.control == "primitive"
-                    and self.actions == "env" and self.algo == "maskable_ppo")
-        return candidate or joint_grasp or pipeline
+        """Is there a scripted teacher to clone (rl.teachers)?"""
+        return teacher_of(self) is not None
 
     @property
     def env_id(self) -> str:
@@ -242,7 +278,7 @@ def make_agent(cfg: RLConfig, env, seed: int):
 
 # -- evaluation -----------------------------------------------------------------------------
 def evaluate_episodes(policy, vec_env, episodes: int, masked: bool = False,
-                      seed_base: int = EVAL_SEED_BASE) -> list[dict]:
+                      seed_base: int = EVAL_SEED_START) -> list[dict]:
     """Score ``policy`` on episodes seeded ``seed_base + i``, i < episodes (a multiple of the
     number of workers); returns one dict per episode: return, length, is_success, metrics."""
     if masked:
@@ -295,43 +331,6 @@ def summarize(episodes: list[dict], keys) -> dict:
     return out
 
 
-class CurveCallback:
-    """SB3 callback factory: evaluates the agent every ``every`` env steps on the curve seeds
-    (and at step 0 of a fresh run); ``record`` gets (step, success, return) points."""
-
-    @staticmethod
-    def build(cfg: RLConfig, eval_env, every: int, record: list):
-        from stable_baselines3.common.callbacks import BaseCallback
-
-        masked = cfg.algo == "maskable_ppo"
-
-        class _Curve(BaseCallback):
-            def __init__(self):
-                super().__init__()
-                self.next_at = every
-
-            def _point(self):
-                eps = evaluate_episodes(self.model, eval_env, cfg.curve_episodes, masked,
-                                        cfg.eval_seed_base)
-                summary = summarize(eps, ())
-                record.append((int(self.num_timesteps), summary["is_success"], summary["return"]))
-                self.logger.record("curve/success_rate", summary["is_success"])
-                self.logger.record("curve/return", summary["return"])
-
-            def _on_training_start(self):
-                self.next_at = (self.num_timesteps // every + 1) * every
-                if not record:
-                    self._point()
-
-            def _on_step(self):
-                if self.num_timesteps >= self.next_at:
-                    self.next_at += every
-                    self._point()
-                return True
-
-        return _Curve()
-
-
 # -- the whole run --------------------------------------------------------------------------
 def train_seed(job: tuple) -> dict:
     """Train and evaluate one seed: ``job = (cfg, seed)``; one unit of a parallel job (its own
@@ -340,7 +339,8 @@ def train_seed(job: tuple) -> dict:
     its last checkpoint (``tactofind_policies.rl.checkpoints``); a finished seed is not rerun."""
     import torch
 
-    from tactofind_policies.rl.checkpoints import SeedRun, checkpoint_callback
+    from tactofind_policies.rl.callbacks import seed_callbacks
+    from tactofind_policies.rl.checkpoints import SeedRun
 
     cfg, seed = job
     torch.set_num_threads(1)  # the SubprocVecEnv workers use the other cores
@@ -367,11 +367,7 @@ def train_seed(job: tuple) -> dict:
                     run.save_note("warm_start", cloned)
             if cfg.keep_clone:
                 callbacks.append(ws.keep_clone_callback(data, cfg.keep_clone, seed=seed))
-        every = max(1, cfg.steps // max(1, cfg.curve_points))
-        if cfg.curve_points:
-            callbacks.append(CurveCallback.build(cfg, eval_env, every, curve))
-        if run and cfg.checkpoint_every:
-            callbacks.append(checkpoint_callback(run, cfg.checkpoint_every, curve))
+        callbacks += seed_callbacks(cfg, eval_env, curve, run)
         remaining = cfg.steps - int(model.num_timesteps)
         if remaining > 0:
             model.learn(remaining, callback=callbacks, tb_log_name=f"{cfg.name}_s{seed}",

@@ -97,12 +97,14 @@ RETRIEVE_DECISIONS = ("cluster", "grasp")  # Retrieve-v0's actions weighted like
 
 def teacher_for(cfg, env):
     """The run's teacher for ``env`` (the run's training env), called ``(obs, mask or None) ->
-    action``, with ``decides(action, mask)`` and optionally ``reset()``: candidate tapping for
-    Identify-v0, the joint-control caging grasp for Grasp-v0, the scripted pipeline for
-    Retrieve-v0."""
-    if cfg.task == "Grasp-v0" and cfg.control == "joint":
+    action``, with ``decides(action, mask)`` and optionally ``reset()``: the one
+    ``rl.teachers.teacher_of(cfg)`` names (candidate tapping when the run has none)."""
+    from tactofind_policies.rl.teachers import teacher_of
+
+    name = getattr(teacher_of(cfg), "name", "candidate")
+    if name == "joint_grasp":
         return JointGraspTeacher()
-    if cfg.task == "Retrieve-v0":
+    if name == "pipeline":
         from tactofind_policies import scripted_policy
 
         return ScriptedTeacher(scripted_policy(env), env.unwrapped.action_layout,

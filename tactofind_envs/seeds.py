@@ -1,0 +1,6 @@
+"""Which scene seeds are for what: development (tuning, demonstrations) below
+``EVAL_SEED_START``; published tables and every evaluation of a learned agent from it up."""
+
+from __future__ import annotations
+
+EVAL_SEED_START = 1_000_000
