@@ -41,8 +41,10 @@ class ScriptedPolicy:
         return (np.array(actions) if batched else actions[0]), state
 
 
-def run_episode(env, policy, seed: int | None = None, options: dict | None = None):
-    """One episode of ``policy`` on ``env``; returns (last info, number of steps)."""
+def run_episode(env, policy, seed: int | None = None, options: dict | None = None,
+                final_obs: bool = False):
+    """One episode of ``policy`` on ``env``; returns (last info, number of steps), and with
+    ``final_obs`` the last observation too."""
     obs, info = env.reset(seed=seed, options=options)
     if hasattr(policy, "reset"):
         policy.reset()
@@ -52,4 +54,4 @@ def run_episode(env, policy, seed: int | None = None, options: dict | None = Non
         obs, _, terminated, truncated, info = env.step(action)
         steps += 1
         if terminated or truncated:
-            return info, steps
+            return (info, steps, obs) if final_obs else (info, steps)

@@ -1,4 +1,4 @@
-"""benchmarks/score_shipped.py: a shipped agent re-scored with the config it was trained with."""
+"""tactofind.bench.shipped: a shipped agent re-scored with the config it was trained with."""
 
 from __future__ import annotations
 
@@ -6,31 +6,27 @@ import json
 from pathlib import Path
 
 import pytest
-from benchmark_script import load_benchmark
 
+from tactofind.bench import shipped
 from tactofind_policies.learned import AGENTS_DIR
 
 RESULTS = Path(__file__).resolve().parents[1] / "benchmarks" / "results"
 
 
-def _script():
-    return load_benchmark("score_shipped")
-
-
 def test_an_agent_is_evaluated_with_the_observations_and_seeds_it_was_trained_for():
     meta = json.loads((AGENTS_DIR / "identify_primitive.json").read_text())
-    cfg = _script().agent_config(meta, 7)
+    cfg = shipped.agent_config(meta, 7)
     assert (cfg.similarity, cfg.actions) == (meta["similarity"], meta["actions"])
     assert cfg.env_kwargs == meta["env_kwargs"] and cfg.algo == meta["algo"]
     assert cfg.eval_seed_base == meta["evaluation"]["seeds"][0]
     assert (cfg.eval_fidelity, cfg.eval_episodes) == ("physics", 7)
-    assert _script().agent_config(meta, 7, "kinematic").eval_fidelity == "kinematic"
+    assert shipped.agent_config(meta, 7, "kinematic").eval_fidelity == "kinematic"
 
 
 def test_the_twin_scores_learned_and_scripted_in_the_kinematic_world():
     """--fidelity kinematic evaluates both policies in the twin, where objects stay where they
     are: neither policy displaces an object (under physics both do, by about a centimetre)."""
-    result = _script().score("localize_primitive", episodes=1, fidelity="kinematic")
+    result = shipped.score("localize_primitive", episodes=1, fidelity="kinematic")
     assert result["fidelity"] == "kinematic"
     for policy in ("learned", "scripted"):
         (episode,) = result["episodes"][policy]
@@ -46,7 +42,7 @@ def test_rescoring_the_joint_grasp_agent_reproduces_its_training_runs_episodes()
     meta = json.loads((AGENTS_DIR / "grasp_joint.json").read_text())
     assert published["config"]["steps"] == meta["steps"]
     assert published["config"]["keep_clone"] == meta["keep_clone"]
-    result = _script().score("grasp_joint", episodes=2, world={"island_sleep": False})
+    result = shipped.score("grasp_joint", episodes=2, world={"island_sleep": False})
     now = result["episodes"]["learned"]
     then = published["learned"]["0"][:2]
     assert [e["seed"] for e in now] == [e["seed"] for e in then]
@@ -62,18 +58,18 @@ def test_bad_options_name_the_option_and_write_nothing(tmp_path):
                  ["--only", "grasp_joint", "--fidelity", "kinematic"],
                  ["--fidelity", "fast"]):
         with pytest.raises(SystemExit):
-            _script().main([*argv, "--out", str(out)])
+            shipped.main([*argv, "--out", str(out)])
     assert not list(tmp_path.iterdir())
 
 
 def test_rescoring_some_agents_keeps_the_other_sections_with_their_commit(tmp_path):
     out = tmp_path / "scores"
     common = ["--episodes", "1", "--fidelity", "kinematic", "--out", str(out)]
-    assert _script().main(["--only", "localize_primitive", *common]) == 0
+    assert shipped.main(["--only", "localize_primitive", *common]) == 0
     earlier = json.loads(out.with_suffix(".json").read_text())
     earlier[0]["scored_at"] = "0123abc"
     out.with_suffix(".json").write_text(json.dumps(earlier))
-    assert _script().main(["--only", "retrieve_primitive", *common]) == 0
+    assert shipped.main(["--only", "retrieve_primitive", *common]) == 0
     both = json.loads(out.with_suffix(".json").read_text())
     assert [r["agent"] for r in both] == ["localize_primitive", "retrieve_primitive"]
     assert both[0]["scored_at"] == "0123abc" and both[1]["scored_at"] != "0123abc"
@@ -81,11 +77,11 @@ def test_rescoring_some_agents_keeps_the_other_sections_with_their_commit(tmp_pa
     # A section of an agent retrained since (another trained_at) scores an agent no longer shipped.
     both[1]["trained_at"] = "replaced"
     out.with_suffix(".json").write_text(json.dumps(both))
-    assert _script().main(["--only", "localize_primitive", *common]) == 0
+    assert shipped.main(["--only", "localize_primitive", *common]) == 0
     assert [r["agent"] for r in json.loads(out.with_suffix(".json").read_text())] == \
         ["localize_primitive"]
     # Scores of another world are not mixed in: the error names --out, nothing is rewritten.
     before = out.with_suffix(".md").read_text()
     with pytest.raises(SystemExit):
-        _script().main(["--only", "localize_primitive", "--episodes", "1", "--out", str(out)])
+        shipped.main(["--only", "localize_primitive", "--episodes", "1", "--out", str(out)])
     assert out.with_suffix(".md").read_text() == before

@@ -8,7 +8,7 @@ import json
 import pytest
 
 from tactofind.bench import localization
-from tactofind.bench.cli import TABLES, table_module
+from tactofind.bench.cli import ALL_TABLES, TABLES, table_module
 from tactofind.bench.records import without_timing
 from tactofind.bench.runner import run_table
 from tactofind.bench.stats import mean_se
@@ -73,17 +73,16 @@ def test_every_table_runs_from_the_command_line(tmp_path, name):
 def test_readme_results_table_is_the_scripts_output(tmp_path):
     """README's headline table and docs/results.md's full one are generated from
     benchmarks/results, never typed: rerunning the script on copies changes nothing."""
-    import subprocess
-    import sys
     from pathlib import Path
+
+    from tactofind.bench import readme_results
 
     root = Path(__file__).resolve().parents[1]
     readme, docs = tmp_path / "README.md", tmp_path / "results.md"
     readme.write_text((root / "README.md").read_text())
     docs.write_text((root / "docs" / "results.md").read_text())
-    subprocess.run([sys.executable, str(root / "benchmarks" / "readme_results.py"), "--results",
-                    str(root / "benchmarks" / "results"), "--readme", str(readme),
-                    "--docs", str(docs)], check=True, capture_output=True, cwd=root)
+    assert readme_results.main(["--results", str(root / "benchmarks" / "results"), "--readme",
+                                str(readme), "--docs", str(docs)]) == 0
     assert readme.read_text() == (root / "README.md").read_text(), \
         "README's results table differs from `python benchmarks/readme_results.py`"
     assert docs.read_text() == (root / "docs" / "results.md").read_text(), \
@@ -131,7 +130,7 @@ def test_encoder_table_shows_a_dash_where_a_row_was_not_measured_with_an_embedde
     assert "| cup | 100.0 % | 1 |" in lines and "| superquadric | 0.0 % | 1 |" in lines
 
 
-@pytest.mark.parametrize("name", TABLES)
+@pytest.mark.parametrize("name", ALL_TABLES)
 def test_committed_table_rows_recompute_from_their_records(name):
     """Every row of a committed results table is what its per-scene records give: the table's
     render of benchmarks/results/NAME.json reproduces NAME.md's table lines."""

@@ -1,16 +1,18 @@
-"""benchmarks/readme_results.py: RL reports measured with an earlier touch encoder are marked."""
+"""tactofind.bench.readme_results: RL reports measured with an earlier touch encoder are marked."""
 
 from __future__ import annotations
 
 import json
 
 import pytest
-from benchmark_script import load_benchmark
+
+from tactofind.bench import readme_results
+from tactofind.bench.provenance import RESULTS
 
 
 def _report(script, tmp_path, commit: str, similarity: str = "encoder"):
     """An Identify-v0 report (the published one's records) stamped as measured at ``commit``."""
-    source = script.ROOT / "benchmarks" / "results" / "rl_identify_primitive_maskable_ppo_keep_clone"
+    source = RESULTS / "rl_identify_primitive_maskable_ppo_keep_clone"
     data = json.loads(source.with_suffix(".json").read_text())
     data["config"]["similarity"] = similarity
     (tmp_path / "rl_a.json").write_text(json.dumps(data))
@@ -20,7 +22,7 @@ def _report(script, tmp_path, commit: str, similarity: str = "encoder"):
 
 
 def test_a_report_measured_before_the_encoder_changed_is_marked_stale(tmp_path):
-    script = load_benchmark("readme_results")
+    script = readme_results
     if not script.measured_before("a18fc55", "cf24138"):
         pytest.skip("needs the project's git history (a shallow clone lacks it)")
     assert not script.measured_before("cf24138", "cf24138")
@@ -33,7 +35,7 @@ def test_a_report_measured_before_the_encoder_changed_is_marked_stale(tmp_path):
 
 
 def test_an_identify_report_measured_before_the_order_fix_is_marked(tmp_path):
-    script = load_benchmark("readme_results")
+    script = readme_results
     if not script.measured_before("a18fc55", script.ORDER_FIX):
         pytest.skip("needs the project's git history (a shallow clone lacks it)")
     assert "before the order fix" in _report(script, tmp_path, "a18fc55")

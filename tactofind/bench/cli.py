@@ -1,169 +1,155 @@
-"""`tactofind bench tables|rl`: the paper's tables and learned-vs-scripted RL benchmarks.
+"""`tactofind bench tables|replay|rl`: the paper's tables, their replays, and learned-vs-scripted RL.
 
-    tactofind bench tables [--only NAME ...] [--scenes N] [--seed-start S]
-                           [--backend local|ray] [--address A] [--workers W] [--out DIR]
+    tactofind bench tables [--only NAME ...] [--scenes N] [--seed-start S] [--rows ROW ...]
+                           [--budget-minutes M] [--backend local|ray] [--address A]
+                           [--workers W] [--out DIR]
     tactofind bench replay [--only NAME ...] [--records DIR] [--per-row N] [--report PATH]
     tactofind bench rl --task Localize-v0 --algo maskable_ppo --control primitive --steps 4096 \
         --seeds 3 --eval-episodes 20 --object-set primitives [--backend ray]
 
 ``tables`` writes ``DIR/NAME.md`` and the per-scene records ``DIR/NAME.json`` for each NAME
-among localization, interaction, encoder, retrieval, grasp; a rerun resumes from the records already
-written. ``rl`` trains one agent per training seed (one job unit, hence one Ray task, per seed)
-and writes ``<out>/rl_<task>_<control>_<algo>.md`` (table), ``.png`` (learning curve) and
-``.json`` (raw evaluation episodes). ``replay`` re-runs a few recorded scenes of every row of
+among localization, interaction, encoder, retrieval, grasp (and twin, the kinematic twin's
+agreement with physics, when named); a rerun resumes from the records already written. ``rl``
+trains one agent per training seed (one job unit, hence one Ray task, per seed) and writes
+``<out>/rl_<task>_<control>_<algo>.md`` (table), ``.png`` (learning curve) and ``.json`` (raw
+evaluation episodes). ``replay`` re-runs a few recorded scenes of every row of
 ``DIR/NAME.json`` at the checked-out commit and reports which rows still hold
-(``tactofind.bench.replay``).
+(``tactofind.bench.replay``). Each command's flags are generated from its config dataclass
+(``TablesConfig``, ``ReplayConfig``, ``tactofind_policies.rl.harness.RLConfig``).
 """
 
 from __future__ import annotations
 
-import argparse
 import inspect
-import json
 import shlex
 import sys
+from dataclasses import dataclass
 from pathlib import Path
 
-from tactofind.jobs import add_backend_arguments, make_pool, pool_from_args
+from tactofind.bench.options import add_config_arguments, config_kwargs
+from tactofind.jobs import add_backend_arguments, pool_from_args
+from tactofind_envs.seeds import EVAL_SEED_START
+from tactofind_policies.options import option
 
-TABLES = ("localization", "interaction", "encoder", "retrieval", "grasp")
-PUBLISHED_SEED_START = 1_000_000  # published tables use seeds from 1,000,000 up (development below)
+TABLES = ("localization", "interaction", "encoder", "retrieval", "grasp")  # the paper's
+ALL_TABLES = (*TABLES, "twin")  # and the kinematic twin's agreement with physics
 
 
 def table_module(name: str):
-    from tactofind.bench import encoder, grasp, interaction, localization, retrieval
+    """The table module ``tactofind.bench.<name>`` (a table of ``ALL_TABLES``)."""
+    import importlib
 
-    return {"localization": localization, "interaction": interaction, "encoder": encoder,
-            "retrieval": retrieval, "grasp": grasp}[name]
+    if name not in ALL_TABLES:
+        raise KeyError(name)
+    return importlib.import_module(f"tactofind.bench.{name}")
+
+
+@dataclass
+class TablesConfig:
+    """``tactofind bench tables``: which tables, on how many scenes, into which folder."""
+
+    only: list = option(factory=lambda: list(TABLES), nargs="+", choices=ALL_TABLES,
+                        metavar="NAME", help=f"tables to run (default: all of {', '.join(TABLES)}; "
+                                             f"also: {', '.join(ALL_TABLES[len(TABLES):])})")
+    scenes: int = option(200, help="scenes (episodes, trials) per row")
+    seed_start: int = option(EVAL_SEED_START, help="first seed (published tables from the "
+                                                   "default; tune below it)")
+    out: str = option("benchmarks/results", help="folder for NAME.md/NAME.json")
+    rows: list | None = option(None, nargs="+", help="a subset of the table's rows (every table "
+                                                     "takes them; the twin's rows are scenarios)")
+    weights: list = option(factory=list, action="append", metavar="NAME=PATH",
+                           help="encoder only: extra encoder weights scored beside the shipped "
+                                "ones")
+    object_set: str | None = option(None, help="twin only: the envs' object set (default: the "
+                                               "mesh set's train split)")
+    budget_minutes: float | None = option(None, help="stop taking finished scenes after this "
+                                                     "long: the records so far are rendered, a "
+                                                     "rerun resumes from them")
+    fresh: bool = option(False, help="ignore records already written")
+    render_only: list | None = option(None, nargs="*", metavar="DIR",
+                                      help="run nothing: write NAME.md from the records in --out "
+                                           "(and in these other output folders)")
+    measured_at: str | None = option(None, metavar="COMMIT",
+                                     help="with --render-only: the commit the records were "
+                                          "measured at")
+    progress: bool = option(True, help="a progress bar per table")
+
+    def options(self, name: str) -> dict:
+        """The run options of table ``name``: what records depend on, and its rows."""
+        module = table_module(name)
+        options = {}
+        if self.rows and "rows" in inspect.signature(module.units).parameters:
+            options["rows"] = tuple(self.rows)
+        weights = dict(item.partition("=")[::2] for item in self.weights)
+        if name == "encoder" and weights:
+            options["weights"] = weights
+        if name == "twin" and self.object_set is not None:
+            options["object_set"] = self.object_set
+        return options
+
+
+@dataclass
+class ReplayConfig:
+    """``tactofind bench replay``: which tables' records to re-run, and how many per row."""
+
+    only: list = option(factory=lambda: list(TABLES), nargs="+", choices=ALL_TABLES,
+                        metavar="NAME", help=f"tables to check (default: all of {', '.join(TABLES)})")
+    records: str = option("benchmarks/results", help="folder of the NAME.json records to replay")
+    per_row: int = option(2, help="recorded scenes re-run per row")
+    report: str | None = option(None, metavar="PATH",
+                                help="write the markdown report here (default: print it)")
 
 
 def add_subcommand(subparsers) -> None:
-    from tactofind_policies.rl.harness import ALGOS, CONTROLS, TASKS
+    from tactofind_envs.objects.catalog import SPLITS
+    from tactofind_policies.rl.harness import RLConfig
 
     bench = subparsers.add_parser("bench", help="benchmarks: the paper's tables, learned vs scripted",
                                   description=__doc__.splitlines()[0])
     sub = bench.add_subparsers(dest="bench_command", required=True)
 
     tables = sub.add_parser("tables", help="the paper's tables, with per-scene records")
-    tables.add_argument("--only", nargs="+", default=list(TABLES), choices=TABLES, metavar="NAME",
-                        help=f"tables to run (default: all of {', '.join(TABLES)})")
-    tables.add_argument("--scenes", type=int, default=200, help="scenes (episodes, trials) per row")
-    tables.add_argument("--seed-start", type=int, default=PUBLISHED_SEED_START,
-                        help="first seed (default 1,000,000: published tables; tune below it)")
-    tables.add_argument("--out", default="benchmarks/results", help="folder for NAME.md/NAME.json")
-    tables.add_argument("--rows", nargs="+", default=None,
-                        help="a subset of the table's rows (every table: localization, "
-                             "interaction, encoder, retrieval, grasp)")
-    tables.add_argument("--weights", action="append", default=[], metavar="NAME=PATH",
-                        help="encoder only: extra encoder weights scored beside the shipped ones")
-    tables.add_argument("--fresh", action="store_true", help="ignore records already written")
-    tables.add_argument("--render-only", nargs="*", default=None, metavar="DIR",
-                        help="run nothing: write NAME.md from the records in --out (and in "
-                             "these other output folders)")
-    tables.add_argument("--measured-at", default=None, metavar="COMMIT",
-                        help="with --render-only: the commit the records were measured at")
-    tables.add_argument("--no-progress", action="store_true")
+    add_config_arguments(tables, TablesConfig)
     add_backend_arguments(tables)
     tables.set_defaults(func=run_tables)
 
     replay = sub.add_parser("replay", help="re-run recorded scenes: do the tables' rows still hold?")
-    replay.add_argument("--only", nargs="+", default=list(TABLES), choices=TABLES, metavar="NAME",
-                        help=f"tables to check (default: all of {', '.join(TABLES)})")
-    replay.add_argument("--records", default="benchmarks/results",
-                        help="folder of the NAME.json records to replay")
-    replay.add_argument("--per-row", type=int, default=2, help="recorded scenes re-run per row")
-    replay.add_argument("--report", default=None, metavar="PATH",
-                        help="write the markdown report here (default: print it)")
+    add_config_arguments(replay, ReplayConfig)
     add_backend_arguments(replay)
     replay.set_defaults(func=run_replay)
 
     rl = sub.add_parser("rl", help="train SB3 agents and compare them with the scripted policy")
-    rl.add_argument("--task", default="Localize-v0", choices=TASKS + tuple(f"TactoFind/{t}" for t in TASKS))
-    rl.add_argument("--algo", default="ppo", choices=ALGOS)
-    rl.add_argument("--control", default="primitive", choices=CONTROLS)
-    rl.add_argument("--steps", type=int, default=4096, help="env steps per training seed")
-    rl.add_argument("--seeds", type=int, default=3, help="training seeds 0..N-1")
-    rl.add_argument("--eval-episodes", type=int, default=20,
-                    help="seeded evaluation episodes (rounded up to a multiple of --n-envs)")
-    rl.add_argument("--n-envs", type=int, default=2, help="SubprocVecEnv workers per seed")
-    rl.add_argument("--vec-env", default="subproc", choices=("subproc", "dummy"),
-                    help="envs in worker processes, or all in the training process (fast twin)")
-    rl.add_argument("--curve-points", type=int, default=5, help="periodic evaluations (0: none)")
-    rl.add_argument("--curve-episodes", type=int, default=6, help="episodes per periodic evaluation")
-    rl.add_argument("--object-set", default=None,
-                    help="'primitives' (5 quick shapes), a mesh folder, or omit for the mesh set")
-    rl.add_argument("--object-split", default=None, choices=("train", "val", "test"))
-    rl.add_argument("--num-objects", type=int, default=None)
-    rl.add_argument("--max-episode-steps", type=int, default=None)
-    rl.add_argument("--fidelity", default="physics", choices=("physics", "kinematic"),
-                    help="the world agents train in (kinematic: the fast twin)")
-    rl.add_argument("--eval-fidelity", default="physics", choices=("physics", "kinematic"),
-                    help="the world learned and scripted policies are evaluated in")
-    rl.add_argument("--hyperparams", default=None, metavar="JSON",
-                    help="algorithm settings over the defaults, e.g. '{\"n_epochs\": 10}'")
-    rl.add_argument("--checkpoint-every", type=int, default=50_000,
-                    help="env steps between checkpoints in --log-dir (a rerun resumes; 0: none)")
-    rl.add_argument("--eval-seed-start", type=int, default=PUBLISHED_SEED_START,
-                    help="evaluation episode i is the reset with this seed + i")
-    rl.add_argument("--similarity", default="histogram", choices=("histogram", "encoder"),
-                    help="matcher of the candidate_similarity feature (Identify, Retrieve)")
-    rl.add_argument("--actions", default="env", choices=("env", "candidate"),
-                    help="candidate: Identify-v0 agents choose which candidate to tap and when "
-                         "to declare, the paper's rule picks the level (rl.candidate_tapping)")
-    rl.add_argument("--warm-start", type=int, default=0, metavar="EPISODES",
-                    help="clone the scripted method on this many demonstration episodes "
-                         "before RL (rl.warm_start): Identify-v0 with --actions candidate, "
-                         "Retrieve-v0 (maskable_ppo), joint-control Grasp-v0 (ppo)")
-    rl.add_argument("--keep-clone", type=float, default=0.0, metavar="WEIGHT",
-                    help="with --warm-start: keep cloning the demonstrations during RL at this "
-                         "weight x the learning rate, halving every 200k steps (rl.warm_start)")
-    rl.add_argument("--env-kwargs", default=None, metavar="JSON",
-                    help="env keywords for training and evaluation, e.g. "
-                         "'{\"success_reward\": 2.0}' (the scripted reference gets them too)")
+    add_config_arguments(rl, RLConfig)
+    rl.add_argument("--object-split", default=None, choices=SPLITS,
+                    help="env_kwargs' object_split (the mesh set's split)")
+    rl.add_argument("--num-objects", type=int, default=None, help="env_kwargs' num_objects")
     rl.add_argument("--ship", action="store_true",
                     help="copy training seed 0's agent to tactofind_policies/agents/")
     rl.add_argument("--out", default="benchmarks/results")
-    rl.add_argument("--log-dir", default="runs", help="TensorBoard log folder ('' for none)")
-    rl.add_argument("--no-progress", action="store_true")
     add_backend_arguments(rl, workers_default=1)
     rl.set_defaults(func=run_rl)
-    _give_pools_to_encoder_data(subparsers)
-
-
-def _give_pools_to_encoder_data(subparsers) -> None:
-    """`tactofind encoder data` is the library's parser (it may not import this package): hand
-    it ``tactofind.jobs.make_pool`` so that its --backend ray works from the command line."""
-    encoder = subparsers.choices.get("encoder")
-    for action in getattr(encoder, "_actions", ()):
-        if isinstance(action, argparse._SubParsersAction) and "data" in action.choices:
-            action.choices["data"].set_defaults(make_pool=make_pool)
 
 
 def run_tables(args) -> int:
-    from tactofind.bench.runner import run_table
+    from tactofind.bench.runner import render_table, run_table
 
-    if args.scenes < 1:
+    cfg = TablesConfig(**config_kwargs(TablesConfig, args))
+    if cfg.scenes < 1:
         print("--scenes must be at least 1", file=sys.stderr)
         return 2
-    weights = dict(item.partition("=")[::2] for item in args.weights)
-    if args.render_only is not None:
-        from tactofind.bench.runner import render_table
-
-        for name in args.only:
-            options = {"weights": weights} if name == "encoder" and weights else {}
-            path = render_table(table_module(name), args.out, tuple(args.render_only),
-                                args.measured_at, **options)
+    if cfg.render_only is not None:
+        for name in cfg.only:
+            options = {k: v for k, v in cfg.options(name).items() if k != "rows"}
+            path = render_table(table_module(name), cfg.out, tuple(cfg.render_only),
+                                cfg.measured_at, **options)
             print(f"{name}: -> {path}")
         return 0
+    budget_s = None if cfg.budget_minutes is None else 60 * cfg.budget_minutes
     with pool_from_args(args) as pool:
-        for name in args.only:
-            options = {}
-            if args.rows and "rows" in inspect.signature(table_module(name).units).parameters:
-                options["rows"] = tuple(args.rows)
-            if name == "encoder" and weights:
-                options["weights"] = weights
-            result = run_table(table_module(name), args.scenes, args.seed_start, pool, args.out,
-                               progress=not args.no_progress, fresh=args.fresh, **options)
+        for name in cfg.only:
+            result = run_table(table_module(name), cfg.scenes, cfg.seed_start, pool, cfg.out,
+                               progress=cfg.progress, fresh=cfg.fresh, budget_s=budget_s,
+                               **cfg.options(name))
             print(f"{name}: {result['ran']} scenes run, {len(result['records'])} records, "
                   f"{result['wall']:.0f} s -> {result['markdown']}", flush=True)
     return 0
@@ -176,10 +162,11 @@ def run_replay(args) -> int:
     from tactofind.bench.replay import render, replay_table
     from tactofind_envs.atomic import atomic_write
 
-    if args.per_row < 1:
+    cfg = ReplayConfig(**config_kwargs(ReplayConfig, args))
+    if cfg.per_row < 1:
         print("--per-row must be at least 1", file=sys.stderr)
         return 2
-    paths = {name: Path(args.records) / f"{name}.json" for name in args.only}
+    paths = {name: Path(cfg.records) / f"{name}.json" for name in cfg.only}
     missing = [str(p) for p in paths.values() if not p.is_file()]
     if missing:
         print(f"no records to replay: {', '.join(missing)} not found", file=sys.stderr)
@@ -187,24 +174,24 @@ def run_replay(args) -> int:
     start = time.perf_counter()
     try:
         with pool_from_args(args) as pool:
-            results = {name: replay_table(table_module(name), path, args.per_row, pool)
+            results = {name: replay_table(table_module(name), path, cfg.per_row, pool)
                        for name, path in paths.items()}
             workers = pool.describe()
     except ValueError as error:  # records of another version of the table
         print(error, file=sys.stderr)
         return 2
     lines = ["# Do the published records hold at this commit?", "",
-             f"Up to {args.per_row} recorded scenes per row re-run at this commit "
+             f"Up to {cfg.per_row} recorded scenes per row re-run at this commit "
              "(`tactofind.bench.replay`), their recorded fields compared (timing aside). A "
              "change that touches most scenes shows; one that touches few (such as a new "
              "encoder) can pass unseen, so rows whose inputs changed are re-measured whatever "
              "their replays say.", "", *render(results), "",
-             *provenance(f"the recorded seeds of {args.records}", time.perf_counter() - start,
+             *provenance(f"the recorded seeds of {cfg.records}", time.perf_counter() - start,
                          workers)]
     text = "\n".join(lines) + "\n"
-    if args.report:
-        atomic_write(Path(args.report), text)
-        print(f"replay: -> {args.report}")
+    if cfg.report:
+        atomic_write(Path(cfg.report), text)
+        print(f"replay: -> {cfg.report}")
     else:
         print(text, end="")
     return 0
@@ -224,23 +211,8 @@ def run_rl(args) -> int:
     if args.num_objects:
         env_kwargs["num_objects"] = args.num_objects
     try:
-        hyperparams = _json_object("--hyperparams", args.hyperparams)
-        env_kwargs.update(_json_object("--env-kwargs", args.env_kwargs))
-    except ValueError as error:
-        print(f"tactofind bench rl: {error}", file=sys.stderr)
-        return 2
-    try:
-        cfg = RLConfig(task=args.task, algo=args.algo, control=args.control, steps=args.steps,
-                       seeds=tuple(range(args.seeds)), eval_episodes=args.eval_episodes,
-                       n_envs=args.n_envs, vec_env=args.vec_env, curve_points=args.curve_points,
-                       curve_episodes=args.curve_episodes, object_set=args.object_set,
-                       max_episode_steps=args.max_episode_steps, env_kwargs=env_kwargs,
-                       fidelity=args.fidelity, eval_fidelity=args.eval_fidelity,
-                       eval_seed_base=args.eval_seed_start, hyperparams=hyperparams,
-                       checkpoint_every=args.checkpoint_every, similarity=args.similarity,
-                       actions=args.actions, warm_start=args.warm_start,
-                       keep_clone=args.keep_clone,
-                       log_dir=args.log_dir or None, progress=not args.no_progress)
+        fields = config_kwargs(RLConfig, args)
+        cfg = RLConfig(**{**fields, "env_kwargs": {**env_kwargs, **fields["env_kwargs"]}})
         check_env_kwargs(cfg)
     except (TypeError, ValueError) as error:
         print(f"tactofind bench rl: {error}", file=sys.stderr)
@@ -279,19 +251,6 @@ def check_env_kwargs(cfg) -> None:
         gym.make(cfg.env_id, control=cfg.control, **kwargs).close()
     except TypeError as error:
         raise TypeError(f"--env-kwargs: {error}") from None
-
-
-def _json_object(flag: str, text: str | None) -> dict:
-    """A flag's JSON object ({} when not given); ValueError naming the flag otherwise."""
-    if not text:
-        return {}
-    try:
-        value = json.loads(text)
-    except json.JSONDecodeError as error:
-        raise ValueError(f"{flag} is not valid JSON ({error})") from None
-    if not isinstance(value, dict):
-        raise ValueError(f"{flag} must be a JSON object, got {text!r}")
-    return value
 
 
 def rl_provenance(results: dict, args, workers: str) -> list[str]:

@@ -18,7 +18,7 @@ import time
 import numpy as np
 
 from tactofind.bench.runner import select_rows
-from tactofind.bench.stats import family_rates, fmt_mean_se
+from tactofind.bench.stats import family_table, fmt_mean_se, table_head, table_row
 from tactofind.bench.threads import single_threaded
 
 NAME = "encoder"
@@ -138,7 +138,7 @@ def render(records: list[dict], units_: list[dict]) -> list[str]:
             "ablations: Table II)"]
     lines = [f"# Touch encoder: identification accuracy (paper Tables II and III), "
              f"`{CONFIG['object_split']}` objects", "",
-             "| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+             *table_head(*head)]
     for row in ROWS:
         got = [r for r in records if r["row"] == row]
         if not got:
@@ -154,7 +154,7 @@ def render(records: list[dict], units_: list[dict]) -> list[str]:
         cells += [fmt_mean_se([r["contacts"] for r in got], 1, 1),
                   fmt_mean_se([r["displacement"] for r in got], 100, 2, "cm"), str(len(got)),
                   " / ".join(PAPER[row])]
-        lines.append("| " + " | ".join(cells) + " |")
+        lines.append(table_row(*cells))
     lines += ["", "Mean ± standard error over trials. Each trial taps the target once and each "
               f"of its {CANDIDATES} candidates once (`tactofind_policies.tapping.tap_object`). "
               "Rows naming a scenario tap in that scenario's world "
@@ -162,7 +162,7 @@ def render(records: list[dict], units_: list[dict]) -> list[str]:
     main = [{**r, "family": family_of(r["target"])} for r in records if r["row"] == MAIN_ROW]
     if main and has_encoder:
         lines += ["", f"Shipped encoder, 5 candidates, per target family, row \"{MAIN_ROW}\":", "",
-                  "| family | accuracy | trials |", "|---|---|---|", *family_rates(main)]
+                  *family_table(main, "accuracy", "trials")]
     extra = [c for c in columns if c not in label]
     if extra:
         lines.append(f"Columns {', '.join(extra)}: the weights given as NAME=PATH (`--weights`) "

@@ -26,7 +26,7 @@ import math
 
 from tactofind.bench.ablations import GRASP_SQUEEZE
 from tactofind.bench.runner import scripted_episode, select_rows
-from tactofind.bench.stats import family_rates, fmt_mean_se
+from tactofind.bench.stats import family_table, fmt_mean_se, table_head, table_row
 from tactofind.bench.threads import single_threaded
 from tactofind_envs.world.settings import tip_object_friction
 
@@ -105,7 +105,7 @@ def render(records: list[dict], units_: list[dict]) -> list[str]:
         "tips touched), *beyond the friction cone* (caged on a surface tilted upwards more than "
         "atan(mu): no pinch force can lift it), *slipped* (caged on holdable surfaces, dropped).",
         "",
-        f"| metric | {' | '.join(rows)} |", "|---|" + "---|" * len(rows),
+        *table_head("metric", *rows),
         line("lifted and held", lambda got: pct([r["is_success"] for r in got])),
         line("caged", lambda got: pct([r["caged"] for r in got])),
         line("tip-object friction mu", lambda got: f"{got[0]['mu']:g}"),
@@ -117,17 +117,16 @@ def render(records: list[dict], units_: list[dict]) -> list[str]:
     ]
     families = sorted({r["family"] for r in records})
     lines += ["", "Lifted and held per object family (scenes):", "",
-              f"| family | {' | '.join(rows)} |", "|---|" + "---|" * len(rows)]
+              *table_head("family", *rows)]
     for family in families:
         cells = []
         for row in rows:
             got = [r["is_success"] for r in by_row[row] if r["family"] == family]
             cells.append(f"{100 * sum(got) / len(got):.0f} % ({len(got)})" if got else "-")
-        lines.append(f"| {family} | {' | '.join(cells)} |")
+        lines.append(table_row(family, *cells))
     if MAIN_ROW in by_row:
         main = [{**r, "beyond": failure_cause(r) == "beyond the friction cone"}
                 for r in by_row[MAIN_ROW]]
         lines += ["", f"Failures beyond the friction cone per family, row \"{MAIN_ROW}\" (share "
-                  "of the family's scenes):", "", "| family | share | scenes |", "|---|---|---|",
-                  *family_rates(main, "beyond")]
+                  "of the family's scenes):", "", *family_table(main, "share", "scenes", "beyond")]
     return lines

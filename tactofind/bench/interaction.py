@@ -12,7 +12,7 @@ import numpy as np
 
 from tactofind.bench.ablations import DEFLECTION_GUARD
 from tactofind.bench.runner import scripted_episode, select_rows, target_family
-from tactofind.bench.stats import family_rates, metric_cells
+from tactofind.bench.stats import family_table, metric_cells, table_head
 
 NAME = "interaction"
 NOISY_SIGMA = 1.0  # N, sensor_noise of the noisy-sensors row
@@ -69,9 +69,9 @@ def render(records: list[dict], units_: list[dict]) -> list[str]:
              f"Identification by `{', '.join(matchers)}`; 5 candidates per episode; "
              f"noisy sensors: sensor_noise={NOISY_SIGMA} N.", "",
              "Scenario `paper` unless the row names another.", "",
-             "| method | accuracy | successful taps | displacement | max displacement | tipped "
-             "| episodes | wall s/episode | paper (accuracy, taps) |",
-             "|---|---|---|---|---|---|---|---|---|"]
+             *table_head("method", "accuracy", "successful taps", "displacement",
+                         "max displacement", "tipped", "episodes", "wall s/episode",
+                         "paper (accuracy, taps)")]
     for row in ROWS:
         got = [r for r in records if r["row"] == row]
         if not got:
@@ -83,5 +83,5 @@ def render(records: list[dict], units_: list[dict]) -> list[str]:
     main = [r for r in records if r["row"] == MAIN_ROW]
     if main:
         lines += ["", f"Accuracy per target family, row \"{MAIN_ROW}\":", "",
-                  "| family | accuracy | episodes |", "|---|---|---|", *family_rates(main)]
+                  *family_table(main, "accuracy", "episodes")]
     return lines

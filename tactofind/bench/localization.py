@@ -11,7 +11,7 @@ import numpy as np
 
 from tactofind.bench.ablations import DEFLECTION_GUARD
 from tactofind.bench.runner import scripted_episode, select_rows
-from tactofind.bench.stats import fmt_mean_se, metric_cells
+from tactofind.bench.stats import fmt_mean_se, metric_cells, table_head, table_row
 
 NAME = "localization"
 CONFIG = {"env": "TactoFind/Localize-v0", "object_split": "test"}
@@ -141,7 +141,7 @@ def family_table(records: list[dict], row: str) -> list[str]:
     if not found:
         return []
     lines = ["", f"Per object family, row \"{row}\": objects found within 7.5 cm.", "",
-             "| family | found | objects |", "|---|---|---|"]
+             *table_head("family", "found", "objects")]
     for family in sorted(found):
-        lines.append(f"| {family} | {fmt_mean_se(found[family], 100, 1, '%')} | {len(found[family])} |")
+        lines.append(table_row(family, fmt_mean_se(found[family], 100, 1, "%"), len(found[family])))
     return lines

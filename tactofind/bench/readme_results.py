@@ -22,7 +22,8 @@ import re
 import subprocess
 from pathlib import Path
 
-from tactofind.bench.stats import fmt_mean_se
+from tactofind.bench.provenance import REPO
+from tactofind.bench.stats import fmt_mean_se, table_head
 from tactofind_envs.atomic import atomic_write
 
 START, END = "<!-- results:start -->", "<!-- results:end -->"
@@ -161,7 +162,7 @@ HEADLINE = (0, 1, 2, 11, 18, 25)
 
 def table_lines(results: Path, only: tuple[int, ...] | None = None,
                 links_to: str = "benchmarks/results/") -> list[str]:
-    lines = ["| what | ours (scenes) | paper (sim) | file |", "|---|---|---|---|"]
+    lines = table_head("what", "ours (scenes)", "paper (sim)", "file")
     for index, (label, table, rows, metrics, paper) in enumerate(LINES):
         if only is not None and index not in only:
             continue
@@ -189,7 +190,6 @@ RL_EFFORT = {"Localize-v0": "probes", "Identify-v0": "taps", "Retrieve-v0": "pro
              "Grasp-v0": "lift"}
 
 
-ROOT = Path(__file__).resolve().parents[1]
 ENCODER_WEIGHTS = "tactofind_policies/encoder/weights/encoder.pt"
 # The commit after which scenes keep their drawn object order: before it, Identify-v0's
 # candidate index told an agent where the target's family sat (CHANGELOG, "Fixed").
@@ -198,7 +198,7 @@ ORDER_LEAK_TASKS = ("Identify-v0",)
 
 
 def _git(*args: str) -> subprocess.CompletedProcess:
-    return subprocess.run(["git", *args], cwd=ROOT, capture_output=True, text=True, check=False)
+    return subprocess.run(["git", *args], cwd=REPO, capture_output=True, text=True, check=False)
 
 
 def encoder_since() -> str | None:
@@ -218,8 +218,7 @@ def measured_before(commit: str, ref: str) -> bool:
 def rl_lines(results: Path, links_to: str = "benchmarks/results/") -> list[str]:
     """Learned vs scripted per real-budget RL report: success and the task's effort metric."""
     since = encoder_since()
-    lines = ["", "| learned vs scripted | training | learned | scripted | file |",
-             "|---|---|---|---|---|"]
+    lines = ["", *table_head("learned vs scripted", "training", "learned", "scripted", "file")]
     for path in sorted(results.glob("rl_*.json")):
         data = json.loads(path.read_text())
         cfg = data["config"]
@@ -268,19 +267,17 @@ def write_between_markers(path: Path, body: list[str]) -> None:
     atomic_write(path, head + START + "\n".join(["", *body, ""]) + END + tail)
 
 
-def main() -> None:
+def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--results", type=Path, default=Path("benchmarks/results"))
     parser.add_argument("--readme", type=Path, default=Path("README.md"))
     parser.add_argument("--docs", type=Path, default=Path("docs/results.md"),
                         help="the docs page that shows every row and the RL table")
-    args = parser.parse_args()
+    args = parser.parse_args(argv)
     write_between_markers(args.readme, table_lines(args.results, HEADLINE))
     docs = "../benchmarks/results/"  # from docs/, as its other pages link the reports
     write_between_markers(args.docs, [*table_lines(args.results, links_to=docs),
                                       *rl_lines(args.results, links_to=docs)])
     print(f"wrote the results tables of {args.readme} (headline rows) and {args.docs} (all)")
+    return 0
 
-
-if __name__ == "__main__":
-    main()

@@ -11,8 +11,9 @@ import numpy as np
 
 from tactofind_envs.atomic import atomic_write
 
-# Fields that may differ between runs of the same seeds: timings, and the commit a record was
-# measured at (``run_table`` stamps it on every new record).
+# Fields that may differ between runs of the same seeds: timings (also any ``*_wall``, such as
+# the twin's per-episode seconds), and the commit a record was measured at (``run_table``
+# stamps it on every new record).
 TIMING_FIELDS = ("wall", "cpu", "commit")
 SAVE_EVERY_S = 5.0
 
@@ -21,8 +22,12 @@ def unit_key(unit: dict) -> str:
     return f"{unit['row']}|{unit['seed']}"
 
 
+def is_timing(key: str) -> bool:
+    return key in TIMING_FIELDS or key.endswith("_wall")
+
+
 def without_timing(record: dict) -> dict:
-    return {k: v for k, v in record.items() if k not in TIMING_FIELDS}
+    return {k: v for k, v in record.items() if not is_timing(k)}
 
 
 def measured(records: list[dict]) -> list[dict]:

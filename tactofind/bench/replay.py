@@ -26,6 +26,7 @@ import numpy as np
 from tactofind.bench.provenance import measured_at_summary
 from tactofind.bench.records import plain, without_timing
 from tactofind.bench.runner import Timed
+from tactofind.bench.stats import table_head, table_row
 
 SHOWN_DIGITS = 10  # significant digits of a differing float in the report
 DRIFT = 1e-6  # relative: floats this close, all else equal, differ by rounding only
@@ -138,11 +139,11 @@ def verdict(entry: dict) -> str:
 
 def render(results: dict[str, list[dict]]) -> list[str]:
     """Markdown: a row per (table, row) with its replay counts and verdict."""
-    lines = ["| table | row | scenes recorded | replayed | identical | float drift only "
-             "| measured at | verdict |", "|---|---|---|---|---|---|---|---|"]
+    lines = table_head("table", "row", "scenes recorded", "replayed", "identical",
+                       "float drift only", "measured at", "verdict")
     for name, entries in results.items():
-        lines += [f"| {name} | {e['row']} | {e['recorded']} | {e['replayed']} | {e['identical']} "
-                  f"| {e['drift']} | {e['measured_at']} | {verdict(e)} |" for e in entries]
+        lines += [table_row(name, e["row"], e["recorded"], e["replayed"], e["identical"],
+                            e["drift"], e["measured_at"], verdict(e)) for e in entries]
     changed = [(name, e) for name, entries in results.items() for e in entries if e["differences"]]
     if changed:
         lines += ["", "First difference per row that differs (recorded -> replayed):", ""]

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 from tactofind.bench.ablations import DEFLECTION_GUARD, GRASP_SQUEEZE
 from tactofind.bench.runner import scripted_episode, select_rows, target_family
-from tactofind.bench.stats import family_rates, fmt_mean_se
+from tactofind.bench.stats import family_table, fmt_mean_se, table_head
 from tactofind.bench.threads import single_threaded
 
 NAME = "retrieval"
@@ -79,7 +79,7 @@ def render(records: list[dict], units_: list[dict]) -> list[str]:
         f"{DEFLECTION_GUARD}`; firm squeeze: `grasp_squeeze={GRASP_SQUEEZE}`; tip friction 1.0: "
         "`tip_friction=1.0`, grippier fingertips than the paper world's 0.5, a change of the "
         "world rather than of the method).", "",
-        f"| metric | {' | '.join(rows)} | paper (sim) |", "|---|" + "---|" * (len(rows) + 1),
+        *table_head("metric", *rows, "paper (sim)"),
         line("overall: target lifted 10 cm for 1 s", "is_success", pct),
         line("localized and identified (paper's overall)", "localized_and_identified", pct,
              "76.8 ± 2.3 %"),
@@ -98,5 +98,5 @@ def render(records: list[dict], units_: list[dict]) -> list[str]:
     ]
     if MAIN_ROW in by_row:
         lines += ["", f"Success (target lifted and held) per target family, row \"{MAIN_ROW}\":",
-                  "", "| family | success | episodes |", "|---|---|---|", *family_rates(by_row[MAIN_ROW])]
+                  "", *family_table(by_row[MAIN_ROW], "success", "episodes")]
     return lines

@@ -11,7 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
-from tactofind.bench.stats import mean_se
+from tactofind.bench.stats import mean_se, table_head, table_row
 from tactofind_envs.atomic import atomic_write
 from tactofind_policies.rl.harness import learned_rows, summarize
 
@@ -42,7 +42,7 @@ def table_lines(results: dict) -> list[str]:
     metrics = results["metrics"]
     head = ["policy", "control", "success", "return", "episode steps"]
     head += [COLUMNS[m][0] for m in metrics] + ["n"]
-    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    lines = table_head(*head)
     per_seed = learned_rows(results)
     rows = [(f"learned: {cfg['algo']} ({cfg['steps']} steps)", cfg["control"],
              list(per_seed.values()), f"{len(per_seed)} seeds x {cfg['eval_episodes']} ep")]
@@ -60,7 +60,7 @@ def table_lines(results: dict) -> list[str]:
         for m in metrics:
             _, scale, fmt = COLUMNS[m]
             cells.append(_fmt([s[m] for s in summaries], scale, fmt))
-        lines.append("| " + " | ".join(cells + [n]) + " |")
+        lines.append(table_row(*cells, n))
     return lines
 
 

@@ -24,13 +24,16 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import json
-import sys
 import time
 from pathlib import Path
 
 import numpy as np
 
-RESULTS = Path(__file__).resolve().parent / "results" / "shipped_agents"
+from tactofind.bench.provenance import RESULTS as RESULTS_DIR
+from tactofind.bench.stats import table_head, table_row
+from tactofind_envs.world import FIDELITIES
+
+RESULTS = RESULTS_DIR / "shipped_agents"
 SHOWN = ("is_success", "return", "length", "taps", "successful_taps", "probes", "center_error",
          "lift", "displacement")
 UNITS = {"is_success": (100, "%"), "center_error": (100, "cm"), "displacement": (100, "cm"),
@@ -149,16 +152,14 @@ def render(results: list[dict], fidelity: str = "physics") -> list[str]:
         keys = [k for k in SHOWN if k in r["now"]["learned"]]
         lines += [f"## {r['agent']}: {r['task']}, trained at {r['trained_at']} "
                   f"({r['steps']:,} steps), seeds {r['seeds'][0]}..{r['seeds'][1]}", "",
-                  "| policy | evaluation | " + " | ".join(keys) + " |",
-                  "|---|---|" + "---|" * len(keys)]
+                  *table_head("policy", "evaluation", *keys)]
         now = f"now ({r['now_n']} ep)" if fidelity == "physics" else \
             f"now, kinematic ({r['now_n']} ep)"
         for policy in ("learned", "scripted"):
             for when, summary in ((f"published, physics ({r['published_n']} ep)",
                                    r["published"].get(policy, {})),
                                   (now, r["now"][policy])):
-                lines.append(f"| {policy} | {when} | "
-                             + " | ".join(cell(summary, k) for k in keys) + " |")
+                lines.append(table_row(policy, when, *(cell(summary, k) for k in keys)))
         lines += ["", f"Scored at {r['scored_at']}; wall time: {r['wall']:.0f} s.", ""]
     return lines
 
@@ -170,7 +171,7 @@ def main(argv=None) -> int:
     parser.add_argument("--only", nargs="+", metavar="AGENT", help="agents (default: all)")
     parser.add_argument("--episodes", type=int, default=None,
                         help="score only the first N published seeds (default: all of them)")
-    parser.add_argument("--fidelity", choices=("physics", "kinematic"), default="physics",
+    parser.add_argument("--fidelity", choices=FIDELITIES, default="physics",
                         help="the world both policies are evaluated in (default physics)")
     parser.add_argument("--out", default=str(RESULTS), help="OUT.md and OUT.json are written")
     args = parser.parse_args(argv)
@@ -207,6 +208,3 @@ def main(argv=None) -> int:
     print(f"-> {out.with_suffix('.md')}")
     return 0
 
-
-if __name__ == "__main__":
-    sys.exit(main())

@@ -58,3 +58,8 @@ def table_head(*columns) -> list[str]:
 def markdown_table(columns, rows) -> list[str]:
     """A whole Markdown table: the header of ``columns``, then one line per row of cells."""
     return [*table_head(*columns), *(table_row(*row) for row in rows)]
+
+
+def family_table(records: list[dict], rate: str, count: str, key: str = "is_success") -> list[str]:
+    """The Markdown table ``| family | <rate> | <count> |`` of ``family_rates``."""
+    return [*table_head("family", rate, count), *family_rates(records, key)]

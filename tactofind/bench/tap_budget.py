@@ -20,13 +20,17 @@ index) scores the answers and is read by this script only.
 from __future__ import annotations
 
 import argparse
-import sys
 import time
 from pathlib import Path
 
 import numpy as np
 
-RESULTS = Path(__file__).resolve().parent / "results" / "identify_tap_budget.md"
+from tactofind.bench.provenance import RESULTS as RESULTS_DIR
+from tactofind.bench.stats import table_head, table_row
+from tactofind_envs.seeds import EVAL_SEED_START
+from tactofind_envs.world import FIDELITIES
+
+RESULTS = RESULTS_DIR / "identify_tap_budget.md"
 FRACTIONS = (0.2, 0.4, 0.6, 0.8, 1.0)
 ELIMINATIONS = ((3, 2), (5, 2), (5, 3))  # (taps of every candidate, candidates finished)
 
@@ -87,8 +91,8 @@ def hit_at(answers: list[int], target: int, full: int, fraction: float) -> bool:
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--episodes", type=int, default=100)
-    parser.add_argument("--seed-start", type=int, default=1_000_000)
-    parser.add_argument("--fidelity", default="kinematic", choices=("kinematic", "physics"))
+    parser.add_argument("--seed-start", type=int, default=EVAL_SEED_START)
+    parser.add_argument("--fidelity", default="kinematic", choices=FIDELITIES)
     parser.add_argument("--out", default=str(RESULTS))
     args = parser.parse_args(argv)
     if args.episodes < 1:
@@ -112,9 +116,8 @@ def main(argv=None) -> int:
         f"{args.episodes} episodes, {args.fidelity} world. Full tapping: "
         f"{np.mean(full):.1f} taps per episode. Accuracy ± standard error over episodes:",
         "",
-        "| taps (share of the episode's full tapping) | " + " | ".join(
-            f"{int(100 * f)} %" for f in FRACTIONS) + " |",
-        "|---|" + "---|" * len(FRACTIONS),
+        *table_head("taps (share of the episode's full tapping)",
+                    *(f"{int(100 * f)} %" for f in FRACTIONS)),
     ]
     for order, results in runs.items():
         cells = []
@@ -123,9 +126,9 @@ def main(argv=None) -> int:
                                                                                    strict=True)]
             mean, se = mean_se(np.array(hits, float))
             cells.append(f"{100 * mean:.1f} ± {100 * se:.1f} %")
-        lines.append(f"| {order} | " + " | ".join(cells) + " |")
-    lines += ["", "| eliminate (k taps each, then the m most similar finished) | taps | "
-                  "share of full | accuracy |", "|---|---|---|---|"]
+        lines.append(table_row(order, *cells))
+    lines += ["", *table_head("eliminate (k taps each, then the m most similar finished)", "taps",
+                              "share of full", "accuracy")]
     for k, m in ELIMINATIONS:
         results = [episode(env, s, "eliminate", (k, m)) for s in seeds]
         taps = [len(answers) - 1 for answers, _ in results]
@@ -140,6 +143,3 @@ def main(argv=None) -> int:
     print(Path(args.out).read_text())
     return 0
 
-
-if __name__ == "__main__":
-    sys.exit(main())
