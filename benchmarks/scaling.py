@@ -26,6 +26,7 @@ from tactofind.bench.records import plain, without_timing
 from tactofind.bench.runner import run_table
 from tactofind.jobs import make_pool
 from tactofind_envs.atomic import atomic_write
+from tactofind_envs.seeds import EVAL_SEED_START
 
 RESULTS = Path(__file__).resolve().parent / "results" / "scaling.md"
 ROWS = ("ours, 1 object", "ours, 3 objects (mu 0.5)", "ours, 3 objects, mu 0.25",
@@ -139,7 +140,7 @@ def render(data: dict, wall: float) -> list[str]:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--scenes", type=int, default=5, help="seeds per row")
-    parser.add_argument("--seed-start", type=int, default=1_000_000)
+    parser.add_argument("--seed-start", type=int, default=EVAL_SEED_START)
     parser.add_argument("--repeats", type=int, default=2, help="rounds of the three configurations")
     parser.add_argument("--out", type=Path, default=RESULTS)
     parser.add_argument("--render-only", action="store_true",

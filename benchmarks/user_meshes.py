@@ -39,13 +39,14 @@ from fixtures.adversarial import EXPECTED, write_adversarial  # noqa: E402
 from tactofind_envs.atomic import atomic_write  # noqa: E402
 from tactofind_envs.objects.builder.generators import FAMILIES, generate  # noqa: E402
 from tactofind_envs.objects.builder.process import manifold_to_trimesh  # noqa: E402
+from tactofind_envs.seeds import EVAL_SEED_START  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 RESULTS = ROOT / "benchmarks" / "results"
 FORMATS = (".stl", ".obj", ".ply", ".glb")
 TASKS = ("TactoFind/Localize-v0", "TactoFind/Identify-v0", "TactoFind/Grasp-v0",
          "TactoFind/Retrieve-v0")
-SEED = 1_000_000  # meshes for published figures come from seeds >= 1,000,000
+SEED = EVAL_SEED_START  # meshes for published figures come from the published seeds
 
 
 def _generated(family: str, seed: int, band: str = "train") -> trimesh.Trimesh:
