@@ -20,7 +20,14 @@ from tactofind_envs.actions import ActionLayout
 from tactofind_envs.controllers import PhysicsError
 from tactofind_envs.object_pool import resolve_object_pool
 from tactofind_envs.world import FIDELITIES, make_world
-from tactofind_envs.world.settings import MAX_NUM_OBJECTS, WorldSettings, scenario_table, settings_table
+from tactofind_envs.world.scenarios import DEFAULT_SCENARIO
+from tactofind_envs.world.settings import (
+    MAX_NUM_OBJECTS,
+    WorldSettings,
+    render_tables,
+    scenario_table,
+    settings_table,
+)
 
 # The keywords that describe the world (WorldSettings' fields other than the scenario).
 WORLD_KEYWORDS = tuple(name for name in WorldSettings.keywords() if name != "scenario")
@@ -88,8 +95,10 @@ class TactoFindEnv(gym.Env, EzPickle):
     {scenario_table}
 
     ``ideal`` reproduces the suite's first tables (except that force-guard stops no longer mark
-    cells occupied); explicit keywords override a scenario's values. ``paper`` is the default of
-    every task.
+    cells occupied); explicit keywords override a scenario's values. ``assumed-real`` is the
+    default of every task (``"paper"`` is accepted as its old name): the paper's protocol in our
+    MuJoCo world with our assumptions, not the paper's PyBullet simulation; which setting is the
+    paper's and which is ours is in ``tactofind_envs.world.scenarios`` (docs/world_settings.md).
 
     ``env.unwrapped.config`` is a read-only mapping of every world setting in force.
 
@@ -118,7 +127,7 @@ class TactoFindEnv(gym.Env, EzPickle):
 
     def __init__(
         self,
-        scenario: str = "paper",
+        scenario: str = DEFAULT_SCENARIO,
         object_set=None,
         control: str = "primitive",
         render_mode: str | None = None,
@@ -315,14 +324,5 @@ class TactoFindEnv(gym.Env, EzPickle):
         raise NotImplementedError
 
 
-def _render_settings_doc(doc: str) -> str:
-    """The base env's docstring with its settings and scenario tables generated from the schema,
-    each table indented as its placeholder's line (Python 3.13 dedents docstrings itself)."""
-    for name, table in (("settings_table", settings_table()), ("scenario_table", scenario_table())):
-        at = doc.index("{" + name + "}")
-        indent = doc[doc.rindex("\n", 0, at) + 1:at]
-        doc = doc.replace("{" + name + "}", table.replace("\n", "\n" + indent))
-    return doc
-
-
-TactoFindEnv.__doc__ = _render_settings_doc(TactoFindEnv.__doc__)
+TactoFindEnv.__doc__ = render_tables(TactoFindEnv.__doc__, settings_table=settings_table(),
+                                     scenario_table=scenario_table())

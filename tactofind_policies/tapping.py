@@ -12,6 +12,7 @@ from tactofind_envs.components import TapBuffer
 from tactofind_envs.components.tap_memory import tap_object_up
 from tactofind_envs.tapping import GAMMA
 from tactofind_envs.world.physics import PhysicsWorld
+from tactofind_envs.world.scenarios import DEFAULT_SCENARIO
 from tactofind_envs.world.settings import WorldSettings
 
 LOCALIZATION_NOISE = 0.01  # m per axis: the start estimate is a localized, not a true, center
@@ -29,10 +30,10 @@ class TapRecord:
 
 def tap_object(asset, seed: int, friction: float = 0.5, static_objects: bool = False,
                sensor_noise: float = 0.0, relocalize: bool = True, gamma: float = GAMMA,
-               distractors: tuple = (), scenario: str = "paper") -> TapRecord:
+               distractors: tuple = (), scenario: str = DEFAULT_SCENARIO) -> TapRecord:
     """Place ``asset`` in the bin at a random resting pose (seeded), with ``distractors``
     (other assets) placed around it as in a task's bin, and tap ``asset`` up. The world is
-    ``scenario``'s (default the paper's: latency, no force guard; see
+    ``scenario``'s (default ``assumed-real``: latency, no force guard; see
     ``tactofind_envs.world.scenarios``), with the keywords overriding it; the object count is
     always the asset and its distractors."""
     assets = (asset, *distractors)

@@ -12,13 +12,21 @@ import pytest
 from tactofind_envs.base_env import WORLD_KEYWORDS, TactoFindEnv
 from tactofind_envs.controllers import StopRule
 from tactofind_envs.tasks.localize import LocalizeEnv
-from tactofind_envs.world.scenarios import SCENARIOS
+import gymnasium as gym
+
+import tactofind_envs  # noqa: F401  (registers the ids)
+from tactofind_envs.world import scenarios
+from tactofind_envs.world.scenarios import DEFAULT_SCENARIO, SCENARIO_ALIASES, SCENARIOS
 from tactofind_envs.world.settings import (
+    ASSUMED,
+    PAPER,
+    SOURCES,
     WorldSettings,
     scenario_table,
     setting,
     settings_page,
     settings_table,
+    sources_table,
 )
 
 DOCS_PAGE = Path(__file__).resolve().parents[1] / "docs" / "world_settings.md"
@@ -45,8 +53,58 @@ def test_order_is_field_task_scenario_explicit():
     settings = WorldSettings.from_keywords("clutter", {"min_gap": 0.02}, {"num_objects": 5})
     assert settings.num_objects == 6  # the scenario beats the task's default
     assert settings.min_gap == 0.02  # the explicit keyword beats the scenario
-    assert WorldSettings.from_keywords("paper", {}, {"num_objects": 5}).num_objects == 5
-    assert WorldSettings.from_keywords("paper", {}, {}).friction == 0.5  # the field's default
+    assert WorldSettings.from_keywords(DEFAULT_SCENARIO, {}, {"num_objects": 5}).num_objects == 5
+    assert WorldSettings.from_keywords(DEFAULT_SCENARIO, {}, {}).friction == 0.5  # the field's
+
+
+def test_every_setting_says_whether_the_paper_states_it_or_we_assume_it():
+    for f in dataclasses.fields(WorldSettings):
+        spec = f.metadata["spec"]
+        assert spec.source in SOURCES, f.name
+        assert len(spec.basis) > 20, f.name  # the quote or the reason, not a placeholder
+        if spec.source == PAPER:  # a quoted sentence of the paper
+            assert spec.basis.count('"') >= 2, f.name
+    table = sources_table()
+    for f in dataclasses.fields(WorldSettings):
+        spec = f.metadata["spec"]
+        assert f"| {f.name} | " in table and f"| {spec.source} | {spec.basis} |" in table, f.name
+    # what the paper states none of is labelled ours
+    for name in ("contact_latency", "stop_deceleration", "overtravel_budget", "min_gap",
+                 "integrator", "scenario"):
+        assert WorldSettings.__dataclass_fields__[name].metadata["spec"].source == ASSUMED, name
+
+
+def test_the_sources_table_is_in_the_scenario_docstring_and_the_docs():
+    doc = inspect.cleandoc(scenarios.__doc__)
+    assert sources_table() in doc and "{sources_table}" not in doc
+    assert sources_table() in DOCS_PAGE.read_text()
+    assert "not the\npaper's simulated world" in doc and "PyBullet" in doc
+
+
+@pytest.mark.parametrize("alias", sorted(SCENARIO_ALIASES))
+def test_an_old_scenario_name_gives_the_same_world_under_its_new_name(alias):
+    name = SCENARIO_ALIASES[alias]
+    assert WorldSettings.from_keywords(alias, {}, {}) == WorldSettings.from_keywords(name, {}, {})
+    assert WorldSettings(scenario=alias).scenario == name
+    old = gym.make("TactoFind/Localize-v0", scenario=alias, object_set="primitives")
+    new = gym.make("TactoFind/Localize-v0", scenario=name, object_set="primitives")
+    try:
+        assert dict(old.unwrapped.config) == dict(new.unwrapped.config)
+        assert old.unwrapped.config["scenario"] == name  # the canonical name is reported
+    finally:
+        old.close()
+        new.close()
+    with pytest.raises(ValueError, match=alias):  # an unknown name lists the aliases too
+        WorldSettings(scenario="easy")
+    assert alias not in SCENARIOS and DEFAULT_SCENARIO in SCENARIOS
+    assert WorldSettings().scenario == DEFAULT_SCENARIO
+
+
+def test_the_scenario_table_gives_every_row_its_unit():
+    table = scenario_table().splitlines()
+    assert table[0].startswith("| setting | unit | default |")
+    row = next(r for r in table if r.startswith("| candidate_center_noise |"))
+    assert row.startswith("| candidate_center_noise | m | 0.016 | 0.01253 |")
 
 
 def test_docs_page_is_generated_from_the_schema():

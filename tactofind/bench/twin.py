@@ -29,12 +29,13 @@ from tactofind.bench.runner import select_rows
 from tactofind.bench.stats import fmt_mean_se, markdown_table
 from tactofind.bench.threads import single_threaded
 from tactofind_envs.world import FIDELITIES
-from tactofind_envs.world.scenarios import SCENARIOS
+from tactofind_envs.world.scenarios import SCENARIO_ALIASES, SCENARIOS
 
 NAME = "twin"
 TASKS = ("TactoFind/Localize-v0", "TactoFind/Identify-v0", "TactoFind/Retrieve-v0")
 CONFIG = {"envs": TASKS, "fidelities": FIDELITIES}
-ROWS = tuple(SCENARIOS)  # a row per scenario
+# a row per scenario; "paper", the default scenario's old name, names the rows recorded under it
+ROWS = (*SCENARIO_ALIASES, *SCENARIOS)
 DEFAULT_ROWS = ("paper", "ideal")
 INFO_KEYS = ("identified", "localized", "grasped_index", "target_index", "declared")
 OBS_KEYS = ("occupied", "contact_height", "target_mask", "target_points", "candidate_mask",

@@ -75,7 +75,8 @@ class GraspEnv(TactoFindEnv):
     ## Version History
     - v0: initial release. Observation key ``centre`` renamed ``center`` (one spelling in
       every public name).
-    - v0 (unreleased): the paper's world by default (TactoFindEnv, "Scenarios");
+    - v0 (unreleased): scenario "paper" by default (TactoFindEnv, "Scenarios"; now named
+      "assumed-real": the paper's protocol with our assumptions);
       joint control's reach and touch shaping terms added.
     - v0 (unreleased): info ``surface_tilt`` after a primitive grasp.
     """

@@ -45,7 +45,7 @@ class IdentifyEnv(TactoFindEnv):
     routine; that touch sequence is the ``target_*`` observation. Then all candidates (the
     target among them) stand at random poses in the bin, and the agent gets their localized
     centers: true centers plus Gaussian noise whose mean distance is
-    ``candidate_center_noise`` (default: the paper world's measured localization error).
+    ``candidate_center_noise`` (default: our measured localization error in the default world).
 
     ## Action Space
     ``control="primitive"``: ``Discrete(N * 20 + N + N)`` for N candidates;
@@ -108,7 +108,8 @@ class IdentifyEnv(TactoFindEnv):
     - v0: initial release. Observation key ``candidate_centres`` renamed
       ``candidate_centers`` (one spelling, ``center``, in every public name); joint control's
       600-step limit now truncates (it terminated before; same answer and metrics).
-    - v0 (unreleased): the paper's world by default (TactoFindEnv, "Scenarios");
+    - v0 (unreleased): scenario "paper" by default (TactoFindEnv, "Scenarios"; now named
+      "assumed-real": the paper's protocol with our assumptions);
       observation key ``candidate_taps`` added (an agent could not tell an untouched level
       from an untapped one).
     - v0 (unreleased): a scene's objects are in the order drawn, not the pool's

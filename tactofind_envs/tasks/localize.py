@@ -90,7 +90,8 @@ class LocalizeEnv(TactoFindEnv):
     ## Version History
     - v0: initial release. Joint control's 400-step limit now truncates (it terminated
       before the World refactor; same step count and metrics).
-    - v0 (unreleased): the paper's world by default (TactoFindEnv, "Scenarios").
+    - v0 (unreleased): scenario "paper" by default (TactoFindEnv, "Scenarios"; now named
+      "assumed-real": the paper's protocol with our assumptions).
     - v0 (unreleased): the answer's and the progress reward's K-means is
       ``metrics.fast_kmeans_centers`` instead of scikit-learn's ``KMeans(n_init=4)`` (~15x
       cheaper a call). On the final maps of development scenes (1,200 of the twin: six table

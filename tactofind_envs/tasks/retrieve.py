@@ -89,7 +89,8 @@ class RetrieveEnv(TactoFindEnv):
     - v0: initial release. ``candidate_centres`` renamed ``candidate_centers``; info gains
       ``identified`` and ``localized_and_identified``; joint control's 1200-step limit now
       truncates (it terminated before).
-    - v0 (unreleased): the paper's world by default (TactoFindEnv, "Scenarios");
+    - v0 (unreleased): scenario "paper" by default (TactoFindEnv, "Scenarios"; now named
+      "assumed-real": the paper's protocol with our assumptions);
       observation key ``candidate_taps`` (Identify-v0's) added; then ``last_primitive``
       (a memoryless agent could not tell whether its last tap or a relocalization came last);
       then info ``surface_tilt`` after a primitive grasp.

@@ -6,6 +6,13 @@ fields (``Spec.check``); scenarios (``tactofind_envs.world.scenarios``) only ove
 the documented tables (the base env's docstring, ``docs/world_settings.md``) are rendered from
 the fields by ``settings_table()`` and ``scenario_table()``; ``as_config()`` is the read-only
 mapping ``env.unwrapped.config`` shows. Adding a setting is adding one field here.
+
+Every field also says where its default comes from (``Spec.source``): ``"paper"``, with the
+sentence of the TactoFind paper that states it, or ``"assumed"``, ours, with the reason
+(``Spec.basis``). ``sources_table()`` renders them; the scenario module's docstring and
+docs/world_settings.md show the table. The paper's simulator was PyBullet with scanned and
+ShapeNet meshes; this world is MuJoCo with generated objects, so even a "paper" value is the
+paper's setting in our world, not its simulator.
 """
 
 from __future__ import annotations
@@ -18,7 +25,14 @@ import numpy as np
 
 from tactofind_envs import constants as C
 from tactofind_envs.objects.catalog import SPLITS
-from tactofind_envs.world.scenarios import DEFAULT, PAPER_LOCALIZATION_ERROR, SCENARIOS
+from tactofind_envs.world import scenarios as _scenarios
+from tactofind_envs.world.scenarios import (
+    DEFAULT,
+    DEFAULT_SCENARIO,
+    MEASURED_LOCALIZATION_ERROR,
+    SCENARIO_ALIASES,
+    SCENARIOS,
+)
 
 MAX_NUM_OBJECTS = 8
 # rad: kp 5 N m/rad x 0.5 rad = 2.5 N m at J1, about the stall torque of the hand's XH430 servos
@@ -29,6 +43,18 @@ POSES = ("stable", "any")
 # light (< ~0.1 kg) object rolling on its side can spin up until the solver diverges; implicit
 # keeps them, at 35-41 % fewer raw steps/s with island sleeping (benchmarks/results/integrators.md).
 INTEGRATORS = ("implicitfast", "implicit")
+# Where a setting's default comes from (Spec.source)
+PAPER = "paper"  # stated in the TactoFind paper: Spec.basis quotes the sentence
+ASSUMED = "assumed"  # ours: Spec.basis gives the reason
+SOURCES = (PAPER, ASSUMED)
+_ACCURATE_CONTACT = (
+    'contact is exact: the paper sets "radial tapping with noisy contact detection rather '
+    'than accurate binary contact direction (noisy contact)" as a baseline (Baselines and '
+    'Evaluation Metrics); the models of noise, misses and false contacts are ours')
+_STOP_RULE = (
+    'the arm stops on contact or the table only: "To minimize object motion, as soon as any '
+    'contact is encountered or if the tip of the gripper reaches the surface of the table, '
+    'the arm\'s motion is stopped." (Object Localization with Tactile Sensing)')
 
 
 def check_range(name: str, value, low: float, high: float | None = None) -> float:
@@ -72,6 +98,9 @@ class Spec:
     choices: tuple = ()
     optional: bool = False  # None is a valid value (its meaning is in ``doc``)
     positive: bool = False  # the low end is excluded
+    aliases: tuple = ()  # (alias, choice) pairs: other names a choice accepts
+    source: str = ""  # where the default comes from: PAPER or ASSUMED
+    basis: str = ""  # PAPER: the paper's sentence that states it; ASSUMED: the reason
 
     def check(self, name: str, value):
         """The normalised value, or a ValueError naming ``name`` and what would be valid."""
@@ -80,8 +109,10 @@ class Spec:
         if self.kind == "bool":
             return bool(value)
         if self.kind == "choice":
+            value = dict(self.aliases).get(value, value)
             if value not in self.choices:
-                raise ValueError(f"{name}={value!r} is not one of {self.choices}")
+                also = "".join(f", {a!r} for {c!r}" for a, c in self.aliases)
+                raise ValueError(f"{name}={value!r} is not one of {self.choices}{also}")
             return value
         if self.kind == "count":
             return check_count(name, value, int(self.high))
@@ -99,6 +130,7 @@ class Spec:
             text = "True, False"
         elif self.kind == "choice":
             text = ", ".join(f'"{c}"' for c in self.choices)
+            text += "".join(f' ("{a}": "{c}")' for a, c in self.aliases)
         elif self.kind == "count":
             text = f"integer 1..{self.high}"
         elif self.kind == "pair":
@@ -118,74 +150,132 @@ def setting(default, doc: str, **spec):
 class WorldSettings:
     """The world's settings: every field is a keyword of every task (docs/world_settings.md)."""
 
-    scenario: str = setting("paper", "a named set of defaults (tactofind_envs.world.scenarios)",
-                            kind="choice", choices=tuple(SCENARIOS))
+    scenario: str = setting(DEFAULT_SCENARIO, "a named set of defaults "
+                            "(tactofind_envs.world.scenarios)", kind="choice",
+                            choices=tuple(SCENARIOS), aliases=tuple(SCENARIO_ALIASES.items()),
+        source=ASSUMED, basis="the paper has one simulated world (PyBullet, scanned and ShapeNet "
+        "meshes); the scenarios are ours, the default our model of a real robot's world")
     num_objects: int = setting(3, "objects in the bin (the task's default; a ValueError when "
-                               "they cannot fit)", kind="count", high=MAX_NUM_OBJECTS)
+                               "they cannot fit)", kind="count", high=MAX_NUM_OBJECTS,
+        source=PAPER, basis="\"We evaluated this for scenes with 3 objects.\" (Baselines and "
+        "Evaluation Metrics; Identify-v0's 5: \"identifying the correct object out of 5 unique "
+        "object instances that are randomly placed in the bin\")")
     object_split: str = setting("train", "split of the committed object set (val, test: novel)",
-                                kind="choice", choices=SPLITS)
+                                kind="choice", choices=SPLITS,
+        source=ASSUMED, basis="the paper \"used the 150 object meshes collected in\" Chen et al. "
+        "2022 (Google Scanned Objects, ShapeNet); ours are generated, split train/val/test; "
+        "train, the encoder's training objects, is ours as the default, and a table names its split")
     friction: float = setting(0.5, "sliding friction of every contact pair that involves an "
                               "object (table, bin, hand and fingertips included)",
-                              low=0.0, high=5.0, positive=True)
+                              low=0.0, high=5.0, positive=True,
+        source=PAPER, basis="Table VI varies \"the coefficient of friction (mu)\" over 0.5, 0.25 "
+        "and 0.1, and its mu = 0.5 column holds the main results (91.3 %, 69.8 %); in PyBullet, "
+        "where pairs combine otherwise")
     mass_range: tuple[float, float] | None = setting(
         None, "each object's mass drawn uniformly per episode, inertia scaled with it; None keeps "
-        "the set's masses", unit="kg", kind="pair", optional=True)
+        "the set's masses", unit="kg", kind="pair", optional=True,
+        source=ASSUMED, basis="the paper varies mass (\"as we change object friction and "
+        "mass\") but states no masses; ours are the generated objects'")
     sensor_noise: float = setting(0.0, "sigma of Gaussian noise on the touch force; detection "
-                                  "then needs 0.02 N + 4 sigma", unit="N", low=0.0, high=10.0)
+                                  "then needs 0.02 N + 4 sigma", unit="N", low=0.0, high=10.0,
+        source=PAPER, basis=_ACCURATE_CONTACT)
     static_objects: bool = setting(False, "objects fixed in place (the paper's static-object "
-                                   "ablation)", kind="bool")
+                                   "ablation)", kind="bool",
+        source=PAPER, basis="\"All objects are rigid and movable, and the agent has no prior "
+        "knowledge of distractor object shapes.\" (Problem Setup)")
     frame_skip: int = setting(20, "physics substeps (2.5 ms) per joint-control step",
-                              kind="count", high=C.TOUCH_HISTORY)
+                              kind="count", high=C.TOUCH_HISTORY,
+        source=ASSUMED, basis="joint control is ours (the paper has no joint-level agent): 20 "
+        "substeps, a 20 Hz control rate")
     contact_latency: float = setting(0.03, "from a touch to the controller knowing it; the arm "
-                                     "keeps moving meanwhile", unit="s", low=0.0, high=0.1)
+                                     "keeps moving meanwhile", unit="s", low=0.0, high=0.1,
+        source=ASSUMED, basis="the paper states no latency; the tip is a camera whose "
+        "images a model classifies, so one 30 Hz frame (33 ms) of delay is ours")
     stop_deceleration: float = setting(2.0, "deceleration of a guarded move once its stop is "
-                                       "known (inf: instant)", unit="m/s^2", low=0.1, high=None)
+                                       "known (inf: instant)", unit="m/s^2", low=0.1, high=None,
+        source=ASSUMED, basis="the paper stops the arm \"as soon as any contact is "
+        "encountered\" and states no deceleration; 2 m/s^2 for a stopping arm is ours")
     force_guard: float | None = setting(
         None, "protective stop on a noisy wrist-load estimate; None: stop on fingertip contact "
         "or the table only (the paper's rule). Its stops never mark cells occupied", unit="N",
-        low=0.1, high=100.0, optional=True)
+        low=0.1, high=100.0, optional=True,
+        source=PAPER, basis=_STOP_RULE)
     force_guard_noise: float = setting(1.0, "sigma of the wrist-load estimate per reading",
-                                       unit="N", low=0.0, high=10.0)
+                                       unit="N", low=0.0, high=10.0,
+        source=ASSUMED, basis="used only with force_guard, which the paper has not; the "
+        "noise of a wrist-load estimate is ours")
     deflection_guard: float | None = setting(
         None, "a guarded descent also stops when a finger joint reading (as late as a touch) "
         "leaves its start value by more than this; None: the paper's rule. Its stops never "
-        "mark cells occupied", unit="rad", low=0.005, high=1.0, optional=True)
+        "mark cells occupied", unit="rad", low=0.005, high=1.0, optional=True,
+        source=PAPER, basis=_STOP_RULE)
     grasp_squeeze: float | None = setting(
         None, "a caging grasp squeezes every J1 exactly this far past first contact; None: the "
         "adaptive squeeze (+0.12..0.24 rad until every tip reports contact area). The twin "
-        "ignores it", unit="rad", low=0.05, high=MAX_GRASP_SQUEEZE, optional=True)
+        "ignores it", unit="rad", low=0.05, high=MAX_GRASP_SQUEEZE, optional=True,
+        source=PAPER, basis="\"After all three fingers touch the object with a sufficient "
+        "amount of contact, we lift the arm to grasp the object.\" (Grasping); the squeeze "
+        "steps (+0.12..0.24 rad) are ours")
     contact_miss_rate: float = setting(0.0, "chance per reading (camera frame, per tip) that a "
-                                       "real contact goes unreported", low=0.0, high=1.0)
+                                       "real contact goes unreported", low=0.0, high=1.0,
+        source=PAPER, basis=_ACCURATE_CONTACT)
     false_contact_rate: float = setting(0.0, "chance per reading that a contact is reported "
-                                        "that is not there", low=0.0, high=1.0)
+                                        "that is not there", low=0.0, high=1.0,
+        source=PAPER, basis=_ACCURATE_CONTACT)
     contact_debounce: int = setting(1, "readings a tip's contact must hold without a break "
                                     "before a guarded move stops on it (1: the first)",
-                                    unit="readings", kind="count", high=MAX_DEBOUNCE)
+                                    unit="readings", kind="count", high=MAX_DEBOUNCE,
+        source=PAPER, basis="\"when touch happens on any of the fingertips (c^t_j = 1), we "
+        "record the fingertip position p_j^t and stop moving the finger\" (Dynamic Object "
+        "Identification): the first reading stops it")
     tip_position_noise: float = setting(0.0, "sigma per axis of reported fingertip positions",
-                                        unit="m", low=0.0, high=0.02)
+                                        unit="m", low=0.0, high=0.02,
+        source=ASSUMED, basis="the robot \"observes fingertip positions ... estimated "
+        "through joint encoders\"; the paper states no error for them, so none is ours")
     tip_friction: float | None = setting(
         None, "friction of the fingertip gel; None: tip-object pairs follow friction (a pair "
-        "takes the larger of the two)", low=0.01, high=5.0, optional=True)
+        "takes the larger of the two)", low=0.01, high=5.0, optional=True,
+        source=ASSUMED, basis="the paper states one coefficient of friction and none for the "
+        "gel; tip-object pairs following the object's is ours")
     min_gap: float = setting(0.01, "between objects' footprint circles (0: objects may touch)",
-                             unit="m", low=0.0, high=0.1)
-    clustered: bool = setting(False, "objects placed in touching groups", kind="bool")
+                             unit="m", low=0.0, high=0.1,
+        source=ASSUMED, basis="the paper assumes \"that objects do not touch each other\" but "
+        "states no gap; 1 cm is ours")
+    clustered: bool = setting(False, "objects placed in touching groups", kind="bool",
+        source=PAPER, basis="\"Assuming that no two objects are vertically stacked and that "
+        "objects do not touch each other, our approach to object localization consists of two "
+        "steps\" (Object Localization with Tactile Sensing)")
     poses: str = setting("stable", "stable: compact resting poses; any: every resting pose",
-                         kind="choice", choices=POSES)
+                         kind="choice", choices=POSES,
+        source=ASSUMED, basis="the paper places objects \"in random poses in a bin\" and says no "
+        "more; compact stable resting poses are ours")
     known_num_objects: bool = setting(True, "K is given (observation num_objects); False hides "
-                                      "it (the answer then names K)", kind="bool")
+                                      "it (the answer then names K)", kind="bool",
+        source=PAPER, basis="\"The occupancy map is clustered using K-means algorithm, "
+        "with a known value of K corresponding to the number of objects in the bin.\" (Object "
+        "Localization with Tactile Sensing)")
     candidate_center_noise: float = setting(
-        PAPER_LOCALIZATION_ERROR, "mean distance of Identify's and Grasp's starting centers "
+        MEASURED_LOCALIZATION_ERROR, "mean distance of Identify's and Grasp's starting centers "
         "from the truth (the measured 3-object localization error)", unit="m",
-        low=0.0, high=0.05)
+        low=0.0, high=0.05,
+        source=ASSUMED, basis="the paper does not say where identification starts; "
+        "ours: the mean error of our 3-object localization on 12 development scenes (Table I's "
+        "is 3.6 cm)")
     overtravel_budget: float | None = setting(
         0.002, "guarded moves slow down so that a late stop travels at most this far past "
-        "contact; None: nominal speeds", unit="m", low=0.0001, high=0.05, optional=True)
+        "contact; None: nominal speeds", unit="m", low=0.0001, high=0.05, optional=True,
+        source=ASSUMED, basis="the paper states no speeds; a late stop (latency, "
+        "deceleration) overshooting at most 2 mm is ours")
     integrator: str = setting("implicitfast", "MuJoCo integrator; implicit integrates Coriolis "
                               "forces (light objects), 35-41 % fewer raw steps/s", kind="choice",
-                              choices=INTEGRATORS)
+                              choices=INTEGRATORS,
+        source=ASSUMED, basis="\"We built the simulation environment in PyBullet.\" (Experiments); "
+        "a MuJoCo integrator is ours")
     island_sleep: bool = setting(
         True, "MuJoCo island sleeping: objects at rest stop being simulated until something "
-        "touches them or they are moved (sleep tolerance 1 mm/s); a speed lever", kind="bool")
+        "touches them or they are moved (sleep tolerance 1 mm/s); a speed lever", kind="bool",
+        source=ASSUMED, basis="a MuJoCo speed lever, ours (the scripted results of 30 "
+        "development scenes per task agree with every body awake)")
 
     def __post_init__(self):
         for f in fields(self):  # normalise the validated values of a frozen dataclass
@@ -227,25 +317,50 @@ def _show(value) -> str:
     return str(value)
 
 
+def _field_table(cls, head: tuple, cells) -> str:
+    """A markdown table with a row per field: its name, its default, then ``cells(spec)``."""
+    rows = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    for f in fields(cls):
+        row = (f.name, _show(f.default), *cells(f.metadata["spec"]))
+        rows.append("| " + " | ".join(row) + " |")
+    return "\n".join(rows)
+
+
 def settings_table(cls=WorldSettings) -> str:
     """The markdown table of every setting: name, default, valid values, unit, meaning."""
-    rows = ["| name | default | valid | unit | meaning |", "|---|---|---|---|---|"]
-    for f in fields(cls):
-        spec = f.metadata["spec"]
-        rows.append(f"| {f.name} | {_show(f.default)} | {spec.valid()} | {spec.unit or '-'} "
-                    f"| {spec.doc} |")
-    return "\n".join(rows)
+    return _field_table(cls, ("name", "default", "valid", "unit", "meaning"),
+                        lambda spec: (spec.valid(), spec.unit or "-", spec.doc))
 
 
 def scenario_table(cls=WorldSettings) -> str:
-    """The markdown table of what each scenario overrides (blank: the default's value)."""
-    names = [n for n in SCENARIOS if n != "paper"]
-    rows = ["| setting | default | " + " | ".join(names) + " |", "|---|---|" + "---|" * len(names)]
+    """The markdown table of what each scenario overrides (blank: the default's value), with
+    each setting's unit (every value of a row is in it)."""
+    names = [n for n in SCENARIOS if n != DEFAULT_SCENARIO]
+    rows = ["| setting | unit | default | " + " | ".join(names) + " |",
+            "|---|---|---|" + "---|" * len(names)]
     for f in fields(cls):
         if any(f.name in SCENARIOS[n] for n in names):
+            unit = f.metadata["spec"].unit or "-"
             cells = [_show(SCENARIOS[n][f.name]) if f.name in SCENARIOS[n] else "" for n in names]
-            rows.append(f"| {f.name} | {_show(f.default)} | " + " | ".join(cells) + " |")
+            rows.append(f"| {f.name} | {unit} | {_show(f.default)} | " + " | ".join(cells) + " |")
     return "\n".join(rows)
+
+
+def sources_table(cls=WorldSettings) -> str:
+    """The markdown table of where every setting's default comes from: name, default, source
+    ("paper" or "assumed") and the paper's sentence or our reason."""
+    return _field_table(cls, ("name", "default", "source", "the paper's words, or our reason"),
+                        lambda spec: (spec.source or "-", spec.basis or "-"))
+
+
+def render_tables(doc: str, **tables: str) -> str:
+    """``doc`` with each ``{name}`` placeholder replaced by ``tables[name]``, each table
+    indented as its placeholder's line (Python 3.13 dedents docstrings itself)."""
+    for name, table in tables.items():
+        at = doc.index("{" + name + "}")
+        indent = doc[doc.rindex("\n", 0, at) + 1:at]
+        doc = doc.replace("{" + name + "}", table.replace("\n", "\n" + indent))
+    return doc
 
 
 def settings_page(cls=WorldSettings) -> str:
@@ -264,11 +379,24 @@ def settings_page(cls=WorldSettings) -> str:
         "",
         "## Scenarios",
         "",
-        "`scenario=` picks a named set of overrides; blank cells keep the default.",
+        "`scenario=` picks a named set of overrides; blank cells keep the default"
+        f' ("{DEFAULT_SCENARIO}", the default scenario, overrides nothing).',
         "",
         scenario_table(cls),
         "",
+        "## Sources",
+        "",
+        "The paper's simulator was PyBullet with 150 scanned and ShapeNet meshes; this world is"
+        " MuJoCo with generated objects. Each default is the paper's (its sentence quoted) or"
+        " assumed by us (the reason given); the paper states none of the latency, deceleration,"
+        " overtravel budget or gap.",
+        "",
+        sources_table(cls),
+        "",
     ])
+
+
+_scenarios.__doc__ = render_tables(_scenarios.__doc__, sources_table=sources_table())
 
 
 if __name__ == "__main__":
