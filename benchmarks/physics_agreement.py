@@ -32,7 +32,13 @@ SEED_START = 2_000  # development seeds
 
 
 def _value(text: str):
-    return {"true": True, "false": False, "none": None}.get(text.lower(), text)
+    named = {"true": True, "false": False, "none": None}
+    if text.lower() in named:
+        return named[text.lower()]
+    try:
+        return float(text)
+    except ValueError:
+        return text
 
 
 def episode(task: str, keywords: dict, seed: int, error_key: str | None) -> dict:

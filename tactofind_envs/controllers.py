@@ -1,13 +1,14 @@
 """Guarded-move controllers: the macro motions of the paper's system, run through actuators.
 
-Every move advances physics one substep at a time and reads the fingertip contacts after each
-substep (``mj_step(nstep=n)`` would only leave the last substep's sensor values), so a probe stops
-on the first touch. The mount follows a setpoint that moves at a limited speed, with velocity
+Every move advances physics one substep at a time (the setpoints ramp per substep) and passes
+each substep to the sensing model, whose camera takes a reading once per frame; a guarded move
+stops on the first reading that reports a touch, when that reading arrives. The mount follows a setpoint that moves at a limited speed, with velocity
 feed-forward (ctrl = setpoint + kv/kp * v) so a PD servo of finite gain tracks it within a
 fraction of a millimetre; fingers follow joint setpoints swept at a limited angular speed.
 
 What stops a guarded move is what the robot senses: the sensing model's contact readings,
-which arrive ``contact_latency`` late (tactofind_envs.world.sensing), and optionally the arm's
+taken per camera frame and arriving ``contact_latency`` late (tactofind_envs.world.sensing),
+and optionally the arm's
 protective stop on a noisy estimate of the load on the wrist (``force_guard``), and optionally
 a stop on the fingers' own joint readings (``deflection_guard``). Once a stop is
 known the setpoint decelerates at ``stop_deceleration`` (m/s^2; fingers at that over
@@ -19,7 +20,6 @@ with a late sensor needs.
 
 from __future__ import annotations
 
-import functools
 import math
 from collections import deque
 from collections.abc import Callable
@@ -64,7 +64,7 @@ class ContactResult:
     tips: np.ndarray  # (3, 3) tip positions at each finger's first contact (else at the end)
     stopped_on_contact: bool  # a fingertip touch or a guard (force, deflection) stopped the move
     force_stop: bool = False  # a guard (force or deflection), not a fingertip, stopped it
-    area: np.ndarray | None = None  # (3,) contact-area proxy when the move ended, cm^2
+    area: np.ndarray | None = None  # (3,) cm^2, contact-area proxy of the last reading received
 
 
 _WARNINGS = np.array([
@@ -84,7 +84,8 @@ class StopRule:
     the estimate is the constraint force on the mount's z slide plus Gaussian noise of
     ``force_guard_noise`` N per reading. ``stop_deceleration`` (m/s^2, ``math.inf`` for an
     instant stop) once a stop is known; ``stop_delay`` (s) from a touch to its stop being
-    known (the sensing latency plus any debounce, tactofind_envs.world.sensing.stop_delay).
+    known at worst (the sensing latency, the wait for a frame and any debounce:
+    tactofind_envs.world.sensing.stop_delay).
     ``deflection_guard`` (rad or None): a guarded mount move also stops when a finger joint
     reading, as late as a touch, has left its value at the start of the move by more than
     this: a servo box or distal link, which the tips do not sense, is pressing on something.
@@ -119,12 +120,29 @@ class StopRule:
         return min(speed, v_max / lever)
 
 
+class HandReadout:
+    """What the sensing model's camera sees of one hand when it takes a frame."""
+
+    def __init__(self, hand: Hand, data: mujoco.MjData):
+        self.hand, self.data = hand, data
+
+    def forces(self) -> np.ndarray:
+        return self.data.sensordata[self.hand.touch_slice]
+
+    def area(self) -> np.ndarray:
+        return self.hand.contact_area(self.data)
+
+    def tips(self) -> np.ndarray:
+        return self.hand.tip_positions(self.data)
+
+
 class Controller:
     """Runs guarded moves on one model/data pair.
 
-    ``sensing`` is the robot's touch reading (a tactofind_envs.world.sensing.SensingModel:
-    ``begin()`` at the start of a guarded move, ``read(forces, tips)`` every substep);
-    ``stop`` the StopRule; ``on_substep()`` is called after every physics substep (frames).
+    ``sensing`` is the robot's touch reading (a tactofind_envs.world.sensing.SensingModel,
+    advanced after every substep; ``begin()`` at the start of a guarded move, ``known()``
+    what it has learnt since); ``stop`` the StopRule; ``on_substep()`` is called after every
+    physics substep (video frames).
     """
 
     def __init__(
@@ -140,7 +158,7 @@ class Controller:
         self.sensing = sensing
         self.stop = stop
         self.on_substep = on_substep
-        self._tips_now = functools.partial(hand.tip_positions, data)  # for the sensing log
+        self._readout = HandReadout(hand, data)
         self.dt = model.opt.timestep
         self._latency_steps = int(round(stop.stop_delay / self.dt))
         self.substeps = 0
@@ -158,6 +176,7 @@ class Controller:
     def substep(self) -> None:
         mujoco.mj_step(self.model, self.data)
         self.substeps += 1
+        self.sensing.advance(1, self._readout)
         if self.substeps % PHYSICS_CHECK_EVERY == 0:  # a blow-up ends a long move early
             self.check_physics()
         if self.on_substep is not None:
@@ -176,13 +195,19 @@ class Controller:
 
     def step_setpoints(self, delta: np.ndarray, nstep: int) -> None:
         """Joint control: move the 13 setpoints (mount x, y, z, yaw, nine finger joints) by
-        ``delta``, clipped to the actuator ranges, and run ``nstep`` substeps in one mj_step.
-        Contacts over those substeps are read back from the touch sensors' history."""
+        ``delta``, clipped to the actuator ranges, and run ``nstep`` substeps: in one
+        ``mj_step`` call from camera frame to camera frame (the sensing model takes each
+        frame from the state at its substep)."""
         low, high = self.hand.ctrl_low, self.hand.ctrl_high
         self.mount_setpoint = np.clip(self.mount_setpoint + delta[:4], low[:4], high[:4])
         self.finger_setpoint = np.clip(self.finger_setpoint + delta[4:], low[4:], high[4:])
         self._apply()
-        mujoco.mj_step(self.model, self.data, nstep=nstep)
+        remaining = nstep
+        while remaining > 0:
+            run = min(remaining, self.sensing.substeps_to_frame())
+            mujoco.mj_step(self.model, self.data, nstep=run)
+            self.sensing.advance(run, self._readout)
+            remaining -= run
         self.substeps += nstep
         self.check_physics()
 
@@ -195,12 +220,12 @@ class Controller:
 
     # -- mount ------------------------------------------------------------------------------
     def _sense(self):
-        """(known contact (3,), tip positions of that reading or None) after a substep."""
-        known, tips = self.sensing.read(self.data.sensordata[self.hand.touch_slice],
-                                        self._tips_now)
-        if tips is None and (known[0] or known[1] or known[2]):  # cheaper than any() on 3
-            tips = self.hand.tip_positions(self.data)
-        return known, tips
+        """(known contact (3,), tip positions logged with that reading or None)."""
+        return self.sensing.known()
+
+    def reported_area(self) -> np.ndarray:
+        """(3,) cm^2, the contact-area proxy of the latest reading the robot received."""
+        return self.sensing.latest.area.copy()
 
     def _loaded(self) -> bool:
         """The arm's protective stop: the noisy wrist-load estimate exceeds the guard."""
@@ -301,8 +326,7 @@ class Controller:
                 self.mount_setpoint[:] = (s0, s1, s2, s3)
                 self._apply()
                 self.check_physics()
-                return ContactResult(touched, tips_at, True, force_stop,
-                                     self.hand.contact_area(self.data))
+                return ContactResult(touched, tips_at, True, force_stop, self.reported_area())
             if not (m0 or m1 or m2 or m3):
                 settle_steps += 1
                 err = self.hand.mount_position(self.data) - target
@@ -312,7 +336,8 @@ class Controller:
         self.mount_setpoint[:] = (s0, s1, s2, s3)
         self._apply()
         self.check_physics()
-        return ContactResult(touched, self.hand.tip_positions(self.data), False)
+        return ContactResult(touched, self.hand.tip_positions(self.data), False, False,
+                             self.reported_area())
 
     def descend(self, speed: float = PROBE_SPEED, floor: float = 0.0) -> ContactResult:
         """Guarded descent: straight down until any fingertip touches, or the tips are
@@ -398,5 +423,4 @@ class Controller:
         self.check_physics()
         untouched = ~touched
         tips_at[untouched] = self.hand.tip_positions(self.data)[untouched]
-        return ContactResult(touched, tips_at, bool(touched.any()), False,
-                             self.hand.contact_area(self.data))
+        return ContactResult(touched, tips_at, bool(touched.any()), False, self.reported_area())

@@ -4,6 +4,7 @@ touching scenes; hidden K; and a scripted episode of every task in every scenari
 from __future__ import annotations
 
 import itertools
+import math
 
 import gymnasium as gym
 import mujoco
@@ -17,6 +18,7 @@ from tactofind_envs import scene
 from tactofind_envs.components import OccupancyMap, ProbeGrid
 from tactofind_envs.world.base import ProbeResult
 from tactofind_envs.world.scenarios import SCENARIOS
+from tactofind_envs.world import sensing as sensing_model
 from tactofind_envs.world.sensing import SensingModel
 from tactofind_envs.world.settings import WorldSettings
 from tactofind_policies import scripted_policy
@@ -25,11 +27,13 @@ from tactofind_policies.base import run_episode
 FAST = dict(object_set="primitives")
 
 
-def _overtravel(latency: float, decel: float, speed: float = 0.1, debounce: int = 1) -> float:
-    """Setpoint travel from the first real touch to rest, descending onto a fixed box."""
+def _overtravel(latency: float, decel: float, speed: float = 0.1, debounce: int = 1,
+               sensor_rate: float | None = None) -> float:
+    """Setpoint travel from the first real touch to rest, descending onto a fixed box (an
+    every-substep sensor unless ``sensor_rate`` is given)."""
     rig = Rig([PRESS_BOX], static=True, positions=[(0.0, 0.0)], scenario="paper",
               contact_latency=latency, stop_deceleration=decel, overtravel_budget=None,
-              contact_debounce=debounce)
+              contact_debounce=debounce, sensor_rate=sensor_rate)
     first = {}
 
     def watch():
@@ -49,11 +53,22 @@ def test_latency_delays_the_stop_as_set(latency, decel):
     assert _overtravel(latency, decel, v) == pytest.approx(expected, abs=5e-4)
 
 
+def test_camera_frames_delay_the_stop_by_up_to_one_frame():
+    """At 30 Hz a touch waits for the next frame: the stop comes between the latency and the
+    latency plus one frame after it."""
+    v, latency, decel, frame = 0.1, 0.03, 2.0, 1 / 30.0
+    got = _overtravel(latency, decel, v, sensor_rate=30.0)
+    brake = v * v / (2 * decel)
+    assert v * latency + brake - 5e-4 <= got <= v * (latency + frame) + brake + 5e-4
+
+
 def test_debounce_delays_the_stop_by_whole_frames():
-    v, latency, decel, debounce = 0.1, 0.03, 2.0, 2
-    frame = _sensing().frame * 0.0025  # s per camera frame as the model steps it
-    expected = v * (latency + (debounce - 1) * frame) + v * v / (2 * decel)
-    assert _overtravel(latency, decel, v, debounce) == pytest.approx(expected, abs=5e-4)
+    v, latency, decel, debounce, rate = 0.1, 0.03, 2.0, 2, 30.0
+    brake = v * v / (2 * decel)
+    got = _overtravel(latency, decel, v, debounce, sensor_rate=rate)
+    # the first report waits up to a frame, the debounce adds one whole frame
+    low = v * (latency + (debounce - 1) / rate) + brake
+    assert low - 5e-4 <= got <= low + v / rate + 5e-4
 
 
 def test_guarded_speed_cap_counts_the_debounce():
@@ -62,7 +77,7 @@ def test_guarded_speed_cap_counts_the_debounce():
                contact_debounce=3)
     v = slow.controller.stop.capped(0.15)
     assert v < fast.controller.stop.capped(0.15)
-    delay = slow.settings.contact_latency + 2 / 30.0
+    delay = slow.settings.contact_latency + 3 / 30.0  # the wait for a frame, then two more
     assert v * delay + v * v / (2 * slow.settings.stop_deceleration) == pytest.approx(
         slow.settings.overtravel_budget)
 
@@ -76,7 +91,8 @@ def test_overtravel_budget_caps_guarded_speeds():
     rig = Rig([PRESS_BOX], static=True, positions=[(0.0, 0.0)], scenario="paper")
     v = rig.controller.stop.capped(0.15)
     assert v < 0.15
-    assert v * settings.contact_latency + v * v / (2 * settings.stop_deceleration) == pytest.approx(
+    worst = settings.contact_latency + 1 / settings.sensor_rate  # latency and a frame's wait
+    assert v * worst + v * v / (2 * settings.stop_deceleration) == pytest.approx(
         settings.overtravel_budget)
 
 
@@ -114,7 +130,9 @@ def _descent_beside_tall_box(deflection_guard):
 def test_without_deflection_guard_an_unsensed_link_knocks_the_object():
     result, moved = _descent_beside_tall_box(None)
     assert not result.contact.any() and not result.stopped_on_contact
-    assert moved > 0.03
+    # knocked well over twice as far as the guard lets it move (below); at the speed a 30 Hz
+    # camera allows under the 2 mm budget the push is about 2 cm
+    assert moved > 0.015
 
 
 def test_deflection_guard_stops_when_a_link_presses_and_marks_nothing():
@@ -148,41 +166,108 @@ def _sensing(**world):
     return model
 
 
-def _reported_fraction(model, force: float, substeps: int = 60000) -> float:
-    model.begin()
-    forces = np.full(3, force)
-    return float(np.mean([model.read(forces, lambda: None)[0] for _ in range(substeps)]))
+class _Readout:
+    """A fixed sensor input: the same force on every tip (N), a real touch's area (cm^2)."""
+
+    def __init__(self, force: float, area: float = 0.3):
+        self.force, self.touch_area = np.full(3, force), np.full(3, area)
+
+    def forces(self):
+        return self.force
+
+    def area(self):
+        return self.touch_area
+
+    def tips(self):
+        return np.zeros((3, 3))
+
+
+def _frames(model, force: float, substeps: int = 60000) -> list:
+    """Every reading delivered over ``substeps`` substeps of a constant force."""
+    readout, readings, last = _Readout(force), [], None
+    for _ in range(substeps):
+        model.advance(1, readout)
+        if model.latest is not last:
+            last = model.latest
+            readings.append(last)
+    return readings
+
+
+def _reported_fraction(model, force: float) -> tuple[float, int]:
+    """(fraction of tip readings that report contact, number of tip readings)."""
+    contact = np.array([r.contact for r in _frames(model, force)])
+    return float(contact.mean()), contact.size
 
 
 def test_misses_occur_at_their_rate():
     rate = 0.2
-    got = _reported_fraction(_sensing(contact_miss_rate=rate), force=1.0)
-    readings = 60000 * 3 / _sensing().frame
+    got, readings = _reported_fraction(_sensing(contact_miss_rate=rate), force=1.0)
     assert 1 - got == pytest.approx(rate, abs=4 * np.sqrt(rate * (1 - rate) / readings))
 
 
 def test_false_contacts_occur_at_their_rate():
     rate = 0.05
-    got = _reported_fraction(_sensing(false_contact_rate=rate), force=0.0)
-    readings = 60000 * 3 / _sensing().frame
+    got, readings = _reported_fraction(_sensing(false_contact_rate=rate), force=0.0)
     assert got == pytest.approx(rate, abs=4 * np.sqrt(rate * (1 - rate) / readings))
 
 
 def test_debounce_passes_false_contacts_only_in_runs_of_frames():
     rate = 0.3
-    got = _reported_fraction(_sensing(false_contact_rate=rate, contact_debounce=2), force=0.0)
-    readings = 60000 * 3 / _sensing().frame
+    got, readings = _reported_fraction(_sensing(false_contact_rate=rate, contact_debounce=2),
+                                       force=0.0)
     # a frame counts when it and the frame before are both false: rate squared
     assert got == pytest.approx(rate**2, abs=4 * np.sqrt(rate**2 * (1 - rate**2) / readings))
 
 
 @pytest.mark.parametrize("debounce", [1, 2, 3])
 def test_debounce_reports_a_steady_contact_after_n_minus_1_frames(debounce):
-    model = _sensing(contact_debounce=debounce)
-    model.begin()
-    stream = np.array([model.read(np.ones(3), lambda: None)[0] for _ in range(5 * model.frame)])
-    first = np.argmax(stream.all(axis=1))
-    assert stream[first:].all() and first == (debounce - 1) * model.frame
+    frames = _frames(_sensing(contact_debounce=debounce), force=1.0, substeps=100)
+    contact = np.array([r.contact.all() for r in frames])
+    first = int(np.argmax(contact))
+    assert contact[first:].all() and first == debounce - 1
+
+
+def test_readings_are_taken_once_per_camera_frame_and_held():
+    model = _sensing(false_contact_rate=0.5)
+    readout, held = _Readout(0.0), []
+    for _ in range(400):
+        model.advance(1, readout)
+        held.append(model.latest.frame_substep)
+    changes = np.flatnonzero(np.diff(held)) + 1
+    gaps = np.diff(np.array(held)[changes])
+    assert set(gaps.tolist()) <= {13, 14} and abs(gaps.mean() - 1 / (30 * 0.0025)) < 0.2
+
+
+def test_onset_is_quantised_to_frames_then_one_latency_late():
+    """A touch beginning at any substep phase of a frame is known between the latency and
+    the latency plus one frame later: every delay in that range occurs."""
+    latency_steps, period = 12, 1 / (30 * 0.0025)
+    delays = []
+    for onset in range(100, 100 + 14):
+        model = _sensing(contact_latency=latency_steps * 0.0025)
+        for _ in range(onset):
+            model.advance(1, _Readout(0.0))
+        touch = _Readout(1.0)
+        for step in range(1, 60):
+            model.advance(1, touch)
+            if model.latest.contact.all():
+                delays.append(step)
+                break
+    assert min(delays) >= latency_steps + 1 and max(delays) <= latency_steps + math.ceil(period)
+    assert len(set(delays)) >= 13  # every phase of the frame gives its own delay
+
+
+def test_a_false_contact_reports_what_a_real_one_does():
+    """No reading tells a false contact from a real one: both report contact, an area drawn
+    as real areas are, and logged tip positions; an unreported real touch reports no area."""
+    false = _frames(_sensing(false_contact_rate=1.0), force=0.0, substeps=4000)
+    real = _frames(_sensing(), force=1.0, substeps=4000)
+    for reading in false + real:
+        assert reading.contact.all() and (reading.area > 0).all() and reading.tips is not None
+    false_areas = np.concatenate([r.area for r in false])
+    assert np.median(false_areas) == pytest.approx(sensing_model.FALSE_AREA_MEDIAN, rel=0.2)
+    missed = _frames(_sensing(contact_miss_rate=1.0), force=1.0, substeps=400)
+    assert all(not r.contact.any() and not r.area.any() for r in missed)
 
 
 def _mid_air_stops(debounce: int, seeds=range(8)) -> int:
@@ -198,14 +283,6 @@ def _mid_air_stops(debounce: int, seeds=range(8)) -> int:
 def test_debounce_lets_descents_through_false_contacts():
     assert _mid_air_stops(1) >= 6  # nearly every descent stops on a false contact
     assert _mid_air_stops(2) <= 2  # two false frames in a row: rate squared per frame
-
-
-def test_readings_change_once_per_camera_frame():
-    model = _sensing(false_contact_rate=0.5)
-    model.begin()
-    stream = np.array([model.read(np.zeros(3), lambda: None)[0] for _ in range(10 * model.frame)])
-    frames = stream.reshape(10, model.frame, 3)
-    assert (frames == frames[:, :1]).all()  # constant within each frame
 
 
 def _object_contact_frictions(env, steps: int = 6) -> tuple[list, list]:

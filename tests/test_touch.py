@@ -144,32 +144,43 @@ def test_sensor_noise_is_gaussian_with_a_raised_threshold():
     env.close()
 
 
-def test_joint_control_latches_every_substep_from_the_sensor_history():
-    """Joint control runs frame_skip substeps in one mj_step and reads the touch history:
-    the forces must equal those of stepping one substep at a time, contact included."""
+def test_joint_control_reads_through_the_sensing_model():
+    """Joint control runs its substeps in mj_step calls from camera frame to camera frame: the
+    state is that of stepping one substep at a time, and the contacts it returns are those
+    of the readings delivered in the period (taken per frame, one latency late), never the
+    forces themselves: the first reported contact comes at least the latency after the
+    first touch."""
     import copy
+
+    from tactofind_envs.controllers import HandReadout
 
     env = LocalizeEnv(object_set="primitives", num_objects=1, control="joint")
     env.reset(seed=0)
-    target = env.world.initial_object_positions[0]
-    env.world.controller.move_mount((target[0], target[1], 0.45))
+    world = env.world
+    target = world.initial_object_positions[0]
+    world.controller.move_mount((target[0], target[1], 0.45))
     model, data = env.model, env.data
-    touched = 0
     down = np.zeros(13, np.float32)
     down[2] = -1.0
-    for _ in range(40):
-        twin = copy.copy(data)
+    first_touch = first_report = None
+    for step in range(40):
+        twin, sensing = copy.copy(data), copy.deepcopy(world.sensing)
         twin.ctrl[:] = data.ctrl
-        latched = env.world.joint_step(down)
-        # replay the same step substep by substep on the twin
-        twin.ctrl[env.world.hand.mount_act] = env.world.controller.mount_setpoint
-        per_substep = []
-        for _ in range(env.frame_skip):
+        latched = world.joint_step(down)
+        # replay the same step substep by substep on the twin, with a copy of the sensor
+        twin.ctrl[world.hand.mount_act] = world.controller.mount_setpoint
+        sensing.start_latch()
+        readout = HandReadout(world.hand, twin)
+        for sub in range(env.frame_skip):
             mujoco.mj_step(model, twin)
-            per_substep.append(twin.sensordata[env.world.hand.touch_adr].copy())
-        per_substep = np.array(per_substep).T[:, ::-1]  # newest first, like touch_history
-        np.testing.assert_allclose(env.world.hand.touch_history(data, env.frame_skip), per_substep)
-        np.testing.assert_array_equal(latched, (per_substep > C.CONTACT_THRESHOLD_N).any(axis=1))
-        touched += int(latched.any())
-    assert touched > 0  # the descent reached the object
+            sensing.advance(1, readout)
+            if first_touch is None and (readout.forces() > C.CONTACT_THRESHOLD_N).any():
+                first_touch = step * env.frame_skip + sub + 1
+        np.testing.assert_array_equal(twin.qpos, data.qpos)
+        np.testing.assert_array_equal(latched, sensing.latched)
+        if first_report is None and latched.any():
+            first_report = (step + 1) * env.frame_skip
+    assert first_touch is not None and first_report is not None  # the descent reached it
+    latency_steps = round(world.settings.contact_latency / model.opt.timestep)
+    assert first_report - first_touch >= latency_steps
     env.close()

@@ -128,6 +128,7 @@ class BinScene:
         self.set_island_sleep(self.settings.island_sleep)
         mujoco.mj_resetData(self.model, self.data)
         self.sensing.rng = rng
+        self.sensing.reset()
         self._randomise_physics(rng)
         self.placements = placements
         scene.apply_placements(self.compiled, self.data, self.placements)
@@ -168,11 +169,19 @@ class BinScene:
 
     # -- robot readings -----------------------------------------------------------------------
     def read_contacts(self, data: mujoco.MjData) -> np.ndarray:
-        """Binary contact per fingertip now (threshold and force noise; no latency)."""
+        """The touch classifier on the forces now (threshold and force noise only: no frame,
+        latency or misses); for tests of the sensor, never an observation."""
         return self.sensing.classify(data.sensordata[self.hand.touch_slice])
 
+    def reported(self):
+        """The latest reading the robot received (tactofind_envs.world.sensing.Reading)."""
+        return self.sensing.latest
+
     def robot_observation(self, contact: np.ndarray, area: np.ndarray | None = None) -> dict:
-        area = self.hand.contact_area(self.data) if area is None else area
+        """The robot keys: ``contact`` and ``area`` as the macro action reported them (area
+        None: the latest reading's), fingertip positions from the joint encoders with
+        ``tip_position_noise``, the joint readings."""
+        area = self.sensing.latest.area if area is None else area
         data, hand = self.data, self.hand
         tips = self.sensing.noisy_tips(data.site_xpos[hand.tip_sites])
         return {

@@ -31,7 +31,7 @@ class HeldLift:
 
     def judge(self, bin_scene, motion, rest: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(contacts (3,) when the lift ended, held (K,)) after holding the lift."""
-        contact = bin_scene.read_contacts(bin_scene.data)
+        contact = bin_scene.reported().contact.copy()
         lifted = hold_lifted(motion, lambda: bin_scene.object_positions()[:, 2], rest)
         return contact, lifted
 

@@ -42,7 +42,8 @@ _CLUTTER = {"num_objects": 6, "min_gap": 0.0, "clustered": True, "poses": "any",
 
 SCENARIOS = {
     DEFAULT_SCENARIO: {},
-    "ideal": {"contact_latency": 0.0, "stop_deceleration": math.inf, "force_guard": 2.0,
+    "ideal": {"contact_latency": 0.0, "sensor_rate": None, "stop_deceleration": math.inf,
+              "force_guard": 2.0,
               "force_guard_noise": 0.0, "min_gap": 0.03, "tip_friction": 1.0,
               "overtravel_budget": None,
               # 1 cm of Gaussian noise per axis: a mean distance of 1 cm x sqrt(pi/2)

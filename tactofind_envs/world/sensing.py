@@ -1,44 +1,89 @@
-"""The sensing model: what the controller learns from the fingertip sensors, and when.
+"""The sensing model: what the robot learns from its fingertip sensors, and when.
 
 A GelSight 360 is a camera with a contact classifier, so the robot's touch reading is slow and
-fallible. Per physics substep the touch force of each tip is classified:
+fallible. One model makes every touch reading an agent or a controller receives (binary
+contact, the contact-area proxy, the fingertip positions logged with a contact), in both
+control modes:
 
+- **Camera frames.** A reading is taken once per camera frame (``sensor_rate``, 30 Hz by
+  default; frame n at the first physics substep at or after n / rate, the camera running
+  continuously from the episode's start) from the state at that substep, and held until the
+  next one arrives. With ``sensor_rate`` None a reading is taken at every substep (an ideal
+  sensor). A contact that begins between frames is seen at the next frame.
 - **Threshold and force noise.** Contact is a touch force above CONTACT_THRESHOLD_N (0.02 N).
   With ``sensor_noise`` = sigma > 0 the force carries Gaussian noise of sigma newtons and the
   detector must clear the threshold by NOISE_MARGIN_SIGMAS sigma (false alarms stay rare,
   light touches are missed, contact is detected late).
-- **Misses and false contacts**, per reading: the classifier gives one reading per camera
-  frame (SENSOR_RATE_HZ); in each frame and for each tip, with probability
-  ``contact_miss_rate`` a real contact goes unreported for that frame, and with probability
-  ``false_contact_rate`` a contact is reported that is not there.
+- **Misses and false contacts**, per frame and tip: with probability ``contact_miss_rate`` a
+  real contact goes unreported for that frame, and with probability ``false_contact_rate`` a
+  contact is reported that is not there. A false contact reports a contact area drawn from
+  the distribution of real touches (FALSE_AREA_MEDIAN, FALSE_AREA_SIGMA), so no observation
+  tells it from a real one; an unreported tip reports no area.
 - **Debounce** (the controller's filter, ``contact_debounce`` readings, default 1 = none): a
-  tip's contact counts only once it has been reported without a break over that many
-  consecutive readings, i.e. for (n - 1) camera frames after its first report. A lone false
-  frame then never stops a move (two in a row do, at the rate squared); every real stop comes
-  (n - 1) frames later, and a missed frame inside the run restarts it.
-- **Latency.** A reading reaches the controller ``contact_latency`` seconds after the moment
-  it describes; the arm keeps moving meanwhile. The reported fingertip positions are those the
-  robot logged at that moment (its encoders are timestamped), plus Gaussian
+  tip's contact counts only once it has been reported in that many consecutive frames. A lone
+  false frame then never stops a move (two in a row do, at the rate squared); every real stop
+  comes (n - 1) frames later, and a missed frame inside the run restarts it.
+- **Latency.** A reading reaches the robot ``contact_latency`` seconds after its frame; the arm
+  keeps moving meanwhile. The fingertip positions a reading reports are those the robot
+  logged at the frame's moment (its encoders are timestamped), plus Gaussian
   ``tip_position_noise`` (m) per axis.
 
-The model draws only from the episode's generator ``rng`` (set at reset), so a seed fixes every
-miss, false contact and noise sample.
+So a touch is known between ``contact_latency`` and ``contact_latency`` + one frame after it
+begins (``stop_delay`` is the worst case, which caps guarded speeds). A guarded move stops only
+on readings of frames taken after it began. The model draws only from the episode's generator
+``rng`` (set at reset), so a seed fixes every miss, false contact and noise sample.
 """
 
 from __future__ import annotations
 
+import math
 from collections import deque
+from dataclasses import dataclass
 
 import numpy as np
 
 from tactofind_envs import constants as C
 
 NOISE_MARGIN_SIGMAS = 4.0  # a noisy detector's threshold sits this many sigmas higher
-SENSOR_RATE_HZ = 30.0  # classifier readings per second (camera frames)
+# Contact area (cm^2) a false contact reports: log-normal, fitted to the areas real touches
+# report at the end of a guarded move in the default world (scripted Localize and Identify,
+# development seeds 500 and 501: 63 probe contacts, median 0.039, log sd 1.56; 142 tap
+# contacts, median 0.064, log sd 0.68)
+FALSE_AREA_MEDIAN = 0.055
+FALSE_AREA_SIGMA = 1.0
+_NO_CONTACT = np.zeros(C.NUM_FINGERS, bool)
+
+
+@dataclass(frozen=True)
+class Reading:
+    """One camera frame's report, as the robot receives it."""
+
+    frame_substep: int  # the substep (counted from the episode's start) the frame was taken at
+    contact: np.ndarray  # (3,) bool, after misses, false contacts and the debounce
+    area: np.ndarray  # (3,) cm^2 contact-area proxy, 0 where no contact is reported
+    tips: np.ndarray | None  # (3, 3) m, tip positions logged at the frame (None: no contact)
+
+
+_NOTHING = Reading(-1, _NO_CONTACT, np.zeros(C.NUM_FINGERS), None)
+
+
+def frame_period(settings, dt: float) -> float:
+    """Physics substeps per camera frame (1 for an ideal, every-substep sensor)."""
+    rate = settings.sensor_rate
+    return 1.0 if rate is None else max(1.0, 1.0 / (rate * dt))
+
+
+def stop_delay(settings) -> float:
+    """Seconds from a touch to the robot knowing it at worst (no misses): the latency, the
+    wait for the next frame and the debounce's further frames. Guarded speeds are capped
+    with it (StopRule.capped)."""
+    frames = 0 if settings.sensor_rate is None else settings.contact_debounce
+    return settings.contact_latency + frames / (settings.sensor_rate or math.inf)
 
 
 class SensingModel:
-    """Binary contact readings with noise, misses, false contacts and latency (see module)."""
+    """Readings per camera frame with noise, misses, false contacts, debounce and latency
+    (see the module). ``advance`` after physics substeps; ``latest`` is what the robot holds."""
 
     def __init__(self, settings, dt: float):
         self.sensor_noise = float(settings.sensor_noise)
@@ -46,13 +91,24 @@ class SensingModel:
         self.false_rate = float(settings.false_contact_rate)
         self.tip_noise = float(settings.tip_position_noise)
         self.delay = int(round(settings.contact_latency / dt))
-        self.frame = max(1, int(round(1.0 / (SENSOR_RATE_HZ * dt))))
-        # substeps a reported contact must hold: the first report plus (n - 1) whole frames
-        self.confirm = (int(settings.contact_debounce) - 1) * self.frame + 1
+        self.period = frame_period(settings, dt)
+        self.debounce = int(settings.contact_debounce)
         self.fallible = self.miss_rate > 0 or self.false_rate > 0
         self.rng: np.random.Generator | None = None
-        self.begin()
+        self.reset()
 
+    def reset(self) -> None:
+        """A new episode: the clock at 0, nothing in flight, nothing known."""
+        self.clock = 0  # substeps since the episode began
+        self._frame = 0  # index of the next frame
+        self._next_frame = 0  # substep the next frame is taken at
+        self._pending: deque = deque()
+        self._held = np.zeros(C.NUM_FINGERS, int)  # consecutive frames each tip was reported
+        self.latest = _NOTHING
+        self._since = -1
+        self.latched = _NO_CONTACT.copy()
+
+    # -- the classifier ---------------------------------------------------------------------
     def classify(self, force: np.ndarray) -> np.ndarray:
         """Binary contact from touch forces (any shape), N: threshold and force noise only."""
         if self.sensor_noise > 0:
@@ -66,39 +122,64 @@ class SensingModel:
             return tips + self.rng.normal(0.0, self.tip_noise, tips.shape)
         return tips
 
-    def begin(self) -> None:
-        """Start a guarded move: nothing is in flight, a new frame begins."""
-        self._pending: deque = deque()
-        self._substep = 0
-        self._missed = np.zeros(C.NUM_FINGERS, bool)
-        self._false = np.zeros(C.NUM_FINGERS, bool)
-        self._held = np.zeros(C.NUM_FINGERS, int)  # substeps each tip's report has held
+    # -- the camera ---------------------------------------------------------------------------
+    def substeps_to_frame(self) -> int:
+        """Substeps until the next frame is taken (at least 1): how far physics may run in
+        one call without the model missing a frame."""
+        return max(1, self._next_frame - self.clock)
 
-    def read(self, force: np.ndarray, tips):
-        """One substep of a guarded move: classify now, deliver the reading made ``delay``
-        substeps ago. ``tips()`` gives the tip positions now (called only when they must be
-        logged). Returns (contact (3,) bool, tip positions (3, 3) of that reading's moment, or
-        None for "now" when there is no latency or the reading has no contact)."""
-        reading = self.classify(force)
+    def advance(self, substeps: int, readout) -> None:
+        """``substeps`` physics substeps have run; take the frame due now, if one is, from
+        ``readout`` (``forces()`` (3,) N, ``area()`` (3,) cm^2, ``tips()`` (3, 3) m, read only
+        when needed) and deliver the readings whose latency has passed."""
+        self.clock += substeps
+        if self.clock >= self._next_frame:
+            self._take_frame(readout)
+        pending = self._pending
+        while pending and pending[0].frame_substep + self.delay <= self.clock:
+            reading = pending.popleft()
+            self.latest = reading
+            if reading.contact[0] or reading.contact[1] or reading.contact[2]:
+                self.latched = self.latched | reading.contact
+
+    def _take_frame(self, readout) -> None:
+        touching = self.classify(readout.forces())
+        reported = touching
         if self.fallible:
-            if self._substep % self.frame == 0:
-                self._missed = self.rng.random(C.NUM_FINGERS) < self.miss_rate
-                self._false = self.rng.random(C.NUM_FINGERS) < self.false_rate
-            reading = (reading & ~self._missed) | self._false
-        if self.confirm > 1:
-            self._held = np.where(reading, self._held + 1, 0)
-            reading = self._held >= self.confirm
-        self._substep += 1
-        if self.delay == 0:
-            return reading, None
-        # Tips are logged only with a contact: every caller reads them only then.
-        self._pending.append((reading, tips() if reading[0] or reading[1] or reading[2] else None))
-        if len(self._pending) <= self.delay:
-            return np.zeros(C.NUM_FINGERS, bool), None
-        return self._pending.popleft()
+            missed = self.rng.random(C.NUM_FINGERS) < self.miss_rate
+            false = self.rng.random(C.NUM_FINGERS) < self.false_rate
+            touching = touching & ~missed
+            reported = touching | false
+        if self.debounce > 1:
+            self._held = np.where(reported, self._held + 1, 0)
+            reported = self._held >= self.debounce
+        if reported[0] or reported[1] or reported[2]:
+            area = np.where(reported & touching, readout.area(), 0.0)
+            imagined = reported & ~touching
+            if imagined.any():  # false contacts report areas as real touches do
+                draws = self.rng.lognormal(math.log(FALSE_AREA_MEDIAN), FALSE_AREA_SIGMA,
+                                           C.NUM_FINGERS)
+                area = np.where(imagined, draws, area)
+            reading = Reading(self.clock, reported, area, readout.tips())
+        else:
+            reading = Reading(self.clock, _NO_CONTACT, np.zeros(C.NUM_FINGERS), None)
+        self._pending.append(reading)
+        self._frame += 1
+        self._next_frame = math.ceil(self._frame * self.period - 1e-9)
 
+    # -- what the robot knows -----------------------------------------------------------------
+    def begin(self) -> None:
+        """Start a guarded move: only frames taken from now on can stop it."""
+        self._since = self.clock
 
-def stop_delay(settings) -> float:
-    """Seconds from a touch to the controller knowing it (no misses): the latency plus the
-    debounce's whole frames. Guarded speeds are capped with it (StopRule.capped)."""
-    return settings.contact_latency + (settings.contact_debounce - 1) / SENSOR_RATE_HZ
+    def known(self) -> tuple[np.ndarray, np.ndarray | None]:
+        """(contact (3,), tip positions of that reading or None) of the latest reading, if its
+        frame was taken during the current guarded move; else no contact."""
+        reading = self.latest
+        if reading.frame_substep <= self._since:
+            return _NO_CONTACT, None
+        return reading.contact, reading.tips
+
+    def start_latch(self) -> None:
+        """Joint control: collect every contact delivered from now on (``latched``)."""
+        self.latched = _NO_CONTACT.copy()

@@ -47,7 +47,7 @@ class ServoMotion(Motion):
         return self._hand.tip_positions(self._data)
 
     def contact_area(self) -> np.ndarray:
-        return self._hand.contact_area(self._data)
+        return self.controller.reported_area()
 
     # -- moves ------------------------------------------------------------------------------
     def move_mount(self, xyz=None, yaw: float | None = None, speed: float = MOUNT_SPEED,
@@ -72,11 +72,12 @@ class ServoMotion(Motion):
         self.controller.hold(seconds)
 
     def joint_step(self, action: np.ndarray) -> np.ndarray:
+        """The contacts of every reading received during the control period (latched)."""
         action = np.clip(np.asarray(action, np.float64), -1.0, 1.0)
-        frame_skip = self.bin_scene.frame_skip
-        self.controller.step_setpoints(action * JOINT_DELTA, frame_skip)
-        forces = self._hand.touch_history(self._data, frame_skip)
-        return self.bin_scene.sensing.classify(forces).any(axis=1)
+        sensing = self.bin_scene.sensing
+        sensing.start_latch()
+        self.controller.step_setpoints(action * JOINT_DELTA, self.bin_scene.frame_skip)
+        return sensing.latched.copy()
 
     # -- the objects ------------------------------------------------------------------------
     def place_objects(self, placements, settle: float = SETTLE_SECONDS) -> None:

@@ -187,8 +187,15 @@ class WorldSettings:
                               kind="count", high=C.TOUCH_HISTORY,
         source=ASSUMED, basis="joint control is ours (the paper has no joint-level agent): 20 "
         "substeps, a 20 Hz control rate")
-    contact_latency: float = setting(0.03, "from a touch to the controller knowing it; the arm "
-                                     "keeps moving meanwhile", unit="s", low=0.0, high=0.1,
+    sensor_rate: float | None = setting(
+        30.0, "camera frames per second of the fingertip sensor: one reading per frame, held "
+        "until the next; None: a reading every physics substep (an ideal sensor)", unit="Hz",
+        low=1.0, high=400.0, optional=True,
+        source=ASSUMED, basis="the tip is a camera (\"The deformations are recorded as a RGB "
+        "image by the camera.\"); the paper states no frame rate, 30 Hz is ours")
+    contact_latency: float = setting(0.03, "from a camera frame to the robot receiving its "
+                                     "reading; the arm keeps moving meanwhile", unit="s",
+                                     low=0.0, high=0.1,
         source=ASSUMED, basis="the paper states no latency; the tip is a camera whose "
         "images a model classifies, so one 30 Hz frame (33 ms) of delay is ours")
     stop_deceleration: float = setting(2.0, "deceleration of a guarded move once its stop is "
