@@ -151,12 +151,29 @@ def fast_kmeans_centers(points: np.ndarray, k: int, seed: int = 0,
     return np.column_stack((bx[order], by[order]))
 
 
-def match_centers(predicted: np.ndarray, truth: np.ndarray) -> np.ndarray:
-    """Distances between true and predicted centers under the best one-to-one assignment."""
+def _assignment(predicted: np.ndarray, truth: np.ndarray):
+    """The best one-to-one assignment of true to predicted centers: (true rows, predicted
+    columns, distance matrix)."""
     diff = truth[:, None, :2] - predicted[None, :, :2]
     cost = np.sqrt(np.add.reduce(diff * diff, axis=2))  # np.linalg.norm(diff, axis=2)
     rows, cols = linear_sum_assignment(cost)
+    return rows, cols, cost
+
+
+def match_centers(predicted: np.ndarray, truth: np.ndarray) -> np.ndarray:
+    """Distances between true and predicted centers under the best one-to-one assignment."""
+    rows, cols, cost = _assignment(predicted, truth)
     return cost[rows, cols]
+
+
+def matched_objects(predicted: np.ndarray, truth: np.ndarray) -> np.ndarray:
+    """The true object each predicted center stands for under the same best one-to-one
+    assignment (ground truth, for scoring): an index into ``truth`` per predicted center, -1
+    for a center left over (more centers than objects)."""
+    rows, cols, _ = _assignment(predicted, truth)
+    objects = np.full(len(predicted), -1, int)
+    objects[cols] = rows
+    return objects
 
 
 def localization_metrics(predicted: np.ndarray, truth: np.ndarray) -> dict:

@@ -52,7 +52,8 @@ import episodes  # noqa: E402
 GOLDEN = json.loads(episodes.GOLDEN_FILE.read_text())
 # Info keys added after the recording, on purpose (documented in the task's Version History).
 ADDED_INFO_KEYS = {"identified", "localized_and_identified", "max_displacement", "tipped",
-                   "success_3cm", "estimated_num_objects", "objects", "families", "surface_tilt"}
+                   "success_3cm", "estimated_num_objects", "objects", "families", "surface_tilt",
+                   "grasped_near_target"}
 
 
 def assert_close(got, want, where: str) -> None:

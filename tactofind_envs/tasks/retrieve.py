@@ -10,7 +10,7 @@ from tactofind_envs import constants as C
 from tactofind_envs.actions import ActionLayout
 from tactofind_envs.base_env import TactoFindEnv, num_objects_space, robot_observation_space
 from tactofind_envs.components import GraspCheck, OccupancyMap, ProbeGrid, TapMemory
-from tactofind_envs.metrics import SUCCESS_RADIUS, localization_metrics
+from tactofind_envs.metrics import SUCCESS_RADIUS, localization_metrics, matched_objects
 from tactofind_envs.tapping import MAX_LEVELS
 from tactofind_envs.tasks.grasp import GRASP_LEVELS
 from tactofind_envs.tasks.identify import present_target
@@ -75,8 +75,12 @@ class RetrieveEnv(TactoFindEnv):
 
     ## Info
     At the end: ``is_success``, ``localized`` (all centers within 7.5 cm at the last
-    clustering), ``success_3cm``, ``center_error`` (m), ``estimated_num_objects``, ``identified`` (the grasped candidate's center lay
-    within 7.5 cm of the target when the grasp began), ``localized_and_identified`` (both),
+    clustering), ``success_3cm``, ``center_error`` (m), ``estimated_num_objects``,
+    ``identified`` (the grasped candidate is the target: under the best one-to-one matching of
+    the candidates' centers to the objects when the grasp began, as localization is scored, the
+    candidate the agent chose stands for the target), ``grasped_near_target`` (the grasped candidate's center lay within 7.5 cm of the
+    target when the grasp began; ``identified``'s old meaning), ``localized_and_identified``
+    (``localized`` and ``identified``; both identification keys False in joint control),
     ``grasped_index`` (true object lifted, -1 if none), ``target_index``,
     ``successful_taps``, ``probes``, after a primitive grasp ``surface_tilt`` (deg, as in
     Grasp-v0), and the bin's motion: ``displacement``, ``max_displacement`` (m), ``tipped``.
@@ -97,6 +101,10 @@ class RetrieveEnv(TactoFindEnv):
     - v0 (unreleased): a scene's objects are in the order drawn, not the pool's
       (family-grouped) order, which told an agent where the target's family sat; the same
       seed now places the objects differently.
+    - v0 (unreleased): info ``identified`` means the chosen candidate is the target (by the
+      candidates' one-to-one matching to the objects), no longer that its center lay within
+      7.5 cm of the target: two candidates can both lie that close to it, and only one stands
+      for it. The distance test is kept as ``grasped_near_target``.
     """
 
     supports_kinematic = True
@@ -215,12 +223,18 @@ class RetrieveEnv(TactoFindEnv):
 
     def _grasp(self, j: int, level: int) -> dict:
         center = self.taps.buffers[j].center
-        target_xy = self.world.object_positions()[self.target_index, :2]
-        identified = bool(np.linalg.norm(center - target_xy) <= SUCCESS_RADIUS)
+        # Ground truth for info only, as the grasp begins: the object each live candidate
+        # stands for (the best one-to-one matching of candidate centers to objects, as
+        # localization is scored), and how far the chosen candidate is from the target.
+        truth = self.world.object_positions()
+        centers = np.array([b.center for b in self.taps.buffers[:self.num_candidates]])
+        identified = bool(matched_objects(centers, truth)[j] == self.target_index)
+        near = bool(np.linalg.norm(center - truth[self.target_index, :2]) <= SUCCESS_RADIUS)
         result = self.world.grasp(center, level)
         self._contact = result.contact
         grasped = int(np.flatnonzero(result.lifted)[0]) if result.lifted.any() else -1
-        return {**self.retrieve_metrics(grasped, identified), "surface_tilt": result.surface_tilt}
+        return {**self.retrieve_metrics(grasped, identified, near),
+                "surface_tilt": result.surface_tilt}
 
     def _joint_step(self, action) -> dict | None:
         self._contact, self._area = self.world.joint_step(action), None
@@ -232,18 +246,22 @@ class RetrieveEnv(TactoFindEnv):
         if self.clustered:
             self.taps.record_joint_contacts(self._contact, self.world.tip_positions())
         held = self.check.held(self.world, self.world.data.time)
-        return None if held is None else self.retrieve_metrics(held, False)
+        return None if held is None else self.retrieve_metrics(held, False, False)
 
     def _end_metrics(self) -> dict:
-        return self.retrieve_metrics(-1, False)
+        return self.retrieve_metrics(-1, False, False)
 
-    def retrieve_metrics(self, grasped: int, identified: bool) -> dict:
+    def retrieve_metrics(self, grasped: int, identified: bool, near: bool) -> dict:
+        """The end-of-episode info; ``identified``: the chosen candidate is the target,
+        ``near``: its center lay within 7.5 cm of the target (both False without a grasp
+        action: joint control, the time limit)."""
         return {
             "is_success": bool(grasped == self.target_index),
             "grasped_index": int(grasped),
             "target_index": self.target_index,
             **self.cluster_metrics,
             "identified": identified,
+            "grasped_near_target": near,
             "localized_and_identified": bool(self.cluster_metrics["localized"] and identified),
             "successful_taps": self.taps.metrics()["successful_taps"],
             "probes": int(self.map.probed.sum()),

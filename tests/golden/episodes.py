@@ -8,7 +8,11 @@ primitive tasks (keys ``twin/...``). Recorded with
 ``--only Grasp-v0/joint`` after joint Grasp's shaping terms changed its rewards;
 ``--only Identify-v0/scripted`` after the pooled touch encoder named another candidate on
 seed 0; ``--only twin/`` after the world layer was composed: the twin's clock sums its moves
-as physics runs them, same actions and outcomes) and replayed by
+as physics runs them, same actions and outcomes; ``--only Retrieve-v0/ paper/Retrieve-v0/
+twin/Retrieve-v0/`` after Retrieve's ``identified`` became "the grasped candidate is the
+target" by the candidates' matching to the objects, the old distance test kept as info
+``grasped_near_target``: same actions and rewards; ``paper/`` seed 2 now counts as identified,
+its chosen candidate standing for the target though 7.5 cm or more from it) and replayed by
 tests/test_golden.py: a change that claims "behaviour unchanged" must reproduce the same
 actions, rewards and end-of-episode info.
 """
