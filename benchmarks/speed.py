@@ -3,7 +3,7 @@ episodes. Writes benchmarks/results/speed.md.
 
     python benchmarks/speed.py [--object-set primitives] [--quick] [--out FILE]
 
-Sections (targets from issue 7):
+Sections (each with its target):
 1. raw ``mujoco.mj_step(nstep=frame_skip)`` on the task's compiled model vs ``env.step`` in joint
    control at the same frame skip; ratio = wrapper overhead (target <= 1.2). Two cases: the hand
    holding still in free air (zero action, no contact) and all fingertips pressing on an object

@@ -1,4 +1,4 @@
-"""Figures of the simulated hardware (issue 2): touch, mount tracking, guarded probes, speed.
+"""Figures of the simulated hardware: touch, mount tracking, guarded probes, speed.
 
 - touch: the binary threshold, and the force read at first contact of a guarded descent;
 - mount: tracking error while moving at the speed limit and on arrival, over seeded targets;

@@ -10,7 +10,7 @@
     fingertip inwards, towards the hand's centre line.
   - Collision bits: the hand has contype 2 / conaffinity 1, the world and objects contype 1 /
     conaffinity 3, so the hand touches objects, bin and table but never itself (fingertip-fingertip
-    contacts would fool the touch sensors, see physics_notes.md).
+    contacts would fool the touch sensors).
   - Every fingertip carries a capsule sensing site that wraps the whole tip (GelSight 360 stand-in).
 -->
 <mujoco model="dclaw">

@@ -3,7 +3,7 @@
 
   Bin: inner size 0.50 x 0.50 m centred at the world origin, walls 0.05 m high and 0.01 m thick,
   its floor is the table top (z = 0). Objects are attached by tactofind_envs.scene with MjSpec.
-  Physics: dt 2.5 ms, implicitfast, Newton, elliptic cones, impratio 10 (physics_notes.md: slip
+  Physics: dt 2.5 ms, implicitfast, Newton, elliptic cones, impratio 10 (measured: slip
   during a lift drops from ~12 mm at impratio 1 to ~2 mm).
 -->
 <mujoco model="tactofind_scene">

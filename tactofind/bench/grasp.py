@@ -13,8 +13,8 @@ episode's final ``info`` (``caged``, ``surface_tilt``, ground truth read for the
 - *slipped*: caged on surfaces a pinch could hold, dropped anyway (too little squeeze for the
   weight, a tip on an edge).
 
-Rows: the scripted grasp (level 0, the adaptive squeeze); release 0.2's height; the firm
-squeeze ablation (``grasp_squeeze``); grippy tips; lower friction; the ideal world; and the
+Rows: the scripted grasp (level 0, the adaptive squeeze); the high grasp (level 3, tips 4.5 cm
+above the table: the ``high_grasp`` policy variant); the firm squeeze ablation (``grasp_squeeze``); grippy tips; lower friction; the ideal world; and the
 clutter and hard scenarios, where object 0 lies among 5 others, touching, in any resting pose
 (lying bottles, cups on their side); and the hard scenario with a contact debounce of 2 readings
 (``contact_debounce``): its 1 % false contacts per reading otherwise stop closing fingers short.
@@ -34,7 +34,7 @@ NAME = "grasp"
 CONFIG = {"env": "TactoFind/Grasp-v0", "object_split": "val"}
 ROWS = {  # name -> (policy variant, env keywords)
     "ours (level 0)": ("tactofind", {}),
-    "high grasp (level 3, release 0.2)": ("high_grasp", {}),
+    "high grasp (level 3)": ("high_grasp", {}),
     "firm squeeze (0.36 rad)": ("tactofind", {"grasp_squeeze": GRASP_SQUEEZE}),
     "grippy tips (tip friction 1.0)": ("tactofind", {"tip_friction": 1.0}),
     "mu 0.25": ("tactofind", {"friction": 0.25}),

@@ -33,7 +33,8 @@ ROWS = {  # name -> (num_objects, friction, policy variant, other env keywords)
     "ours, 3 objects, static": (3, 0.5, "tactofind", {"static_objects": True}),
     "ours, 3 objects, ideal": (3, 0.5, "tactofind", {"scenario": "ideal"}),
     "ours, clutter (6, K unknown)": (6, 0.5, "tactofind", {"scenario": "clutter"}),
-    "clutter, K by groups (release 0.2)": (6, 0.5, "k_by_groups", {"scenario": "clutter"}),
+    # policy ablation: K answered as the number of groups of occupied cells
+    "clutter (6, K unknown), K by groups": (6, 0.5, "k_by_groups", {"scenario": "clutter"}),
     "ours, hard (6, K unknown)": (6, 0.5, "tactofind", {"scenario": "hard"}),
     # controller ablation: a contact must hold over 2 readings (lone false contacts pass)
     "hard, contact debounce 2": (6, 0.5, "tactofind", {"scenario": "hard", "contact_debounce": 2}),

@@ -18,7 +18,7 @@ NAME = "retrieval"
 CONFIG = {"env": "TactoFind/Retrieve-v0", "object_split": "val"}
 ROWS = {  # name -> (policy variant, env keywords)
     "ours": ("tactofind", {}),
-    "high grasp (release 0.2)": ("high_grasp", {}),
+    "high grasp (40 % of the tapped height)": ("high_grasp", {}),
     "ours, ideal": ("tactofind", {"scenario": "ideal"}),
     "ours, clutter (6, K unknown)": ("tactofind", {"scenario": "clutter"}),
     "ours, hard (6, K unknown)": ("tactofind", {"scenario": "hard"}),
@@ -73,8 +73,9 @@ def render(records: list[dict], units_: list[dict]) -> list[str]:
         f"# Full retrieval (paper Table VI, simulation), Retrieve-v0, `{CONFIG['object_split']}` "
         "objects", "",
         "Columns are rows of the benchmark: `ours` is the paper's world (3 objects) and the "
-        "scripted method; `high grasp (release 0.2)` the same world with release 0.2's grasp "
-        "height (policy variant `high_grasp`: 40 % of the tapped height); the others name "
+        "scripted method; `high grasp (40 % of the tapped height)` the same world with the "
+        "grasp caged higher (policy variant `high_grasp`: at 40 % of the highest tap level that "
+        "touched); the others name "
         "their scenario or their ablation (deflection guard: `deflection_guard="
         f"{DEFLECTION_GUARD}`; firm squeeze: `grasp_squeeze={GRASP_SQUEEZE}`; tip friction 1.0: "
         "`tip_friction=1.0`, grippier fingertips than the paper world's 0.5, a change of the "
