@@ -162,6 +162,8 @@ class Controller:
         self.dt = model.opt.timestep
         self._latency_steps = int(round(stop.stop_delay / self.dt))
         self.substeps = 0
+        self._unseen = 0  # substeps run that the sensing model has not yet been advanced by
+        self._until_look = 0  # substeps until the sensing model or the physics check is due
         # setpoints start at the actuator targets the env put in data.ctrl
         self.mount_setpoint = self.data.ctrl[self.hand.mount_act].copy()
         self.finger_setpoint = self.data.ctrl[self.hand.finger_act].reshape(-1).copy()
@@ -181,6 +183,30 @@ class Controller:
             self.check_physics()
         if self.on_substep is not None:
             self.on_substep()
+
+    def lazy_substep(self) -> bool:
+        """One physics substep, passed to the sensing model only when it is due: at a camera
+        frame, at a reading's delivery or at a physics check (Sensing.substeps_to_event).
+        Between those nothing the robot holds can change, so skipping the calls changes no
+        result and saves most of the per-substep Python. True when it looked (then
+        ``sensing.known()`` may have changed); ``catch_up()`` ends a run of them."""
+        mujoco.mj_step(self.model, self.data)
+        self._unseen += 1
+        if self._unseen < self._until_look:
+            return False
+        self.catch_up()
+        return True
+
+    def catch_up(self) -> None:
+        """Advance the sensing model by the substeps lazy_substep ran since it last looked."""
+        if self._unseen:
+            self.substeps += self._unseen
+            self.sensing.advance(self._unseen, self._readout)
+            self._unseen = 0
+            if self.substeps % PHYSICS_CHECK_EVERY == 0:  # a blow-up ends a long move early
+                self.check_physics()
+        self._until_look = min(self.sensing.substeps_to_event(),
+                               PHYSICS_CHECK_EVERY - self.substeps % PHYSICS_CHECK_EVERY)
 
     def check_physics(self) -> None:
         counts = self.data.warning.number
@@ -212,10 +238,24 @@ class Controller:
         self.check_physics()
 
     def hold(self, seconds: float) -> None:
-        """Keep all setpoints and let physics run."""
+        """Keep all setpoints and let physics run: in mj_step calls from camera frame to
+        camera frame (the same substeps as one at a time), or one substep at a time when
+        ``on_substep`` watches every substep."""
         self._apply()
-        for _ in range(max(1, round(seconds / self.dt))):
-            self.substep()
+        remaining = max(1, round(seconds / self.dt))
+        if self.on_substep is not None:
+            for _ in range(remaining):
+                self.substep()
+            remaining = 0
+        while remaining > 0:
+            until_check = PHYSICS_CHECK_EVERY - self.substeps % PHYSICS_CHECK_EVERY
+            run = min(remaining, self.sensing.substeps_to_frame(), until_check)
+            mujoco.mj_step(self.model, self.data, nstep=run)
+            self.substeps += run
+            self.sensing.advance(run, self._readout)
+            if run == until_check:  # a blow-up ends a long hold early
+                self.check_physics()
+            remaining -= run
         self.check_physics()
 
     # -- mount ------------------------------------------------------------------------------
@@ -284,12 +324,16 @@ class Controller:
         # The loop runs once per physics substep, so it works on Python floats: the same
         # operations in the same order as the vector form (bit-identical setpoints), at a
         # fraction of numpy's per-call cost on 4-vectors. The finger targets do not change
-        # during the move: they are written once.
+        # during the move: they are written once. The sensing model is looked at only when
+        # it is due (lazy_substep), unless a guard or an observer needs every substep.
         self._apply()
         dt, ctrl, mount_act = self.dt, self.data.ctrl, self.hand.mount_act
         lead_gain = self.hand.mount_lead
         t0, t1, t2, t3 = (float(v) for v in target)
         s0, s1, s2, s3 = (float(v) for v in self.mount_setpoint)
+        every_substep = (self.on_substep is not None or deflection
+                         or (guard and self.stop.force_guard is not None))
+        self.catch_up()
         for _ in range(int(timeout / dt)):
             d0, d1, d2, d3 = t0 - s0, t1 - s1, t2 - s2, t3 - s3
             dist = math.sqrt(d0 ** 2 + d1 ** 2 + d2 ** 2)
@@ -307,10 +351,14 @@ class Controller:
             # the mount's velocity feed-forward (the yaw servo has its own kv: no lead)
             ctrl[mount_act] = (s0 + lead_gain * (m0 / dt), s1 + lead_gain * (m1 / dt),
                                s2 + lead_gain * (m2 / dt), s3)
-            if self.on_substep is not None:  # observers see the setpoint of every substep
-                self.mount_setpoint[:] = (s0, s1, s2, s3)
-            self.substep()
-            if guard and not stopping:
+            if every_substep:
+                if self.on_substep is not None:  # observers see every substep's setpoint
+                    self.mount_setpoint[:] = (s0, s1, s2, s3)
+                self.substep()
+                looked = True
+            else:
+                looked = self.lazy_substep()
+            if guard and not stopping and looked:
                 known, tips = self._sense()
                 contact = bool(known[0] or known[1] or known[2])
                 loaded = self._loaded() or (deflection
@@ -323,6 +371,7 @@ class Controller:
                         velocity = 0.0
                         s0, s1, s2, s3 = (float(v) for v in self.hand.mount_position(self.data))
             if stopping and velocity == 0.0:
+                self.catch_up()
                 self.mount_setpoint[:] = (s0, s1, s2, s3)
                 self._apply()
                 self.check_physics()
@@ -333,6 +382,7 @@ class Controller:
                 arrived = np.linalg.norm(err[:3]) < POSITION_TOL and abs(err[3]) < ANGLE_TOL
                 if arrived or settle_steps * dt > SETTLE_TIME:
                     break
+        self.catch_up()
         self.mount_setpoint[:] = (s0, s1, s2, s3)
         self._apply()
         self.check_physics()
@@ -353,14 +403,27 @@ class Controller:
         target = np.broadcast_to(np.asarray(pose, float), (3, 3)).reshape(-1)
         target = np.clip(target, self.hand.ctrl_low[4:], self.hand.ctrl_high[4:])
         step = speed * self.dt
+        # Per substep on Python floats, as move_mount (the same operations as the vector form)
+        self._apply()
+        ctrl, finger_act = self.data.ctrl, self.hand.finger_act.reshape(-1)
+        goal = [float(v) for v in target]
+        setpoint = [float(v) for v in self.finger_setpoint]
+        self.catch_up()
         for _ in range(int(timeout / self.dt)):
-            self.finger_setpoint += np.clip(target - self.finger_setpoint, -step, step)
-            self._apply()
-            self.substep()
-            if np.array_equal(self.finger_setpoint, target):
+            setpoint = [v + min(max(g - v, -step), step) for v, g in zip(setpoint, goal)]
+            ctrl[finger_act] = setpoint
+            if self.on_substep is not None:  # observers see every substep's setpoint
+                self.finger_setpoint[:] = setpoint
+                self.substep()
+            else:
+                self.lazy_substep()
+            if setpoint == goal:
                 err = np.abs(self.hand.finger_joints(self.data).reshape(-1) - target)
                 if err.max() < ANGLE_TOL:
                     break
+        self.catch_up()
+        self.finger_setpoint[:] = setpoint
+        self._apply()
         self.check_physics()
 
     def close_fingers(
@@ -386,6 +449,8 @@ class Controller:
         omega = [float(speed)] * C.NUM_FINGERS  # each finger's sweep speed, rad/s
         touched = [False] * C.NUM_FINGERS
         fingers = range(C.NUM_FINGERS)
+        reached = False  # every untouched finger's setpoint at its goal (stays so once true)
+        self.catch_up()
         for i in range(int(timeout / dt)):
             for j in fingers:
                 if touched[j] and not instant:
@@ -397,10 +462,14 @@ class Controller:
             ctrl[finger_act] = setpoint
             if self.on_substep is not None:  # observers see the setpoint of every substep
                 self.finger_setpoint[:] = setpoint
-            self.substep()
-            known, tips = self._sense()
-            now = [bool(known[j]) and not touched[j] for j in fingers]
-            if now[0] or now[1] or now[2]:
+                self.substep()
+                looked = True
+            else:
+                looked = self.lazy_substep()
+            if looked:
+                known, tips = self._sense()
+                now = [bool(known[j]) and not touched[j] for j in fingers]
+            if looked and (now[0] or now[1] or now[2]):
                 new = np.array(now)
                 tips_at[new] = self.sensing.noisy_tips(tips)[new]
                 touched = [t or n for t, n in zip(touched, now, strict=True)]
@@ -412,12 +481,13 @@ class Controller:
                     ctrl[finger_act] = setpoint
             if all(touched) and not any(omega):
                 break
-            reached = all(setpoint[k] == goal[k] for j in fingers if not touched[j]
-                          for k in range(3 * j, 3 * j + 3))
+            reached = reached or all(setpoint[k] == goal[k] for j in fingers if not touched[j]
+                                     for k in range(3 * j, 3 * j + 3))
             if reached and not any(omega[j] for j in fingers if touched[j]):
                 done_since = i if done_since is None else done_since
                 if (i - done_since) * dt > 0.1:
                     break
+        self.catch_up()
         self.finger_setpoint[:] = setpoint
         touched = np.array(touched)
         self.check_physics()

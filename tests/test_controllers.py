@@ -179,3 +179,40 @@ def test_random_joint_control_raises_no_warning(bias):
         assert touched > 0, "the rollout never touched anything"
     print(f"5 s of {bias} random joint control: {steps} steps, {touched} with contact, no warnings")
     env.close()
+
+
+def _moves(rig):
+    """A descent onto a box, a closing of the fingers on it, an opening and a lift: every
+    kind of move that can step physics lazily."""
+    rig.controller.hold(0.3)
+    rig.controller.move_mount((0.0, 0.0, 0.40))
+    results = [rig.controller.descend(), rig.controller.close_fingers(CLOSED)]
+    rig.controller.move_fingers(C.PROBE_FINGER_POSE)
+    results.append(rig.controller.move_mount((0.05, 0.0, 0.45)))
+    return results
+
+
+@pytest.mark.parametrize("scenario", ["assumed-real", "hard"])
+def test_lazy_substeps_change_nothing(scenario):
+    # Unwatched moves advance the sensing model only at frames and deliveries; a watched run
+    # (an observer on every substep) steps one substep at a time. Same state, same readings.
+    box = {a.name: a for a in default_primitives()}["box_m"]
+    runs = []
+    for watched in (False, True):
+        rig = Rig([box], static=False, positions=[(0.0, 0.0)], scenario=scenario, seed=3)
+        counted = []
+        if watched:
+            rig.controller.on_substep = lambda counted=counted: counted.append(1)
+        results = _moves(rig)
+        runs.append((rig, results, len(counted)))
+    (lazy, lazy_results, _), (watched, watched_results, substeps) = runs
+    assert substeps == watched.controller.substeps == lazy.controller.substeps > 0
+    np.testing.assert_array_equal(lazy.data.qpos, watched.data.qpos)
+    np.testing.assert_array_equal(lazy.data.qvel, watched.data.qvel)
+    assert lazy.sensing.clock == watched.sensing.clock
+    assert lazy.sensing.latest.frame_substep == watched.sensing.latest.frame_substep
+    for a, b in zip(lazy_results, watched_results, strict=True):
+        np.testing.assert_array_equal(a.contact, b.contact)
+        np.testing.assert_array_equal(a.tips, b.tips)
+        assert a.stopped_on_contact == b.stopped_on_contact
+    assert lazy_results[0].stopped_on_contact  # the descent met the box

@@ -128,6 +128,15 @@ class SensingModel:
         one call without the model missing a frame."""
         return max(1, self._next_frame - self.clock)
 
+    def substeps_to_event(self) -> int:
+        """Substeps until the model next changes what the robot holds or sees (at least 1):
+        the next frame, or the next delivery of a reading. Between events ``latest`` and
+        ``known()`` stay as they are, so a controller need not look at them."""
+        until = self._next_frame - self.clock
+        if self._pending:
+            until = min(until, self._pending[0].frame_substep + self.delay - self.clock)
+        return max(1, until)
+
     def advance(self, substeps: int, readout) -> None:
         """``substeps`` physics substeps have run; take the frame due now, if one is, from
         ``readout`` (``forces()`` (3,) N, ``area()`` (3,) cm^2, ``tips()`` (3, 3) m, read only
