@@ -128,7 +128,9 @@ def measure(seeds: list[int], max_steps: int) -> dict:
     # Instrumented pass: where the time of a primitive step goes.
     clock = Clock()
     clock.wrap(mujoco, "mj_step", "mujoco", counts_substeps=True)
-    for name in ("read", "classify", "noisy_tips", "begin"):
+    # the outermost sensing calls of each tree (read: before readings at the camera rate;
+    # advance and known: since), so nothing is counted twice
+    for name in ("read", "advance", "known", "noisy_tips", "begin"):
         if hasattr(sensing.SensingModel, name):
             clock.wrap(sensing.SensingModel, name, "sensing")
     for task in TASKS:
@@ -172,7 +174,10 @@ def render(results: dict[str, dict], seeds: list[int], max_steps: int, wall: flo
              "each tree in its own process on one core, one after the other in this run. "
              f"Ratios against `{base}`. Scenes keep their drawn object order since 06ad4fb, so "
              "a tree before it runs other scenes of the same seeds; the trees after it run the "
-             "same scenes. Three seeds of at most 60 steps: two runs of this benchmark differ "
+             "same scenes. Since readings at the camera rate (fc4c9f7, the trust issue) guarded "
+             "moves are slower (the speed cap covers a frame's wait: probes 2.8 cm/s instead of "
+             "4.8), so a step of a tree since then simulates more substeps: the substeps per "
+             "step below. Three seeds of at most 60 steps: two runs of this benchmark differ "
              "by up to about 15 % per cell.", "",
              "## Primitive steps per second", "",
              "| task | " + " | ".join(f"`{n}`" for n in names) + " | "

@@ -79,7 +79,7 @@ class TactoFindEnv(gym.Env, EzPickle):
     | control | "primitive" | "primitive" macro actions or "joint" setpoint deltas |
     | render_mode | None | "rgb_array" or "human" |
     | width, height, camera | 480, 480, "bin_view" | rendered frames |
-    | time_cost | 0.005 | reward per simulated second, subtracted every step |
+    | time_cost | 0.001 | reward per simulated second, subtracted every step |
     | success_reward | 1.0 | reward when the episode ends in success |
     | fidelity | "physics" | "physics" (MuJoCo dynamics) or "kinematic" (the twin for fast training: primitive control of Localize, Identify, Retrieve; see tactofind_envs.world.kinematic) |
 
@@ -134,7 +134,7 @@ class TactoFindEnv(gym.Env, EzPickle):
         width: int = 480,
         height: int = 480,
         camera: str = "bin_view",
-        time_cost: float = 0.005,
+        time_cost: float = 0.001,
         success_reward: float = 1.0,
         fidelity: str = "physics",
         **world_keywords,

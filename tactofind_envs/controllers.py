@@ -1,21 +1,22 @@
 """Guarded-move controllers: the macro motions of the paper's system, run through actuators.
 
-Every move advances physics one substep at a time (the setpoints ramp per substep) and passes
-each substep to the sensing model, whose camera takes a reading once per frame; a guarded move
-stops on the first reading that reports a touch, when that reading arrives. The mount follows a setpoint that moves at a limited speed, with velocity
-feed-forward (ctrl = setpoint + kv/kp * v) so a PD servo of finite gain tracks it within a
-fraction of a millimetre; fingers follow joint setpoints swept at a limited angular speed.
+Every move advances physics one substep at a time (the setpoints ramp per substep); the
+sensing model, whose camera takes a reading once per frame, is advanced when a frame or a
+delivery is due, and holds run ``mj_step(nstep=...)`` from frame to frame. A guarded move stops
+on the first reading that reports a touch, when that reading arrives. The mount follows a
+setpoint that moves at a limited speed, with velocity feed-forward (ctrl = setpoint + kv/kp * v)
+so a PD servo of finite gain tracks it within a fraction of a millimetre; fingers follow joint
+setpoints swept at a limited angular speed.
 
-What stops a guarded move is what the robot senses: the sensing model's contact readings,
-taken per camera frame and arriving ``contact_latency`` late (tactofind_envs.world.sensing),
-and optionally the arm's
-protective stop on a noisy estimate of the load on the wrist (``force_guard``), and optionally
-a stop on the fingers' own joint readings (``deflection_guard``). Once a stop is
-known the setpoint decelerates at ``stop_deceleration`` (m/s^2; fingers at that over
-FINGER_LEVER rad/s^2) and holds where it came to rest; with an infinite deceleration it holds
-where the hand is at that moment. Guarded speeds are capped so that a stop travels at most
-``overtravel_budget`` past first contact (StopRule.capped): the slower, gentler probing a robot
-with a late sensor needs.
+What stops a guarded move is what the robot senses: the sensing model's contact readings, taken
+per camera frame and arriving ``contact_latency`` late (tactofind_envs.world.sensing), and
+optionally the arm's protective stop on a noisy estimate of the load on the wrist
+(``force_guard``), and optionally a stop on the fingers' own joint readings
+(``deflection_guard``). Once a stop is known the setpoint decelerates at ``stop_deceleration``
+(m/s^2; fingers at that over FINGER_LEVER rad/s^2) and holds where it came to rest; with an
+infinite deceleration it holds where the hand is at that moment. Guarded speeds are capped so
+that a stop travels at most ``overtravel_budget`` past first contact (StopRule.capped): the
+slower, gentler probing a robot with a late sensor needs.
 """
 
 from __future__ import annotations
@@ -43,6 +44,11 @@ ANGLE_TOL = 0.02  # rad
 SETTLE_TIME = 0.25  # s, longest wait for the servos to settle after a setpoint arrives
 FINGER_LEVER = 0.1  # m from a finger's J1 axis to its tip: turns m/s^2 into rad/s^2
 PHYSICS_CHECK_EVERY = 40  # substeps between checks for MuJoCo warnings inside a move
+# A move gives up after the longer of these and TIMEOUT_MARGIN x its travel time at its
+# (possibly capped) speed, so a slow guarded move is never cut short by a fixed timeout.
+MOUNT_TIMEOUT = 8.0  # s
+FINGER_TIMEOUT = 2.0  # s
+TIMEOUT_MARGIN = 1.5
 
 
 class PhysicsError(RuntimeError):
@@ -292,7 +298,7 @@ class Controller:
         yaw: float | None = None,
         speed: float = MOUNT_SPEED,
         guard: bool = False,
-        timeout: float = 8.0,
+        timeout: float | None = None,
     ) -> ContactResult:
         """Move the mount in a straight line to (x, y, z) [and yaw] at ``speed`` m/s.
 
@@ -309,6 +315,9 @@ class Controller:
         yaw_step = YAW_SPEED * self.dt
         if guard:
             speed = self.stop.capped(speed)
+        if timeout is None:
+            travel = float(np.linalg.norm(target[:3] - self.mount_setpoint[:3])) / speed
+            timeout = max(MOUNT_TIMEOUT, TIMEOUT_MARGIN * travel + SETTLE_TIME)
         tips_at = self.hand.tip_positions(self.data)
         touched = np.zeros(C.NUM_FINGERS, bool)
         settle_steps = 0
@@ -410,7 +419,7 @@ class Controller:
         setpoint = [float(v) for v in self.finger_setpoint]
         self.catch_up()
         for _ in range(int(timeout / self.dt)):
-            setpoint = [v + min(max(g - v, -step), step) for v, g in zip(setpoint, goal)]
+            setpoint = [v + min(max(g - v, -step), step) for v, g in zip(setpoint, goal, strict=True)]
             ctrl[finger_act] = setpoint
             if self.on_substep is not None:  # observers see every substep's setpoint
                 self.finger_setpoint[:] = setpoint
@@ -427,7 +436,7 @@ class Controller:
         self.check_physics()
 
     def close_fingers(
-        self, closed_pose, speed: float = TAP_SPEED, timeout: float = 2.0
+        self, closed_pose, speed: float = TAP_SPEED, timeout: float | None = None
     ) -> ContactResult:
         """Sweep every finger towards ``closed_pose``; each finger stops on its own first
         contact as it becomes known (decelerating at stop_deceleration / FINGER_LEVER) and is
@@ -435,6 +444,9 @@ class Controller:
         target = np.broadcast_to(np.asarray(closed_pose, float), (3, 3)).reshape(3, 3)
         target = np.clip(target, self.hand.ctrl_low[4:].reshape(3, 3), self.hand.ctrl_high[4:].reshape(3, 3))
         speed = self.stop.capped(speed, FINGER_LEVER)
+        if timeout is None:
+            travel = float(np.abs(target.reshape(-1) - self.finger_setpoint).max()) / speed
+            timeout = max(FINGER_TIMEOUT, TIMEOUT_MARGIN * travel + SETTLE_TIME)
         alpha = self.stop.stop_deceleration / FINGER_LEVER
         instant = math.isinf(alpha)
         tips_at = self.hand.tip_positions(self.data)

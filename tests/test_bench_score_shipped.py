@@ -36,13 +36,20 @@ def test_the_twin_scores_learned_and_scripted_in_the_kinematic_world():
 
 def test_rescoring_the_joint_grasp_agent_reproduces_its_training_runs_episodes():
     """The shipped joint-control Grasp-v0 agent is the final model of the run published in
-    rl_grasp_joint_ppo_warm_start.json; in the world it was trained in (every body awake: island
-    sleeping came later) its first two evaluation episodes come back the same."""
+    rl_grasp_joint_ppo_warm_start.json; in the world it was trained in its first two
+    evaluation episodes come back the same. That world: every body awake (island sleeping came
+    later), joint control reading contacts at every substep with no delay (before readings at
+    the camera rate, joint control skipped the sensing model), the time reward of then
+    (``time_cost`` 0.005), on the objects it was evaluated on then (`train`; RL evaluates on
+    `val` since)."""
     published = json.loads((RESULTS / "rl_grasp_joint_ppo_warm_start.json").read_text())
     meta = json.loads((AGENTS_DIR / "grasp_joint.json").read_text())
     assert published["config"]["steps"] == meta["steps"]
     assert published["config"]["keep_clone"] == meta["keep_clone"]
-    result = shipped.score("grasp_joint", episodes=2, world={"island_sleep": False})
+    then_world = {"island_sleep": False, "sensor_rate": None, "contact_latency": 0.0,
+                  "time_cost": 0.005}
+    result = shipped.score("grasp_joint", episodes=2, world=then_world, object_split="train")
+    assert result["eval_object_split"] == "train"
     now = result["episodes"]["learned"]
     then = published["learned"]["0"][:2]
     assert [e["seed"] for e in now] == [e["seed"] for e in then]

@@ -146,3 +146,20 @@ def test_committed_table_rows_recompute_from_their_records(name):
     committed = [line for line in (results / f"{name}.md").read_text().splitlines()
                  if line.startswith("|")]
     assert rendered and rendered == committed
+
+
+def test_rendering_keeps_the_machine_the_records_were_measured_on(tmp_path):
+    # records carry no machine: a re-render keeps the machine line of the run's report
+    import shutil
+    from pathlib import Path
+
+    from tactofind.bench.runner import render_table
+
+    results = Path(__file__).resolve().parents[1] / "benchmarks" / "results"
+    shutil.copy(results / "localization.json", tmp_path / "localization.json")
+    (tmp_path / "localization.md").write_text("# old\n\n- machine: lab (x86_64, Z80, Linux, 64 CPUs)\n")
+    render_table(localization, tmp_path)
+    lines = (tmp_path / "localization.md").read_text().splitlines()
+    assert [line for line in lines if line.startswith("- machine:")] == [
+        "- machine: lab (x86_64, Z80, Linux, 64 CPUs)"]
+    assert any(line.startswith("| ours, 1 object |") for line in lines)

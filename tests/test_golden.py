@@ -34,6 +34,29 @@ twin's nine goldens were re-recorded once its reset settles as the physics world
 island sleeping (so a seed gives both fidelities the same scene): every action and outcome is
 the same, only the figures moved with the settled poses (by about 0.01 mm).
 
+Re-recorded in ``paper/`` when readings came at the camera rate (fc4c9f7: a reading per 30 Hz
+frame, delivered a latency later; guarded speeds capped for the longest delay; joint control
+through the same sensing model): the default world's scripted episodes, whose moves are slower
+and stop up to a frame later (some outcomes flip). The ``ideal`` world, whose sensor reads
+every substep with no delay, reproduced bit for bit. The Retrieve-v0 episodes of all three
+worlds were re-recorded for their info only when ``identified`` became the matched-candidate
+test (59f21ff): the same actions and rewards.
+
+Re-recorded in ``paper/`` when moves stopped timing out at those capped speeds: a guarded move
+or a closing of the fingers gives up after the longer of its fixed timeout (8 s, 2 s) and 1.5
+times its travel time, where the fixed 2 s had cut 22 of 49 closings of ``paper/``
+Identify-v0 seed 100 short. Localize-v0 seeds 0 and 2 keep every action (center errors
+moved); Grasp-v0 seeds 1 and 2 flip (failure to success, success to failure); Identify-v0
+seeds 0, 1, 2 diverge after 23, 30 and 34 actions (seed 1 failure to success); Retrieve-v0
+seeds 0, 1, 2 after 121, 93 and 99 (same outcomes). Every other golden reproduced, and the
+lazy stepping of moves (the sensing model looked at only when a frame or delivery is due)
+before it reproduced every golden bit for bit. With it the default ``time_cost`` went from
+0.005 to 0.001 per simulated second: every golden's rewards (and ``reward_time``) were
+re-recorded, with the same actions and every other figure unchanged. The twin's Localize-v0
+seeds 0 and 1 were re-recorded when its reset brought body positions up to date with the
+settled qpos (the settle's last substep had left them behind): the same actions; displacement
+up to 5e-6 m is now 0, as a world that never moves objects reports.
+
 Actions must match exactly; rewards and info values to 1e-9 (sums may reorder).
 """
 

@@ -67,7 +67,7 @@ def test_joint_grasp_warm_start_clones_the_mean_action_and_leaves_the_spread_to_
     assert not decisive.any()  # no single setpoint step decides the grasp
     assert masks is None and actions.shape[1] == 13 and len(returns) == len(actions)
     before = float(np.mean(agreement(model.policy, data)))
-    stats = behaviour_clone(model, data, epochs=400)  # 179 samples: many passes
+    stats = behaviour_clone(model, data, epochs=1000)  # 389 samples: many passes
     assert stats["agreement"] >= 0.5 > before + 0.3, (before, stats)
     assert torch.allclose(model.policy.log_std, torch.full((13,), -2.0))  # untouched
     vec.close()

@@ -120,3 +120,21 @@ def test_joint_grasp_harness_warm_starts_and_reports_the_joint_teacher(tmp_path)
     assert [e["seed"] for e in results["scripted_joint"]] == [e["seed"] for e in results["learned"][0]]
     text = write_report(results, tmp_path, ["- run: smoke"]).read_text()
     assert "| scripted: tactofind, as setpoint deltas | joint |" in text
+
+
+def test_evaluation_envs_draw_novel_objects_by_default():
+    from tactofind_policies.rl.harness import env_factory
+
+    cfg = RLConfig(task="Localize-v0", n_envs=1, vec_env="dummy", log_dir=None, progress=False)
+    splits = {}
+    for name, factory in (("train", env_factory(cfg)),
+                          ("eval", env_factory(cfg, evaluation=True)),
+                          ("eval test", env_factory(RLConfig(task="Localize-v0",
+                                                             eval_object_split="test"),
+                                                    evaluation=True))):
+        env = factory()
+        splits[name] = env.unwrapped.config["object_split"]
+        env.close()
+    assert splits == {"train": "train", "eval": "val", "eval test": "test"}
+    with pytest.raises(ValueError, match="eval_object_split"):
+        RLConfig(task="Localize-v0", eval_object_split="novel")

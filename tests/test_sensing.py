@@ -16,9 +16,9 @@ import tactofind_envs
 from tactofind_envs import constants as C
 from tactofind_envs import scene
 from tactofind_envs.components import OccupancyMap, ProbeGrid
+from tactofind_envs.world import sensing as sensing_model
 from tactofind_envs.world.base import ProbeResult
 from tactofind_envs.world.scenarios import SCENARIOS
-from tactofind_envs.world import sensing as sensing_model
 from tactofind_envs.world.sensing import SensingModel
 from tactofind_envs.world.settings import WorldSettings
 from tactofind_policies import scripted_policy

@@ -1,14 +1,18 @@
-"""Tables II and III of the paper: identification accuracy of the touch encoder, trial by trial.
+"""The touch encoder's identification accuracy, trial by trial, under our offline protocol.
 
-A scene is one trial of the paper's protocol, run in the simulator: five distinct objects of the
-novel ``val`` split; the target is tapped alone in the bin at one random pose (the touch
-"outside the bin") and every candidate at another random pose, by the radial-tapping policy with
-the row's tapping options. Rows with distractors tap each object among other ``val`` objects,
-never candidates of the trial, as in a task's bin; rows naming a scenario tap in that scenario's
+A scene is one trial, run in the simulator: five distinct objects of the novel ``val`` split;
+the target is tapped alone in the bin at one random pose (the touch "outside the bin") and
+every candidate at another random pose, by the radial-tapping policy from the object's true
+center, with the row's tapping options. Rows with distractors tap each object among other
+``val`` objects, never candidates of the trial; rows naming a scenario tap in that scenario's
 world. The trial succeeds for an embedder when the target's candidate has the highest cosine
 similarity to the query; the 3-candidate trial keeps the target and the first two other
 candidates. Every embedder (the shipped encoder, the radial-histogram baseline and any
 ``weights`` given as ``NAME=PATH``) scores the same rollouts.
+
+The protocol is ours: the paper's identification figures (its Tables II and III) are measured
+in the bin, from localized centers, which is the interaction table (tactofind.bench.interaction);
+no paper figure is set against these rows.
 """
 
 from __future__ import annotations
@@ -35,15 +39,6 @@ ROWS = {  # tapping options of tactofind_policies.tapping.tap_object ("distracto
     "ours, ideal": {"scenario": "ideal"},
     "ours, clutter (among 3 touching distractors)": {"scenario": "clutter", "distractors": 3},
     "ours, hard (among 3 touching distractors)": {"scenario": "hard", "distractors": 3},
-}
-PAPER = {  # val 5 objects, val 3 objects (Table III: transformer + InfoNCE; Table II: ablations)
-    "ours": ("69.8 ± 1.2 %", "80.3 ± 1.0 %"),
-    "no relocalization": ("58.5 ± 1.4 %", "-"),
-    "noisy sensors": ("54.4 ± 1.4 %", "-"),
-    "ours, each tapped among 2 distractors": ("-", "-"),
-    "ours, ideal": ("-", "-"),
-    "ours, clutter (among 3 touching distractors)": ("-", "-"),
-    "ours, hard (among 3 touching distractors)": ("-", "-"),
 }
 MAIN_ROW = "ours"
 _CACHE: dict = {}  # per worker process: the object set and the embedders
@@ -134,10 +129,13 @@ def render(records: list[dict], units_: list[dict]) -> list[str]:
     columns = (["encoder"] if has_encoder else []) + names
     label = {"encoder": "shipped encoder", "baseline": "radial-histogram baseline"}
     head = ["tapping", *[f"{label.get(c, c)}, {k} objects" for c in columns for k in (5, 3)],
-            "contacts per rollout", "displacement", "trials", "paper (5, 3; ours: Table III, "
-            "ablations: Table II)"]
-    lines = [f"# Touch encoder: identification accuracy (paper Tables II and III), "
+            "contacts per rollout", "displacement", "trials"]
+    lines = [f"# Touch encoder: identification accuracy under our offline protocol, "
              f"`{CONFIG['object_split']}` objects", "",
+             "Each object tapped from its true center, the target alone in the bin. The protocol "
+             "is ours, and no paper figure shares it: the paper's identification figures (Tables "
+             "II and III) are in-bin, from localized centers, and are set against the "
+             "interaction table (`interaction.md`).", "",
              *table_head(*head)]
     for row in ROWS:
         got = [r for r in records if r["row"] == row]
@@ -152,8 +150,7 @@ def render(records: list[dict], units_: list[dict]) -> list[str]:
             cells += [fmt_mean_se([r[f"{prefix}is_success"] for r in got], 100, 1, "%"),
                       fmt_mean_se([r[f"{prefix}is_success_3"] for r in got], 100, 1, "%")]
         cells += [fmt_mean_se([r["contacts"] for r in got], 1, 1),
-                  fmt_mean_se([r["displacement"] for r in got], 100, 2, "cm"), str(len(got)),
-                  " / ".join(PAPER[row])]
+                  fmt_mean_se([r["displacement"] for r in got], 100, 2, "cm"), str(len(got))]
         lines.append(table_row(*cells))
     lines += ["", "Mean ± standard error over trials. Each trial taps the target once and each "
               f"of its {CANDIDATES} candidates once (`tactofind_policies.tapping.tap_object`). "

@@ -1,6 +1,6 @@
 """The grasping phase alone: the scripted caging grasp on Grasp-v0, and why it fails.
 
-The paper reports no table for its grasp; Table VI folds it into the full retrieval. This table
+The paper reports no table for its grasp; Table IV folds it into the full retrieval. This table
 isolates it: one `val` object per scene, the hand above its center plus the localizer's error
 (``candidate_center_noise``), one caging grasp. Each failure gets a measured cause from the
 episode's final ``info`` (``caged``, ``surface_tilt``, ground truth read for the table only):
@@ -14,7 +14,8 @@ episode's final ``info`` (``caged``, ``surface_tilt``, ground truth read for the
   weight, a tip on an edge).
 
 Rows: the scripted grasp (level 0, the adaptive squeeze); the high grasp (level 3, tips 4.5 cm
-above the table: the ``high_grasp`` policy variant); the firm squeeze ablation (``grasp_squeeze``); grippy tips; lower friction; the ideal world; and the
+above the table: the ``high_grasp`` policy variant); the firm squeeze ablation
+(``grasp_squeeze``); grippy tips; lower friction; the ideal world; and the
 clutter and hard scenarios, where object 0 lies among 5 others, touching, in any resting pose
 (lying bottles, cups on their side); and the hard scenario with a contact debounce of 2 readings
 (``contact_debounce``): its 1 % false contacts per reading otherwise stop closing fingers short.
@@ -100,10 +101,11 @@ def render(records: list[dict], units_: list[dict]) -> list[str]:
         f"# The grasping phase alone, Grasp-v0, `{CONFIG['object_split']}` objects", "",
         "One object per scene, the hand above its center plus the localizer's error "
         "(`candidate_center_noise`), one scripted caging grasp; success: lifted 10 cm and held "
-        "1 s. The paper has no table for it (Table VI includes it). Causes of failure, as a "
-        "share of all scenes (module `tactofind.bench.grasp`): *not caged* (fewer than three "
-        "tips touched), *beyond the friction cone* (caged on a surface tilted upwards more than "
-        "atan(mu): no pinch force can lift it), *slipped* (caged on holdable surfaces, dropped).",
+        "1 s. The paper has no table for it (Table IV, the full retrieval, includes it). "
+        "Causes of failure, as a share of all scenes (module `tactofind.bench.grasp`): "
+        "*not caged* (fewer than three tips touched), *beyond the friction cone* (caged on a "
+        "surface tilted upwards more than atan(mu): no pinch force can lift it), *slipped* "
+        "(caged on holdable surfaces, dropped).",
         "",
         *table_head("metric", *rows),
         line("lifted and held", lambda got: pct([r["is_success"] for r in got])),

@@ -6,8 +6,8 @@
    state (after a seeded reset), blocks interleaved and medians reported, so a busy CPU hits
    both alike. Scenes: Localize-v0 under ``paper`` (3 objects) and Retrieve-v0 under ``hard``
    (6 light objects).
-2. Stability: resets of Retrieve-v0 under ``hard`` on the seeds whose Table VI scenes diverged
-   under implicitfast (``benchmarks/results/retrieval.md``, 11 of 200 at 5686fdc), under each
+2. Stability: resets of Retrieve-v0 under ``hard`` on the seeds whose full-retrieval (Table IV)
+   scenes diverged under implicitfast (``benchmarks/results/retrieval.md``, 11 of 200 at 5686fdc), under each
    integrator: how many raise ``PhysicsError``.
 """
 
@@ -31,8 +31,8 @@ from tactofind_envs.world.bin_scene import INTEGRATORS
 RESULTS = RESULTS_DIR / "integrators.md"
 SCENES = (("TactoFind/Localize-v0", "paper", {}), ("TactoFind/Retrieve-v0", "hard",
                                                   {"object_split": "val"}))
-# Table VI seeds of the hard row that raised PhysicsError under implicitfast (at 5686fdc).
-# Found by resetting every Table VI seed (1,000,000..199) under implicitfast with every body
+# Full-retrieval table seeds of the hard row that raised PhysicsError under implicitfast (at 5686fdc).
+# Found by resetting every seed of that table (1,000,000..199) under implicitfast with every body
 # awake, after scenes kept their drawn object order (before it, other seeds: 1,000,018, ...);
 # of the five found, 1,000,067 no longer diverges with island sleeping, the default since,
 # and 1,000,002 and 1,000,163 no longer since readings at the camera rate (fc4c9f7: the
@@ -93,7 +93,7 @@ def main() -> None:
               "from the state after `reset(seed=0)`.", "",
               "## 2. Hard-scenario resets that diverge", "",
               f"Retrieve-v0, `scenario=\"hard\"`, `val` objects, on the {len(DIVERGED_SEEDS)} "
-              "Table VI seeds whose scenes raised `PhysicsError` under implicitfast: "
+              "full-retrieval table seeds whose scenes raised `PhysicsError` under implicitfast: "
               + ", ".join(f"{s:,}" for s in DIVERGED_SEEDS) + ".", "",
               "| integrator | resets raising PhysicsError |", "|---|---|"]
     for name in INTEGRATORS:

@@ -1,4 +1,5 @@
-"""Tables II and IV of the paper: interaction strategies for identification, in the env.
+"""Tables II, V and VI of the paper: interaction strategies for identification, in the env
+(moving objects: Table II; static: Table V; friction: Table VI).
 
 Each row runs Identify-v0 episodes (5 candidates from the novel ``val`` split) with a scripted
 tapping variant and records identification success (the default matcher: the shipped touch
@@ -12,7 +13,7 @@ import numpy as np
 
 from tactofind.bench.ablations import DEFLECTION_GUARD
 from tactofind.bench.runner import scripted_episode, select_rows, target_family
-from tactofind.bench.stats import family_table, metric_cells, table_head
+from tactofind.bench.stats import PAPER_SETUP, family_table, metric_cells, table_head
 
 NAME = "interaction"
 NOISY_SIGMA = 1.0  # N, sensor_noise of the noisy-sensors row
@@ -35,7 +36,7 @@ PAPER = {  # accuracy (5 objects, val), successful taps
     "no relocalization": "58.5 ± 1.4 % | 157.1 ± 0.8",
     "noisy sensors": "54.4 ± 1.4 % | 183.8 ± 0.7",
     "ours (static objects)": "86.2 ± 0.9 % | 235.4 ± 1.2",
-    "ours, mu 0.25": "65.3 ± 1.3 % | -",  # Table V
+    "ours, mu 0.25": "65.3 ± 1.3 % | -",  # Table VI
     "ours, mu 0.1": "53.8 ± 1.4 % | -",
 }
 
@@ -64,7 +65,7 @@ def run_unit(unit: dict) -> dict:
 
 def render(records: list[dict], units_: list[dict]) -> list[str]:
     matchers = sorted({r["matcher"] for r in records})
-    lines = [f"# Interaction strategies (paper Tables II and IV), Identify-v0, "
+    lines = [f"# Interaction strategies (paper Tables II, V and VI), Identify-v0, "
              f"`{CONFIG['object_split']}` split", "",
              f"Identification by `{', '.join(matchers)}`; 5 candidates per episode; "
              f"noisy sensors: sensor_noise={NOISY_SIGMA} N.", "",
@@ -79,7 +80,7 @@ def render(records: list[dict], units_: list[dict]) -> list[str]:
         lines.append(f"| {row} | {metric_cells(got, COLUMNS)} | {len(got)} "
                      f"| {np.mean([r['wall'] for r in got]):.1f} | {PAPER.get(row, '-')} |")
     lines += ["", "Mean ± standard error over episodes. Successful taps: fingertip contacts "
-              "recorded on the candidates."]
+              "recorded on the candidates.", "", PAPER_SETUP]
     main = [r for r in records if r["row"] == MAIN_ROW]
     if main:
         lines += ["", f"Accuracy per target family, row \"{MAIN_ROW}\":", "",

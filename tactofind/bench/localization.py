@@ -1,7 +1,7 @@
-"""Tables I and V of the paper: localization success, center error and displacement.
+"""Tables I and VI of the paper: localization success, center error and displacement.
 
 Rows: grid probing + K-means (ours) and the particle-filter baseline with 1 and 3 objects
-(Table I), and ours at friction 0.5 / 0.25 / 0.1 (Table V), on Localize-v0 with objects of the
+(Table I), and ours at friction 0.5 / 0.25 / 0.1 (Table VI), on Localize-v0 with objects of the
 novel ``test`` split. Every row runs the same seeds.
 """
 
@@ -11,11 +11,11 @@ import numpy as np
 
 from tactofind.bench.ablations import DEFLECTION_GUARD
 from tactofind.bench.runner import scripted_episode, select_rows
-from tactofind.bench.stats import fmt_mean_se, metric_cells, table_head, table_row
+from tactofind.bench.stats import PAPER_SETUP, fmt_mean_se, metric_cells, table_head, table_row
 
 NAME = "localization"
 CONFIG = {"env": "TactoFind/Localize-v0", "object_split": "test"}
-PAPER = {  # Tables I and V of the paper (simulation): success, error, displacement
+PAPER = {  # Tables I and VI of the paper (simulation): success, error, displacement
     "ours, 1 object": "99.2 ± 0.2 % | 3.2 ± 0.1 cm | 1.8 ± 0.1 cm",
     "particle filter, 1 object": "94.6 ± 0.6 % | 4.5 ± 0.3 cm | 1.5 ± 0.1 cm",
     "ours, 3 objects (mu 0.5)": "91.3 ± 1.7 % | 3.6 ± 0.2 cm | 1.7 ± 0.1 cm",
@@ -96,7 +96,7 @@ def object_errors(predicted: np.ndarray, truth: np.ndarray) -> list[float]:
 
 
 def render(records: list[dict], units_: list[dict]) -> list[str]:
-    lines = ["# Localization (paper Tables I and V), Localize-v0, novel `test` objects", "",
+    lines = ["# Localization (paper Tables I and VI), Localize-v0, novel `test` objects", "",
              "Scenario `paper` unless the row names another.", "",
              "| method | success | success 3 cm | center error | displacement | max displacement "
              "| tipped / scene | probes | scenes | wall s/scene | paper (success, error, displacement) |",
@@ -110,7 +110,7 @@ def render(records: list[dict], units_: list[dict]) -> list[str]:
     lines += ["", "Mean ± standard error over scenes. Success: every true center matched "
               "one-to-one within 7.5 cm (`tactofind_envs.metrics.SUCCESS_RADIUS`). "
               "Displacement: mean horizontal motion of the objects; tipped: objects whose up "
-              "axis turned more than 30 degrees."]
+              "axis turned more than 30 degrees.", "", PAPER_SETUP]
     lines += hidden_k_lines(records)
     lines += family_table([r for r in records if r["row"] == MAIN_ROW], MAIN_ROW)
     return lines

@@ -65,17 +65,18 @@ def config_flags(cls) -> list[Flag]:
         kind = _value_type(hints[f.name])
         default = f.default_factory() if f.default is dataclasses.MISSING else f.default
         kwargs = {"help": meta.get("help", "")}
+        name = f.name.replace("_", "-")
         if kind is bool:
-            flag = meta.get("flag", f"--no-{f.name}" if default else f"--{f.name}")
+            flag = meta.get("flag", f"--no-{name}" if default else f"--{name}")
             kwargs.update(action="store_true")
             kwargs["help"] = ("without " if default else "") + kwargs["help"]
             to_field = (lambda v: not v) if default else bool
         elif kind is dict:
-            flag = meta.get("flag", f"--{f.name}")
+            flag = meta.get("flag", f"--{name}")
             kwargs.update(default=None)
             to_field = json_object(flag)
         else:
-            flag = meta.get("flag", f"--{f.name}")
+            flag = meta.get("flag", f"--{name}")
             value = meta.get("cli_default", meta.get("from_field", _identity)(default))
             kwargs.update(default=value)
             if kind in (int, float) or (kind is tuple and isinstance(value, int)):

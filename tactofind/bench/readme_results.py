@@ -11,7 +11,8 @@ learned against scripted from the `tactofind bench rl` reports (``rl_*.json``) o
 records were measured at (stamped on each record; older records: the file's). An RL report whose
 agents observed the touch encoder is marked stale when it was measured before the shipped
 encoder weights last changed; an Identify-v0 report measured before scenes stopped leaking the
-target through candidate order is marked as such.
+target through candidate order is marked as such; every report says which objects its agents
+were evaluated on.
 """
 
 from __future__ import annotations
@@ -59,7 +60,8 @@ LINES = [
      "clutter (6, K unknown), deflection guard", (("is_success", 100, 1, "%"),), "-"),
     ("same, deflection guard and K from the map's spread (ablations): success", "localization",
      "clutter (6, K unknown), deflection guard, K by spread", (("is_success", 100, 1, "%"),), "-"),
-    ("identification, 1 of 5 novel objects (moving / static)", "interaction",
+    ("identification in the bin, 1 of 5 novel objects (moving / static; the paper's Tables II "
+     "and III)", "interaction",
      ("ours (moving objects)", "ours (static objects)"),
      (("is_success", 100, 1, "%"),),
      "69.8 % / 86.2 %"),
@@ -105,8 +107,9 @@ LINES = [
      (("is_success", 100, 1, "%"),), "-"),
     ("same, hard scenario with a 2-reading contact debounce (ablation)", "grasp",
      "hard, contact debounce 2", (("is_success", 100, 1, "%"),), "-"),
-    ("touch encoder, one trial of 5 / 3 novel candidates (Table III)", "encoder", "ours",
-     (("is_success", 100, 1, "%"), ("is_success_3", 100, 1, "%")), "69.8 % / 80.3 %"),
+    ("touch encoder, our offline protocol (each object tapped from its true center, the target "
+     "alone; no paper figure shares it): one trial of 5 / 3 novel candidates", "encoder", "ours",
+     (("is_success", 100, 1, "%"), ("is_success_3", 100, 1, "%")), "-"),
     ("same trials, radial-histogram baseline", "encoder", "ours",
      (("baseline_is_success", 100, 1, "%"), ("baseline_is_success_3", 100, 1, "%")), "-"),
     ("same trials, 846f8fc's encoder (trained on objects tapped in 5-object bins)", "encoder",
@@ -253,6 +256,10 @@ def rl_lines(results: Path, links_to: str = "benchmarks/results/") -> list[str]:
         if cfg["task"] in ORDER_LEAK_TASKS and match and measured_before(match.group(1), ORDER_FIX):
             training += (f"; **measured before the order fix** ({ORDER_FIX}): its agents could "
                          "read the target's family from the candidate index")
+        if cfg["object_set"] is None:
+            split = cfg.get("eval_object_split", cfg["env_kwargs"].get("object_split", "train"))
+            training += (f"; evaluated on `{split}` objects"
+                         + (" (the objects it trained on)" if split == "train" else ""))
         lines.append(f"| {cfg['task']} | {training} | {cells[0]} | {cells[1]} | {link} |")
     return lines if len(lines) > 3 else []
 

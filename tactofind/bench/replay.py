@@ -11,7 +11,7 @@ was rendered without them).
 What a replay can and cannot say: a change that touches most scenes (the world's physics, a
 sensing default, the scene generator) shows in the first replayed scene. A change that touches
 few scenes can pass unseen: the pooled encoder of cf24138 changed 41 of the 200 records of
-Table VI's main row, which 2 replays per row miss two times in three (0.8 squared). So a row
+the full-retrieval table's main row, which 2 replays per row miss two times in three (0.8 squared). So a row
 whose inputs are known to have changed since its commit (it uses the encoder, the encoder
 changed) is re-measured whatever its replays say; replay finds the changes nobody knew of.
 """

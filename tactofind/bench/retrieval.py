@@ -1,4 +1,4 @@
-"""Table VI of the paper (simulation): the full scripted retrieval on Retrieve-v0.
+"""Table IV of the paper (simulation): the full scripted retrieval on Retrieve-v0.
 
 Scenes of 3 novel objects (``val`` split). Per scene, from the episode's final ``info``: overall
 success (the target lifted 10 cm and held 1 s), localization success and center error after
@@ -11,7 +11,7 @@ from __future__ import annotations
 
 from tactofind.bench.ablations import DEFLECTION_GUARD, GRASP_SQUEEZE
 from tactofind.bench.runner import scripted_episode, select_rows, target_family
-from tactofind.bench.stats import family_table, fmt_mean_se, table_head
+from tactofind.bench.stats import PAPER_SETUP, family_table, fmt_mean_se, table_head
 from tactofind.bench.threads import single_threaded
 
 NAME = "retrieval"
@@ -70,7 +70,7 @@ def render(records: list[dict], units_: list[dict]) -> list[str]:
 
     cm = lambda values: fmt_mean_se(values, 100, 1, "cm")  # noqa: E731
     lines = [
-        f"# Full retrieval (paper Table VI, simulation), Retrieve-v0, `{CONFIG['object_split']}` "
+        f"# Full retrieval (paper Table IV, simulation), Retrieve-v0, `{CONFIG['object_split']}` "
         "objects", "",
         "Columns are rows of the benchmark: `ours` is the paper's world (3 objects) and the "
         "scripted method; `high grasp (40 % of the tapped height)` the same world with the "
@@ -96,6 +96,7 @@ def render(records: list[dict], units_: list[dict]) -> list[str]:
         line("wall time per retrieval", "wall", lambda v: fmt_mean_se(v, 1, 1, "s")),
         f"| episodes | {' | '.join(str(len(by_row[row])) for row in rows)} | |", "",
         "Mean ± standard error over episodes; the metrics are Retrieve-v0's final `info`.",
+        "", PAPER_SETUP,
     ]
     if MAIN_ROW in by_row:
         lines += ["", f"Success (target lifted and held) per target family, row \"{MAIN_ROW}\":",

@@ -98,8 +98,11 @@ def write_report(results: dict, out_dir, provenance_lines: list[str],
         f"with seed {results['scripted'][0]['seed']} + i, so both face the same scenes"
         + (" (joint-control agents: the same scenes, since the reset does not depend on the "
            "control mode)" if cfg["control"] == "joint" else "") + ".",
-        f"Objects: {cfg['object_set'] or 'mesh set, ' + cfg['env_kwargs'].get('object_split', 'train')}"
-        f"; env kwargs: {cfg['env_kwargs'] or 'defaults'}; max_episode_steps: "
+        "Objects: " + (cfg["object_set"] or "mesh set, trained on "
+                       + cfg["env_kwargs"].get("object_split", "train") + ", evaluated on "
+                       + cfg.get("eval_object_split", cfg["env_kwargs"].get("object_split",
+                                                                            "train")))
+        + f"; env kwargs: {cfg['env_kwargs'] or 'defaults'}; max_episode_steps: "
         f"{cfg['max_episode_steps'] or 'registered'}; hyperparameters: defaults of "
         f"`tactofind_policies.rl.harness.default_hyperparams` {cfg['hyperparams'] or ''}"
         f"; touch-similarity feature: {cfg.get('similarity', 'histogram')}"

@@ -94,11 +94,17 @@ def table_config(table, options: dict) -> dict:
 
 
 def _write_markdown(table, out: Path, records: list[dict], units: list[dict], seeds: str,
-                    wall: float, workers: str, measured_at: str) -> Path:
+                    wall: float, workers: str, measured_at: str, rendered: bool = False) -> Path:
     lines = table.render(measured(records), units) + ["", *provenance(
         seeds, wall, workers, getattr(table, "EXTRA_PACKAGES", ())), *physics_error_lines(records)]
     lines = with_measured_at(lines, measured_at)
-    return atomic_write(out / f"{table.NAME}.md", "\n".join(lines) + "\n")
+    path = out / f"{table.NAME}.md"
+    if rendered and path.exists():  # records carry no machine: keep the one of their runs
+        earlier = [line for line in path.read_text().splitlines()
+                   if line.startswith("- machine:")]
+        if earlier:
+            lines = [earlier[0] if line.startswith("- machine:") else line for line in lines]
+    return atomic_write(path, "\n".join(lines) + "\n")
 
 
 def render_table(table, out: str | Path, sources: tuple = (), measured_at: str | None = None,
@@ -129,7 +135,7 @@ def render_table(table, out: str | Path, sources: tuple = (), measured_at: str |
     wall = sum(r.get("wall", 0.0) for r in records)
     return _write_markdown(table, out, records, [], seeds, wall,
                            "rendered from the records of earlier runs (wall time: their sum)",
-                           measured_at or measured_at_summary(records))
+                           measured_at or measured_at_summary(records), rendered=True)
 
 
 def run_table(table, scenes: int, seed_start: int, pool, out: str | Path, progress: bool = True,

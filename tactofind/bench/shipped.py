@@ -54,10 +54,12 @@ def agent_config(meta: dict, episodes: int, fidelity: str = "physics"):
 
 
 def score(name: str, episodes: int | None = None, fidelity: str = "physics",
-          world: dict | None = None) -> dict:
+          world: dict | None = None, object_split: str | None = None) -> dict:
     """The agent ``name`` and the scripted policy on the agent's published evaluation seeds
     (the first ``episodes`` of them, default all), in the world ``fidelity``, with the world
-    keywords ``world`` on top of the agent's own (e.g. the settings it was trained under)."""
+    keywords ``world`` on top of the agent's own (e.g. the settings it was trained under), on
+    the evaluation split ``object_split`` (default RLConfig.eval_object_split: novel objects,
+    unless the agent's metadata names another split)."""
     from tactofind.bench.provenance import commit
     from tactofind_policies.learned import AGENTS_DIR
     from tactofind_policies.rl.harness import (
@@ -77,8 +79,10 @@ def score(name: str, episodes: int | None = None, fidelity: str = "physics",
     cfg = agent_config(meta, last - first + 1, fidelity)
     if world:
         cfg = dataclasses.replace(cfg, env_kwargs={**cfg.env_kwargs, **world})
+    if object_split is not None:
+        cfg = dataclasses.replace(cfg, eval_object_split=object_split)
     start = time.perf_counter()
-    env = make_vec(cfg, fidelity=fidelity)
+    env = make_vec(cfg, fidelity=fidelity, evaluation=True)
     try:
         model = algorithm(cfg.algo).load(str(AGENTS_DIR / f"{name}.zip"), device="cpu")
         learned = evaluate_episodes(model, env, cfg.eval_episodes, cfg.algo == "maskable_ppo",
@@ -88,6 +92,7 @@ def score(name: str, episodes: int | None = None, fidelity: str = "physics",
     scripted = evaluate_scripted(cfg)
     keys = METRICS[cfg.task]
     return {"agent": name, "task": cfg.task, "trained_at": meta["trained_at"], "fidelity": fidelity,
+            "eval_object_split": cfg.eval_object_split if cfg.object_set is None else None,
             "scored_at": commit(),
             "steps": cfg.steps, "seeds": [first, last], "wall": time.perf_counter() - start,
             "published": meta["evaluation"], "published_n": published_n,

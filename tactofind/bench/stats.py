@@ -8,6 +8,12 @@ import math
 import numpy as np
 from scipy import stats
 
+# What the paper column of every table compares against: the paper's own simulation.
+PAPER_SETUP = ("Paper column: the paper's simulated figures, from PyBullet with 150 scanned and "
+               "ShapeNet meshes; ours are a MuJoCo world with generated objects and our "
+               "assumptions (latency, deceleration, overtravel budget, gaps: "
+               "`tactofind_envs.world.scenarios`), so they compare protocols, not worlds.")
+
 
 def mean_se(values) -> tuple[float, float]:
     """Mean and standard error of the mean (``scipy.stats.sem``) of the finite values;

@@ -43,7 +43,7 @@ class GraspEnv(TactoFindEnv):
     ## Rewards
     ``reward_progress``: ``progress_weight`` (10) x increase of min(lift, 0.1 m) of the object
     (potential difference); ``reward_success`` ``success_reward`` (1); ``reward_time``
-    -``time_cost`` (0.005) per simulated second.
+    -``time_cost`` (0.001) per simulated second.
 
     Joint control adds two potential-based shaping terms (Ng et al. 1999: they leave the best
     policy unchanged), so that a learner finds the object before it can lift it:
@@ -79,6 +79,11 @@ class GraspEnv(TactoFindEnv):
       "assumed-real": the paper's protocol with our assumptions);
       joint control's reach and touch shaping terms added.
     - v0 (unreleased): info ``surface_tilt`` after a primitive grasp.
+    - v0 (unreleased): every touch reading is the sensing model's, taken once per camera frame
+      (30 Hz) and delivered a latency later, in both control modes; guarded moves run slower
+      (capped for a frame's wait) and no longer time out at those speeds; the time reward's
+      default ``time_cost`` is 0.001 per simulated second (was 0.005, which made the scripted
+      method's return negative in Localize-v0 and Retrieve-v0 at those speeds).
     """
 
     time_limits = {"primitive": 20, "joint": 300}

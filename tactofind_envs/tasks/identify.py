@@ -83,7 +83,7 @@ class IdentifyEnv(TactoFindEnv):
 
     ## Rewards
     ``reward_success`` ``success_reward`` (1) for naming the target; ``reward_time``
-    -``time_cost`` (0.005) per simulated second; ``reward_invalid`` -``invalid_action_cost``
+    -``time_cost`` (0.001) per simulated second; ``reward_invalid`` -``invalid_action_cost``
     (0.01).
 
     ## Starting State
@@ -115,6 +115,11 @@ class IdentifyEnv(TactoFindEnv):
     - v0 (unreleased): a scene's objects are in the order drawn, not the pool's
       (family-grouped) order, which told an agent where the target's family sat; the same
       seed now places the objects differently.
+    - v0 (unreleased): every touch reading is the sensing model's, taken once per camera frame
+      (30 Hz) and delivered a latency later, in both control modes; guarded moves run slower
+      (capped for a frame's wait) and no longer time out at those speeds; the time reward's
+      default ``time_cost`` is 0.001 per simulated second (was 0.005, which made the scripted
+      method's return negative in Localize-v0 and Retrieve-v0 at those speeds).
     """
 
     supports_kinematic = True

@@ -62,7 +62,7 @@ class LocalizeEnv(TactoFindEnv):
     ## Rewards
     ``reward_progress``: ``progress_weight`` (10) x decrease of the center error of the current
     K-means answer (capped at 0.25 m; a potential difference, so it telescopes to the final
-    error); ``reward_time``: -``time_cost`` (0.005) per simulated second; ``reward_invalid``:
+    error); ``reward_time``: -``time_cost`` (0.001) per simulated second; ``reward_invalid``:
     -``invalid_action_cost`` (0.01) for a repeated probe; ``reward_success``:
     ``success_reward`` (1) at the end when localization succeeds. Each term is in ``info``.
 
@@ -101,6 +101,11 @@ class LocalizeEnv(TactoFindEnv):
     - v0 (unreleased): a scene's objects are in the order drawn, not the pool's
       (family-grouped) order, which told an agent where the target's family sat; the same
       seed now places the objects differently.
+    - v0 (unreleased): every touch reading is the sensing model's, taken once per camera frame
+      (30 Hz) and delivered a latency later, in both control modes; guarded moves run slower
+      (capped for a frame's wait) and no longer time out at those speeds; the time reward's
+      default ``time_cost`` is 0.001 per simulated second (was 0.005, which made the scripted
+      method's return negative in Localize-v0 and Retrieve-v0 at those speeds).
     """
 
     supports_kinematic = True

@@ -61,7 +61,7 @@ class RetrieveEnv(TactoFindEnv):
 
     ## Rewards
     ``reward_success`` ``success_reward`` (1) when the target is retrieved; ``reward_time``
-    -``time_cost`` (0.005) per simulated second; ``reward_invalid`` -``invalid_action_cost``
+    -``time_cost`` (0.001) per simulated second; ``reward_invalid`` -``invalid_action_cost``
     (0.01).
 
     ## Starting State
@@ -105,6 +105,11 @@ class RetrieveEnv(TactoFindEnv):
       candidates' one-to-one matching to the objects), no longer that its center lay within
       7.5 cm of the target: two candidates can both lie that close to it, and only one stands
       for it. The distance test is kept as ``grasped_near_target``.
+    - v0 (unreleased): every touch reading is the sensing model's, taken once per camera frame
+      (30 Hz) and delivered a latency later, in both control modes; guarded moves run slower
+      (capped for a frame's wait) and no longer time out at those speeds; the time reward's
+      default ``time_cost`` is 0.001 per simulated second (was 0.005, which made the scripted
+      method's return negative in Localize-v0 and Retrieve-v0 at those speeds).
     """
 
     supports_kinematic = True

@@ -77,6 +77,9 @@ class GeometricMotion(Motion):
         self.bin_scene = bin_scene
         self.on_substep = on_substep
         bin_scene.set_island_sleep(False)  # no mj_step from here on: mj_kinematics moves all
+        # the settle's last mj_step left body positions one substep behind qpos; the twin only
+        # moves them by mj_kinematics, so bring them up to date before the episode starts
+        mujoco.mj_kinematics(bin_scene.model, bin_scene.data)
         if self._prepared is not bin_scene.model:
             self._prepare(bin_scene)
         self._pose = np.asarray(C.PROBE_FINGER_POSE, float)  # the reset's home pose

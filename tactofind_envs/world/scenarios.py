@@ -50,7 +50,7 @@ SCENARIOS = {
               "candidate_center_noise": 0.01 * math.sqrt(math.pi / 2)},
     "clutter": _CLUTTER,
     # 20-100 g objects diverge under implicitfast (a lying bottle spins up while it waits
-    # outside the bin: 11 of 200 Table VI scenes), so "hard" integrates Coriolis forces.
+    # outside the bin: 11 of 200 full-retrieval table scenes), so "hard" integrates Coriolis forces.
     "hard": {**_CLUTTER, "mass_range": (0.02, 0.1), "contact_miss_rate": 0.05,
              "false_contact_rate": 0.01, "tip_position_noise": 0.003, "integrator": "implicit"},
 }

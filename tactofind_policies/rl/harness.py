@@ -20,6 +20,7 @@ from dataclasses import dataclass
 import gymnasium as gym
 import numpy as np
 
+from tactofind_envs.objects.catalog import SPLITS as OBJECT_SPLITS
 from tactofind_envs.seeds import EVAL_SEED_START  # evaluation scenes: never a training reset
 from tactofind_envs.world import FIDELITIES
 from tactofind_policies.options import option
@@ -85,6 +86,11 @@ class RLConfig:
                            help="the world agents train in (kinematic: the fast twin)")
     eval_fidelity: str = option("physics", choices=FIDELITIES,
                                 help="the world learned and scripted policies are evaluated in")
+    eval_object_split: str = option("val", choices=OBJECT_SPLITS,
+                                    help="mesh set split learned and scripted policies are "
+                                         "evaluated on (val: novel objects, never in the touch "
+                                         "encoder's or the agents' training; train: the "
+                                         "objects they trained on); other object sets: ignored")
     eval_seed_base: int = option(EVAL_SEED_START, flag="--eval-seed-start",
                                  help="evaluation episode i is the reset with this seed + i")
     hyperparams: dict = option(factory=dict, metavar="JSON",
@@ -129,6 +135,9 @@ class RLConfig:
         for name in ("fidelity", "eval_fidelity"):
             if getattr(self, name) not in FIDELITIES:
                 raise ValueError(f"{name}={getattr(self, name)!r} is not one of {FIDELITIES}")
+        if self.eval_object_split not in OBJECT_SPLITS:
+            raise ValueError(f"eval_object_split={self.eval_object_split!r} is not one of "
+                             f"{OBJECT_SPLITS}")
         if self.similarity not in _matchers():
             raise ValueError(f"similarity={self.similarity!r} is not one of {_matchers()}")
         if self.actions not in _actions():
@@ -207,10 +216,12 @@ class _EnvFactory:
 
 
 def env_factory(cfg: RLConfig, control: str | None = None, fidelity: str = "physics",
-                actions: str | None = None) -> _EnvFactory:
+                actions: str | None = None, evaluation: bool = False) -> _EnvFactory:
     """A constructor of the run's env in this world (``control`` and ``actions``: default the
-    config's; the scripted reference passes actions="env")."""
-    kwargs = dict(cfg.env_kwargs)
+    config's; the scripted reference passes actions="env"); an ``evaluation`` env draws the
+    mesh set's ``cfg.eval_object_split`` objects."""
+    kwargs = _object_kwargs(cfg, evaluation)
+    kwargs.pop("object_set", None)  # the factory passes the object set on its own
     if fidelity != "physics":
         kwargs["fidelity"] = fidelity
     return _EnvFactory(cfg.env_id, control or cfg.control, cfg.object_set,
@@ -218,12 +229,12 @@ def env_factory(cfg: RLConfig, control: str | None = None, fidelity: str = "phys
 
 
 def make_vec(cfg: RLConfig, control: str | None = None, n_envs: int | None = None,
-             fidelity: str = "physics", actions: str | None = None):
+             fidelity: str = "physics", actions: str | None = None, evaluation: bool = False):
     """The run's vector env of ``n_envs`` (default the config's) ``env_factory`` envs."""
     from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecMonitor
 
     n = cfg.n_envs if n_envs is None else n_envs
-    factory = env_factory(cfg, control, fidelity, actions)
+    factory = env_factory(cfg, control, fidelity, actions, evaluation)
     if n == 1 or cfg.vec_env == "dummy":
         return VecMonitor(DummyVecEnv([factory] * n))
     # The forkserver imports the heavy modules once; each worker forks from it ready to run.
@@ -347,11 +358,12 @@ def train_seed(job: tuple) -> dict:
     run = SeedRun(cfg.log_dir, cfg.name, seed, cfg.identity()) if cfg.log_dir else None
     done = run.result() if run else None
     if done is not None and done.get("steps") == cfg.steps and \
-            len(done["learned"]) == cfg.eval_episodes:
+            len(done["learned"]) == cfg.eval_episodes and \
+            done.get("eval_object_split", "train") == cfg.eval_object_split:
         return done
     t0 = time.perf_counter()
     env = make_vec(cfg, fidelity=cfg.fidelity)
-    eval_env = make_vec(cfg, fidelity=cfg.eval_fidelity)
+    eval_env = make_vec(cfg, fidelity=cfg.eval_fidelity, evaluation=True)
     try:
         resumed = run.load(algorithm(cfg.algo), env) if run else None
         model, curve = resumed if resumed else (make_agent(cfg, env, seed), [])
@@ -380,6 +392,7 @@ def train_seed(job: tuple) -> dict:
         env.close()
         eval_env.close()
     result = {"seed": seed, "steps": cfg.steps, "curve": curve, "learned": learned,
+              "eval_object_split": cfg.eval_object_split,
               "warm_start": run.note("warm_start") if run else None,
               "train_wall": run.elapsed() if run else time.perf_counter() - t0,
               "model": str(run.model_path) if run else None}
@@ -393,10 +406,11 @@ def evaluate_scripted(cfg: RLConfig) -> list[dict]:
     in the world they are evaluated in (``cfg.eval_fidelity``)."""
     from tactofind_policies import scripted_policy
 
-    layout = gym.make(cfg.env_id, control="primitive", **_object_kwargs(cfg))
+    layout = gym.make(cfg.env_id, control="primitive", **_object_kwargs(cfg, evaluation=True))
     policy = scripted_policy(layout)
     layout.close()
-    eval_env = make_vec(cfg, control="primitive", fidelity=cfg.eval_fidelity, actions="env")
+    eval_env = make_vec(cfg, control="primitive", fidelity=cfg.eval_fidelity, actions="env",
+                        evaluation=True)
     try:
         return evaluate_episodes(policy, eval_env, cfg.eval_episodes, seed_base=cfg.eval_seed_base)
     finally:
@@ -408,7 +422,7 @@ def evaluate_joint_teacher(cfg: RLConfig) -> list[dict]:
     teacher, tactofind_policies.joint_grasp) on the evaluation seeds of the learned agents."""
     from tactofind_policies.joint_grasp import JointCagingGraspPolicy
 
-    eval_env = make_vec(cfg, control="joint")
+    eval_env = make_vec(cfg, control="joint", evaluation=True)
     try:
         return evaluate_episodes(JointCagingGraspPolicy(), eval_env, cfg.eval_episodes,
                                  seed_base=cfg.eval_seed_base)
@@ -448,8 +462,11 @@ def train_and_evaluate(cfg: RLConfig, map_fn=None) -> dict:
     return results
 
 
-def _object_kwargs(cfg: RLConfig) -> dict:
+def _object_kwargs(cfg: RLConfig, evaluation: bool = False) -> dict:
+    """The env keywords of the run's objects (an evaluation env: the evaluation split)."""
     kwargs = dict(cfg.env_kwargs)
+    if evaluation and cfg.object_set is None:
+        kwargs["object_split"] = cfg.eval_object_split
     if cfg.object_set is not None:
         kwargs["object_set"] = cfg.object_set
     return kwargs
