@@ -281,8 +281,12 @@ def _mid_air_stops(debounce: int, seeds=range(8)) -> int:
 
 
 def test_debounce_lets_descents_through_false_contacts():
-    assert _mid_air_stops(1) >= 6  # nearly every descent stops on a false contact
-    assert _mid_air_stops(2) <= 2  # two false frames in a row: rate squared per frame
+    # A lone false frame (3 tips x 2 % per frame) stops a plain descent within ~17 frames:
+    # nearly every descent stops. With a debounce of 2 only two false frames in a row do, at
+    # 3 x 0.02^2 per frame: over a full descent to the table here (about 350 frames) that is
+    # 1 - (1 - 0.0012)^350 = 0.34 per descent, 2.7 of 8 expected (sd 1.3).
+    assert _mid_air_stops(1) >= 6
+    assert _mid_air_stops(2) <= 4
 
 
 def _object_contact_frictions(env, steps: int = 6) -> tuple[list, list]:

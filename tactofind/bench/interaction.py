@@ -30,6 +30,10 @@ ROWS = {  # name -> (policy variant, env kwargs)
     "ours, hard (6, touching)": ("tactofind", {"scenario": "hard"}),
     "hard, contact debounce 2": ("tactofind", {"scenario": "hard", "contact_debounce": 2}),
     "ours, deflection guard": ("tactofind", {"deflection_guard": DEFLECTION_GUARD}),
+    # the same taps matched by the radial-histogram baseline instead of the touch encoder
+    # (trained on taps of moving objects): isolates the matcher from the interaction
+    "radial histogram (moving objects)": ("geometric", {}),
+    "radial histogram (static objects)": ("geometric", {"static_objects": True}),
 }
 PAPER = {  # accuracy (5 objects, val), successful taps
     "ours (moving objects)": "69.8 ± 1.2 % | 228.4 ± 0.7",
