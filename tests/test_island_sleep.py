@@ -71,3 +71,30 @@ def test_a_probe_on_an_object_ends_as_with_every_body_awake(seed):
     np.testing.assert_array_equal(c0, c1)
     assert np.abs(t0 - t1).max() < 1e-3
     assert np.linalg.norm(p0 - p1) < 2e-3
+
+
+def test_static_objects_sit_where_they_are_placed_with_sleeping_on():
+    # Static objects are bodies welded to the world, placed by rewriting model.body_pos; with
+    # island sleeping enabled MuJoCo would never recompute their poses (their geoms stayed
+    # where the model was compiled, and Identify-v0 tapped empty space), so a static world
+    # runs with sleeping off whatever island_sleep says.
+    env = gym.make("TactoFind/Identify-v0", static_objects=True, object_split="val")
+    assert env.unwrapped.config["island_sleep"] is True
+    env.reset(seed=3001)
+    world = env.unwrapped.world
+    objects = world.bin_scene.compiled.objects
+
+    def placed():
+        return np.array([world.model.body_pos[o.body] for o in objects])
+
+    np.testing.assert_allclose(world.object_positions(), placed() + _com_offsets(world), atol=1e-9)
+    world.present_alone(0)
+    np.testing.assert_allclose(world.data.xpos[objects[0].body], [0.0, 0.0, placed()[0, 2]],
+                               atol=1e-9)
+    env.close()
+
+
+def _com_offsets(world) -> np.ndarray:
+    """Each object's center of mass relative to its body frame, in the world frame."""
+    return np.array([world.data.xipos[o.body] - world.data.xpos[o.body]
+                     for o in world.bin_scene.compiled.objects])

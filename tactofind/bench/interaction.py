@@ -9,11 +9,9 @@ five candidates) and the mean object displacement.
 
 from __future__ import annotations
 
-import numpy as np
-
 from tactofind.bench.ablations import DEFLECTION_GUARD
 from tactofind.bench.runner import scripted_episode, select_rows, target_family
-from tactofind.bench.stats import PAPER_SETUP, family_table, metric_cells, table_head
+from tactofind.bench.stats import PAPER_SETUP, family_table, row_lines, table_head
 
 NAME = "interaction"
 NOISY_SIGMA = 1.0  # N, sensor_noise of the noisy-sensors row
@@ -30,6 +28,11 @@ ROWS = {  # name -> (policy variant, env kwargs)
     "ours, hard (6, touching)": ("tactofind", {"scenario": "hard"}),
     "hard, contact debounce 2": ("tactofind", {"scenario": "hard", "contact_debounce": 2}),
     "ours, deflection guard": ("tactofind", {"deflection_guard": DEFLECTION_GUARD}),
+    # fallible readings without late detection (the hard scenario's rates per frame and tip):
+    # isolates the paper's kind of sensor noise from our sensor_noise, which only delays
+    # detection (the detector must clear the threshold by NOISE_MARGIN_SIGMAS sigma)
+    "fallible readings (5 % missed, 1 % false)": (
+        "tactofind", {"contact_miss_rate": 0.05, "false_contact_rate": 0.01}),
     # the same taps matched by the radial-histogram baseline instead of the touch encoder
     # (trained on taps of moving objects): isolates the matcher from the interaction
     "radial histogram (moving objects)": ("geometric", {}),
@@ -73,16 +76,11 @@ def render(records: list[dict], units_: list[dict]) -> list[str]:
              f"`{CONFIG['object_split']}` split", "",
              f"Identification by `{', '.join(matchers)}`; 5 candidates per episode; "
              f"noisy sensors: sensor_noise={NOISY_SIGMA} N.", "",
-             "Scenario `paper` unless the row names another.", "",
+             "The default scenario (`assumed-real`) unless the row names another.", "",
              *table_head("method", "accuracy", "successful taps", "displacement",
                          "max displacement", "tipped", "episodes", "wall s/episode",
                          "paper (accuracy, taps)")]
-    for row in ROWS:
-        got = [r for r in records if r["row"] == row]
-        if not got:
-            continue
-        lines.append(f"| {row} | {metric_cells(got, COLUMNS)} | {len(got)} "
-                     f"| {np.mean([r['wall'] for r in got]):.1f} | {PAPER.get(row, '-')} |")
+    lines += row_lines(records, ROWS, COLUMNS, PAPER)
     lines += ["", "Mean ± standard error over episodes. Successful taps: fingertip contacts "
               "recorded on the candidates.", "", PAPER_SETUP]
     main = [r for r in records if r["row"] == MAIN_ROW]

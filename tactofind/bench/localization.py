@@ -11,7 +11,7 @@ import numpy as np
 
 from tactofind.bench.ablations import DEFLECTION_GUARD
 from tactofind.bench.runner import scripted_episode, select_rows
-from tactofind.bench.stats import PAPER_SETUP, fmt_mean_se, metric_cells, table_head, table_row
+from tactofind.bench.stats import PAPER_SETUP, fmt_mean_se, row_lines, table_head, table_row
 
 NAME = "localization"
 CONFIG = {"env": "TactoFind/Localize-v0", "object_split": "test"}
@@ -97,16 +97,11 @@ def object_errors(predicted: np.ndarray, truth: np.ndarray) -> list[float]:
 
 def render(records: list[dict], units_: list[dict]) -> list[str]:
     lines = ["# Localization (paper Tables I and VI), Localize-v0, novel `test` objects", "",
-             "Scenario `paper` unless the row names another.", "",
+             "The default scenario (`assumed-real`) unless the row names another.", "",
              "| method | success | success 3 cm | center error | displacement | max displacement "
              "| tipped / scene | probes | scenes | wall s/scene | paper (success, error, displacement) |",
              "|---|---|---|---|---|---|---|---|---|---|---|"]
-    for row in ROWS:
-        got = [r for r in records if r["row"] == row]
-        if not got:
-            continue
-        lines.append(f"| {row} | {metric_cells(got, COLUMNS)} | {len(got)} "
-                     f"| {np.mean([r['wall'] for r in got]):.1f} | {PAPER.get(row, '-')} |")
+    lines += row_lines(records, ROWS, COLUMNS, PAPER)
     lines += ["", "Mean ± standard error over scenes. Success: every true center matched "
               "one-to-one within 7.5 cm (`tactofind_envs.metrics.SUCCESS_RADIUS`). "
               "Displacement: mean horizontal motion of the objects; tipped: objects whose up "

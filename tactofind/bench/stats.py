@@ -41,6 +41,18 @@ def metric_cells(records: list[dict], columns) -> str:
                       for key, scale, digits, unit in columns)
 
 
+def row_lines(records: list[dict], rows, columns, paper: dict) -> list[str]:
+    """A Markdown row per table row with records: its metric cells (``columns``), its record
+    count, its mean wall seconds and the paper's figure (``paper[row]``, else '-')."""
+    lines = []
+    for row in rows:
+        got = [r for r in records if r["row"] == row]
+        if got:
+            lines.append(f"| {row} | {metric_cells(got, columns)} | {len(got)} "
+                         f"| {np.mean([r['wall'] for r in got]):.1f} | {paper.get(row, '-')} |")
+    return lines
+
+
 def family_rates(records: list[dict], key: str = "is_success", family_key: str = "family") -> list[str]:
     """Markdown rows ``| family | rate | n |`` of ``key`` per ``record[family_key]``."""
     groups: dict[str, list] = {}

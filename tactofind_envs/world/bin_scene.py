@@ -147,9 +147,13 @@ class BinScene:
 
     def set_island_sleep(self, on: bool) -> None:
         """MuJoCo's island sleeping: resting objects stop being simulated until touched or
-        moved (the hand's actuated tree never sleeps, MuJoCo's rule); off, every body is awake."""
+        moved (the hand's actuated tree never sleeps, MuJoCo's rule); off, every body is awake.
+        Never on with static objects: they are bodies welded to the world, whose poses
+        (``model.body_pos``, rewritten by placement) MuJoCo does not recompute while sleeping
+        is enabled, so their geoms would stay where the model was compiled; with no free
+        object there is nothing to put to sleep anyway."""
         flag = int(mujoco.mjtEnableBit.mjENBL_SLEEP)
-        if on:
+        if on and not self.compiled.static:
             self.model.opt.enableflags |= flag
         else:
             self.model.opt.enableflags &= ~flag

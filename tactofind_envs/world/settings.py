@@ -280,7 +280,9 @@ class WorldSettings:
         "a MuJoCo integrator is ours")
     island_sleep: bool = setting(
         True, "MuJoCo island sleeping: objects at rest stop being simulated until something "
-        "touches them or they are moved (sleep tolerance 1 mm/s); a speed lever", kind="bool",
+        "touches them or they are moved (sleep tolerance 1 mm/s); a speed lever; never on with "
+        "static_objects (nothing to sleep; MuJoCo would not place the welded objects)",
+        kind="bool",
         source=ASSUMED, basis="a MuJoCo speed lever, ours (the scripted results of 30 "
         "development scenes per task agree with every body awake)")
 
