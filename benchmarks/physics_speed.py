@@ -163,6 +163,26 @@ def _tree_commit(path: Path) -> str:
     return done.stdout.strip() or "unknown"
 
 
+def _median_run(runs: list[dict]) -> dict:
+    """One tree's figures over its rounds: the median of every number (one round: itself)."""
+    import numpy as np
+
+    def median(values):
+        first = values[0]
+        if isinstance(first, dict):
+            return {key: median([v[key] for v in values]) for key in first}
+        if isinstance(first, (int, float)) and not isinstance(first, bool):
+            return float(np.median(values))
+        return first
+
+    merged = median(runs)
+    merged["rounds"] = len(runs)
+    merged["rates_per_round"] = {task: [run["tasks"][task]["rate"] for run in runs]
+                                 for task in runs[0]["tasks"]}
+    merged["joint_rates_per_round"] = [run["joint_rate"] for run in runs]
+    return merged
+
+
 def render(results: dict[str, dict], seeds: list[int], max_steps: int, wall: float) -> list[str]:
     from tactofind.bench.provenance import provenance
 
@@ -178,7 +198,10 @@ def render(results: dict[str, dict], seeds: list[int], max_steps: int, wall: flo
              "moves are slower (the speed cap covers a frame's wait: probes 2.8 cm/s instead of "
              "4.8), so a step of a tree since then simulates more substeps: the substeps per "
              "step below. Three seeds of at most 60 steps: two runs of this benchmark differ "
-             "by up to about 15 % per cell.", "",
+             "by up to about 15 % per cell on a quiet machine, more on a shared one (the same "
+             "code's joint rate has varied 1.5x between runs here); with `--rounds N` every tree "
+             f"runs N times, in turn, and each figure is the median (this run: "
+             f"{next(iter(results.values())).get('rounds', 1)}).", "",
              "## Primitive steps per second", "",
              "| task | " + " | ".join(f"`{n}`" for n in names) + " | "
              + " | ".join(f"`{n}` / `{base}`" for n in names[1:]) + " |",
@@ -191,6 +214,14 @@ def render(results: dict[str, dict], seeds: list[int], max_steps: int, wall: flo
     lines.append("| Localize-v0, joint control (random actions) | "
                  + " | ".join(f"{r:.1f}" for r in joints) + " | "
                  + " | ".join(f"{r / joints[0]:.2f}x" for r in joints[1:]) + " |")
+    if any(results[n].get("rounds", 1) > 1 for n in names):
+        lines += ["", "Steps per second of each round (the medians above are of these):", "",
+                  "| tree | " + " | ".join(TASKS) + " | joint |", "|---|" + "---|" * (len(TASKS) + 1)]
+        for n in names:
+            per = results[n]["rates_per_round"]
+            lines.append(f"| `{n}` | " + " | ".join(
+                ", ".join(f"{r:.2f}" for r in per[task]) for task in TASKS) + " | "
+                + ", ".join(f"{r:.0f}" for r in results[n]["joint_rates_per_round"]) + " |")
     lines += ["", "## Where a primitive step's time goes", "",
               "Instrumented pass (the timers add about 1 µs per call): share of `env.step` "
               "time inside `mujoco.mj_step`, inside the sensing model, and in Python around them; "
@@ -223,21 +254,24 @@ def _target_lines(results: dict, names: list[str]) -> list[str]:
     base, last = results[names[0]], results[names[-1]]
     lines = ["", f"## Targets: `{names[-1]}` against `{names[0]}`", "",
              "Bound: the ratio if the step cost only its time inside `mj_step` (no Python, no "
-             "sensing), from the instrumented pass: what the same substeps allow at best.", "",
-             "| target | measured | bound | met |", "|---|---|---|---|"]
+             "sensing), from the instrumented pass: what the same substeps allow at best. Per "
+             "substep: the ratio of simulated substeps per second (steps/s x substeps/step), "
+             "which sets aside that a step of a later tree may simulate more substeps.", "",
+             "| target | measured | bound | per substep | met |", "|---|---|---|---|---|"]
     for task, goal in TARGETS.items():
-        figures = last["tasks"][task]
-        ratio = figures["rate"] / base["tasks"][task]["rate"]
-        bound = figures["rate"] / figures["share"]["mujoco"] / base["tasks"][task]["rate"]
+        figures, was = last["tasks"][task], base["tasks"][task]
+        ratio = figures["rate"] / was["rate"]
+        bound = figures["rate"] / figures["share"]["mujoco"] / was["rate"]
+        per_substep = ratio * figures["substeps_per_step"] / was["substeps_per_step"]
         lines.append(f"| {task} primitive steps ≥ {goal:.0f}x | {ratio:.2f}x | {bound:.2f}x | "
-                     f"{'yes' if ratio >= goal else 'no'} |")
+                     f"{per_substep:.2f}x | {'yes' if ratio >= goal else 'no'} |")
     ratio = last["joint_rate"] / base["joint_rate"]
-    lines.append(f"| joint steps ≥ {JOINT_TARGET:.0f}x | {ratio:.2f}x | - | "
+    lines.append(f"| joint steps ≥ {JOINT_TARGET:.0f}x | {ratio:.2f}x | - | - | "
                  f"{'yes' if ratio >= JOINT_TARGET else 'no'} |")
     for task in TASKS:
         share = last["tasks"][task]["share"]["python"]
-        lines.append(f"| Python ≤ {PYTHON_SHARE_TARGET:.0%} of a {task} step | {share:.0%} | - | "
-                     f"{'yes' if share <= PYTHON_SHARE_TARGET else 'no'} |")
+        lines.append(f"| Python ≤ {PYTHON_SHARE_TARGET:.0%} of a {task} step | {share:.0%} | - | - "
+                     f"| {'yes' if share <= PYTHON_SHARE_TARGET else 'no'} |")
     return lines
 
 
@@ -247,6 +281,9 @@ def main() -> None:
                         help="a code tree to measure (the first is the baseline); default: HEAD=.")
     parser.add_argument("--seeds", default="100,101,102")
     parser.add_argument("--max-steps", type=int, default=60)
+    parser.add_argument("--rounds", type=int, default=1,
+                        help="run every tree this many times, in turn, and report each "
+                             "figure's median: a shared machine's speed drifts over minutes")
     parser.add_argument("--out", type=Path, default=RESULTS)
     parser.add_argument("--measure", action="store_true", help=argparse.SUPPRESS)
     parser.add_argument("--render", action="store_true",
@@ -265,14 +302,17 @@ def main() -> None:
         atomic_write(args.out, "\n".join(lines) + "\n")
         return
     start = time.perf_counter()
-    results = {}
-    for spec in args.tree or ["HEAD=."]:
-        name, _, path = spec.partition("=")
-        path = Path(path).resolve()
-        results[name] = _run_tree(path, seeds, args.max_steps)
-        results[name]["commit"] = _tree_commit(path)
-        print(name, {t: round(v["rate"], 2) for t, v in results[name]["tasks"].items()},
-              file=sys.stderr)
+    runs: dict[str, list[dict]] = {}
+    for _ in range(args.rounds):
+        for spec in args.tree or ["HEAD=."]:
+            name, _, path = spec.partition("=")
+            path = Path(path).resolve()
+            run = _run_tree(path, seeds, args.max_steps)
+            run["commit"] = _tree_commit(path)
+            runs.setdefault(name, []).append(run)
+            print(name, {t: round(v["rate"], 2) for t, v in run["tasks"].items()},
+                  file=sys.stderr)
+    results = {name: _median_run(tree_runs) for name, tree_runs in runs.items()}
     from tactofind_envs.atomic import atomic_write
 
     wall = time.perf_counter() - start
