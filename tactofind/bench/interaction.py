@@ -82,7 +82,10 @@ def render(records: list[dict], units_: list[dict]) -> list[str]:
                          "paper (accuracy, taps)")]
     lines += row_lines(records, ROWS, COLUMNS, PAPER)
     lines += ["", "Mean ± standard error over episodes. Successful taps: fingertip contacts "
-              "recorded on the candidates.", "", PAPER_SETUP]
+              "recorded on the candidates.", "", PAPER_SETUP, "",
+              "Where a row's direction differs from the paper's (noisy sensors help, static "
+              "objects do not), the measured cause is in `ablation_causes.md`: our "
+              "`sensor_noise` only delays detection, and taps barely move objects here."]
     main = [r for r in records if r["row"] == MAIN_ROW]
     if main:
         lines += ["", f"Accuracy per target family, row \"{MAIN_ROW}\":", "",

@@ -105,7 +105,10 @@ def render(records: list[dict], units_: list[dict]) -> list[str]:
     lines += ["", "Mean ± standard error over scenes. Success: every true center matched "
               "one-to-one within 7.5 cm (`tactofind_envs.metrics.SUCCESS_RADIUS`). "
               "Displacement: mean horizontal motion of the objects; tipped: objects whose up "
-              "axis turned more than 30 degrees.", "", PAPER_SETUP]
+              "axis turned more than 30 degrees.", "", PAPER_SETUP, "",
+              "At mu 0.1 success does not collapse as in the paper: a scene fails almost only "
+              "when a probe pushed an object beyond the success radius, which ours do in a third "
+              "of the scenes (measured in `ablation_causes.md`)."]
     lines += hidden_k_lines(records)
     lines += family_table([r for r in records if r["row"] == MAIN_ROW], MAIN_ROW)
     return lines
