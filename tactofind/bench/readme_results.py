@@ -198,6 +198,7 @@ ENCODER_WEIGHTS = "tactofind_policies/encoder/weights/encoder.pt"
 # candidate index told an agent where the target's family sat (CHANGELOG, "Fixed").
 ORDER_FIX = "06ad4fb"
 ORDER_LEAK_TASKS = ("Identify-v0",)
+TIME_COST_CHANGE = "6913b7a"  # time_cost's default went from 0.005 to 0.001
 
 
 def _git(*args: str) -> subprocess.CompletedProcess:
@@ -240,9 +241,13 @@ def rl_lines(results: Path, links_to: str = "benchmarks/results/") -> list[str]:
         match = re.search(r"- commit: (\w+)", md.read_text()) if md.exists() else None
         link = f"[{md.name}]({links_to}{md.name})" + (
             f", measured at {match.group(1)}" if match else "")
+        env_kwargs = dict(cfg["env_kwargs"])
+        if "time_cost" not in env_kwargs and match and \
+                measured_before(match.group(1), TIME_COST_CHANGE):
+            env_kwargs["time_cost"] = "0.005 (the default then)"
         training = (f"{cfg['algo']}, {cfg['steps']:,} {cfg['fidelity']} steps, "
                     f"{len(cfg['seeds'])} seed(s); {cfg['control']} control"
-                    + "".join(f"; {k} {v}" for k, v in sorted(cfg["env_kwargs"].items()))
+                    + "".join(f"; {k} {v}" for k, v in sorted(env_kwargs.items()))
                     + "".join(f"; {k} {v}" for k, v in sorted(cfg["hyperparams"].items()))
                     + ("; candidate actions" if cfg.get("actions", "env") == "candidate" else "")
                     + (f"; warm start {cfg['warm_start']} episodes" if cfg.get("warm_start")
