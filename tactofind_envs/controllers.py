@@ -192,7 +192,7 @@ class Controller:
 
     def lazy_substep(self) -> bool:
         """One physics substep, passed to the sensing model only when it is due: at a camera
-        frame, at a reading's delivery or at a physics check (Sensing.substeps_to_event).
+        frame, at a reading's delivery or at a physics check (SensingModel.substeps_to_event).
         Between those nothing the robot holds can change, so skipping the calls changes no
         result and saves most of the per-substep Python. True when it looked (then
         ``sensing.known()`` may have changed); ``catch_up()`` ends a run of them."""
