@@ -227,13 +227,18 @@ class Controller:
 
     def step_setpoints(self, delta: np.ndarray, nstep: int) -> None:
         """Joint control: move the 13 setpoints (mount x, y, z, yaw, nine finger joints) by
-        ``delta``, clipped to the actuator ranges, and run ``nstep`` substeps: in one
-        ``mj_step`` call from camera frame to camera frame (the sensing model takes each
-        frame from the state at its substep)."""
+        ``delta``, clipped to the actuator ranges, and run ``nstep`` substeps (_run_frames)."""
         low, high = self.hand.ctrl_low, self.hand.ctrl_high
         self.mount_setpoint = np.clip(self.mount_setpoint + delta[:4], low[:4], high[:4])
         self.finger_setpoint = np.clip(self.finger_setpoint + delta[4:], low[4:], high[4:])
         self._apply()
+        self._run_frames(nstep)
+        self.check_physics()
+
+    def _run_frames(self, nstep: int) -> None:
+        """Run ``nstep`` substeps with the setpoints as they are, in one ``mj_step`` call from
+        camera frame to camera frame (the sensing model takes each frame from the state at
+        its substep)."""
         remaining = nstep
         while remaining > 0:
             run = min(remaining, self.sensing.substeps_to_frame())
@@ -241,7 +246,6 @@ class Controller:
             self.sensing.advance(run, self._readout)
             remaining -= run
         self.substeps += nstep
-        self.check_physics()
 
     def hold(self, seconds: float) -> None:
         """Keep all setpoints and let physics run: in mj_step calls from camera frame to
@@ -255,10 +259,8 @@ class Controller:
             remaining = 0
         while remaining > 0:
             until_check = PHYSICS_CHECK_EVERY - self.substeps % PHYSICS_CHECK_EVERY
-            run = min(remaining, self.sensing.substeps_to_frame(), until_check)
-            mujoco.mj_step(self.model, self.data, nstep=run)
-            self.substeps += run
-            self.sensing.advance(run, self._readout)
+            run = min(remaining, until_check)
+            self._run_frames(run)
             if run == until_check:  # a blow-up ends a long hold early
                 self.check_physics()
             remaining -= run

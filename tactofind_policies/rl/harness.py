@@ -220,8 +220,7 @@ def env_factory(cfg: RLConfig, control: str | None = None, fidelity: str = "phys
     """A constructor of the run's env in this world (``control`` and ``actions``: default the
     config's; the scripted reference passes actions="env"); an ``evaluation`` env draws the
     mesh set's ``cfg.eval_object_split`` objects."""
-    kwargs = _object_kwargs(cfg, evaluation)
-    kwargs.pop("object_set", None)  # the factory passes the object set on its own
+    kwargs = _env_kwargs(cfg, evaluation)
     if fidelity != "physics":
         kwargs["fidelity"] = fidelity
     return _EnvFactory(cfg.env_id, control or cfg.control, cfg.object_set,
@@ -462,11 +461,18 @@ def train_and_evaluate(cfg: RLConfig, map_fn=None) -> dict:
     return results
 
 
-def _object_kwargs(cfg: RLConfig, evaluation: bool = False) -> dict:
-    """The env keywords of the run's objects (an evaluation env: the evaluation split)."""
+def _env_kwargs(cfg: RLConfig, evaluation: bool = False) -> dict:
+    """The run's env keywords but its object set (an evaluation env: the evaluation split of
+    the mesh set)."""
     kwargs = dict(cfg.env_kwargs)
     if evaluation and cfg.object_set is None:
         kwargs["object_split"] = cfg.eval_object_split
+    return kwargs
+
+
+def _object_kwargs(cfg: RLConfig, evaluation: bool = False) -> dict:
+    """The run's env keywords with its object set."""
+    kwargs = _env_kwargs(cfg, evaluation)
     if cfg.object_set is not None:
         kwargs["object_set"] = cfg.object_set
     return kwargs
