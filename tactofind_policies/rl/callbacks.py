@@ -1,5 +1,5 @@
 """The SB3 callbacks of a training seed: the learning curve and the checkpoints, each run by
-SB3's ``EveryNTimesteps``.
+SB3's ``EveryNTimesteps``, and the progress bar.
 
 ``OnTheGrid`` is ``EveryNTimesteps`` with its triggers on the multiples of ``n_steps``: the
 first step at or past each multiple calls the callback, so a run resumed at step s keeps the
@@ -63,10 +63,33 @@ class SaveCheckpoint(BaseCallback):
         return True
 
 
-def seed_callbacks(cfg, eval_env, curve: list, run) -> list:
-    """The curve every ``cfg.steps // cfg.curve_points`` steps (none at 0 curve points) and,
-    for a seed with a checkpoint folder, a checkpoint every ``cfg.checkpoint_every`` steps."""
-    callbacks = []
+class ProgressBar(BaseCallback):
+    """A tqdm bar over the seed's remaining env steps. SB3's own ``progress_bar=True`` needs
+    ``rich``, which no extra installs; tqdm is the command line's one progress bar."""
+
+    def __init__(self, desc: str):
+        super().__init__()
+        self.desc, self.bar = desc, None
+
+    def _on_training_start(self) -> None:
+        from tqdm import tqdm
+
+        total = self.locals["total_timesteps"] - self.model.num_timesteps
+        self.bar = tqdm(total=total, desc=self.desc, unit="step")
+
+    def _on_step(self) -> bool:
+        self.bar.update(self.training_env.num_envs)
+        return True
+
+    def _on_training_end(self) -> None:
+        self.bar.close()
+
+
+def seed_callbacks(cfg, eval_env, curve: list, run, seed: int = 0) -> list:
+    """The progress bar (``cfg.progress``), the curve every ``cfg.steps // cfg.curve_points``
+    steps (none at 0 curve points) and, for a seed with a checkpoint folder, a checkpoint every
+    ``cfg.checkpoint_every`` steps."""
+    callbacks = [ProgressBar(f"{cfg.name} seed {seed}")] if cfg.progress else []
     if cfg.curve_points:
         every = max(1, cfg.steps // max(1, cfg.curve_points))
         callbacks.append(OnTheGrid(every, CurvePoint(cfg, eval_env, curve)))

@@ -378,11 +378,11 @@ def train_seed(job: tuple) -> dict:
                     run.save_note("warm_start", cloned)
             if cfg.keep_clone:
                 callbacks.append(ws.keep_clone_callback(data, cfg.keep_clone, seed=seed))
-        callbacks += seed_callbacks(cfg, eval_env, curve, run)
+        callbacks += seed_callbacks(cfg, eval_env, curve, run, seed)
         remaining = cfg.steps - int(model.num_timesteps)
         if remaining > 0:
             model.learn(remaining, callback=callbacks, tb_log_name=f"{cfg.name}_s{seed}",
-                        progress_bar=cfg.progress, reset_num_timesteps=resumed is None)
+                        reset_num_timesteps=resumed is None)
         if run:
             run.save(model, curve)
         learned = evaluate_episodes(model, eval_env, cfg.eval_episodes,
