@@ -197,22 +197,30 @@ def run_replay(args) -> int:
     return 0
 
 
+def rl_config(args):
+    """The ``RLConfig`` of a parsed ``bench rl`` call (TypeError or ValueError naming a bad
+    flag), with ``--object-split`` and ``--num-objects`` in its env keywords."""
+    from tactofind_policies.rl.harness import RLConfig
+
+    env_kwargs = {}
+    if args.object_split:
+        env_kwargs["object_split"] = args.object_split
+    if args.num_objects is not None:
+        env_kwargs["num_objects"] = args.num_objects
+    fields = config_kwargs(RLConfig, args)
+    return RLConfig(**{**fields, "env_kwargs": {**env_kwargs, **fields["env_kwargs"]}})
+
+
 def run_rl(args) -> int:
-    from tactofind.bench.rl import write_report
-    from tactofind_policies.rl.harness import RLConfig, summarize, train_and_evaluate
+    from tactofind.bench.rl import has_curve, write_report
+    from tactofind_policies.rl.harness import summarize, train_and_evaluate
     from tactofind_policies.rl.plots import plot_learning_curve
 
     if args.seeds < 1:
         print("--seeds must be at least 1", file=sys.stderr)
         return 2
-    env_kwargs = {}
-    if args.object_split:
-        env_kwargs["object_split"] = args.object_split
-    if args.num_objects:
-        env_kwargs["num_objects"] = args.num_objects
     try:
-        fields = config_kwargs(RLConfig, args)
-        cfg = RLConfig(**{**fields, "env_kwargs": {**env_kwargs, **fields["env_kwargs"]}})
+        cfg = rl_config(args)
         check_env_kwargs(cfg)
     except (TypeError, ValueError) as error:
         print(f"tactofind bench rl: {error}", file=sys.stderr)
@@ -220,12 +228,14 @@ def run_rl(args) -> int:
     with pool_from_args(args) as pool:
         results = train_and_evaluate(cfg, map_fn=pool.imap_unordered)
         workers = pool.describe()
-    # The curve is evaluated on the first curve_episodes evaluation seeds: so is the level line.
-    scripted = summarize(results["scripted"][: cfg.curve_episodes], ())
-    png = f"{cfg.name}.png"
-    plot_learning_curve(results["curves"], scripted, Path(args.out) / png,
-                        f"{cfg.task}, {cfg.control} control: {cfg.algo} ({cfg.steps} steps, "
-                        f"{len(cfg.seeds)} seeds) vs scripted")
+    png = None
+    if has_curve(results):  # no curve points: no plot of an empty curve
+        # The curve is evaluated on the first curve_episodes evaluation seeds: so is the level.
+        scripted = summarize(results["scripted"][: cfg.curve_episodes], ())
+        png = f"{cfg.name}.png"
+        plot_learning_curve(results["curves"], scripted, Path(args.out) / png,
+                            f"{cfg.task}, {cfg.control} control: {cfg.algo} ({cfg.steps} steps, "
+                            f"{len(cfg.seeds)} seeds) vs scripted")
     path = write_report(results, args.out, rl_provenance(results, args, workers), png)
     print(Path(path).read_text())
     if args.ship:
@@ -266,12 +276,18 @@ def rl_provenance(results: dict, args, workers: str) -> list[str]:
 
 
 def _flags(args) -> str:
-    """The call as flags, rebuilt from the namespace (also when called from a script)."""
+    """The call as flags, rebuilt from the namespace (also when called from a script): every
+    value but None and an unset switch, so ``--curve-points 0`` and ``--log-dir ''`` stay."""
     parts = []
     for key, value in sorted(vars(args).items()):
         if key in ("func", "command", "bench_command") or callable(value) \
-                or value in (None, False, ""):
+                or value is None or value is False:
             continue
         flag = "--" + key.replace("_", "-")
-        parts.append(flag if value is True else f"{flag} {shlex.quote(str(value))}")
+        if value is True:
+            parts.append(flag)
+        elif isinstance(value, list | tuple):
+            parts.append(" ".join([flag, *(shlex.quote(str(v)) for v in value)]))
+        else:
+            parts.append(f"{flag} {shlex.quote(str(value))}")
     return " ".join(parts)

@@ -11,10 +11,11 @@ from pathlib import Path
 
 import numpy as np
 
-from tactofind.bench.stats import mean_se, table_head, table_row
+from tactofind.bench.stats import mean_se, table_head, table_row, wilson
 from tactofind_envs.atomic import atomic_write
 from tactofind_policies.rl.harness import learned_rows, summarize
 
+MIN_VERDICT_EPISODES = 20  # per policy: with fewer, the report draws no verdict
 # metric -> (column header, scale from SI, format)
 COLUMNS = {
     "center_error": ("centre error (cm)", 100.0, ".1f"),
@@ -65,25 +66,37 @@ def table_lines(results: dict) -> list[str]:
 
 
 def verdict(results: dict) -> str:
+    """Learned vs scripted on success, only as far as the episodes support it: none from fewer
+    than ``MIN_VERDICT_EPISODES`` episodes of either policy; "beats" or "does not reach" only
+    where the two rates' Wilson 95 % intervals are apart."""
+    learned = [bool(e["is_success"]) for eps in results["learned"].values() for e in eps]
+    scripted = [bool(e["is_success"]) for e in results["scripted"]]
     per_seed = learned_rows(results)
-    learned = np.mean([s["is_success"] for s in per_seed.values()])
-    scripted = np.mean([e["is_success"] for e in results["scripted"]])
     ret_l = np.nanmean([s["return"] for s in per_seed.values()])
     ret_s = np.nanmean([e["return"] for e in results["scripted"]])
-    if learned > scripted:
-        word = "beats"
-    elif learned < scripted:
-        word = "does not reach"
+    rates = (f"success {100 * np.mean(learned):.1f} % vs {100 * np.mean(scripted):.1f} % "
+             f"({len(learned)} learned and {len(scripted)} scripted episodes); "
+             f"return {ret_l:.2f} vs {ret_s:.2f}.")
+    if min(len(learned), len(scripted)) < MIN_VERDICT_EPISODES:
+        return (f"**Too few episodes for a verdict** (a verdict needs at least "
+                f"{MIN_VERDICT_EPISODES} evaluation episodes of each policy): {rates}")
+    low_l, high_l = wilson(sum(learned), len(learned))
+    low_s, high_s = wilson(sum(scripted), len(scripted))
+    if low_l > high_s:
+        word = "Learned beats scripted"
+    elif high_l < low_s:
+        word = "Learned does not reach scripted"
     else:
-        word = "ties"
-    return (f"**Learned {word} scripted** on success ({100 * learned:.1f} % vs "
-            f"{100 * scripted:.1f} %); return {ret_l:.2f} vs {ret_s:.2f}.")
+        word = "Learned and scripted are not told apart"
+    return (f"**{word}** on success (Wilson 95 % intervals {100 * low_l:.0f}-{100 * high_l:.0f} % "
+            f"and {100 * low_s:.0f}-{100 * high_s:.0f} %): {rates}")
 
 
 def write_report(results: dict, out_dir, provenance_lines: list[str],
                  png_name: str | None = None) -> Path:
     """Write ``<out_dir>/<name>.md`` (and ``<name>.json`` with the raw episodes); the
-    provenance lines (``tactofind.bench.cli.rl_provenance``) end the page."""
+    provenance lines (``tactofind.bench.cli.rl_provenance``) end the page. The learning curve
+    ``png_name`` is shown only where curve points were measured."""
     cfg = results["config"]
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
@@ -115,14 +128,13 @@ def write_report(results: dict, out_dir, provenance_lines: list[str],
            "then RL" if cfg.get("warm_start") else "")
         + (f", the cloning kept during RL at weight {cfg['keep_clone']} halving every 200k "
            "steps" if cfg.get("keep_clone") else "") + ".",
-        "Wall time per seed, training with its curve points and the final evaluation: "
+        "Wall time per seed, training" + (" with its curve points" if has_curve(results) else "")
+        + " and the final evaluation: "
         + ", ".join(f"{w:.0f} s" for w in results["train_wall"].values())
-        + f" ({vec_text(cfg)}). TensorBoard logs: `{cfg['log_dir']}/{name}_s*`; final models: "
-        f"`{cfg['log_dir']}/checkpoints/{name}_s*/checkpoint.zip` (not committed; "
-        "`tactofind_policies.learned.ship_agent` ships one).",
+        + f" ({vec_text(cfg)}). " + _logs_text(cfg, name),
         "",
     ]
-    if png_name:
+    if png_name and has_curve(results):
         lines += [f"![learning curve]({png_name})", "",
                   f"Curve: deterministic evaluation every {cfg['steps'] // max(1, cfg['curve_points'])} "
                   f"steps on the first {cfg['curve_episodes']} evaluation seeds; the dashed line is the "
@@ -134,6 +146,21 @@ def write_report(results: dict, out_dir, provenance_lines: list[str],
     raw["config"] = {**cfg, "seeds": list(cfg["seeds"])}
     atomic_write(out_dir / f"{name}.json", json.dumps(raw, indent=1, default=float) + "\n")
     return path
+
+
+def has_curve(results: dict) -> bool:
+    """Were curve points measured (``curve_points`` > 0 and a point recorded)?"""
+    return results["config"]["curve_points"] > 0 and any(results["curves"].values())
+
+
+def _logs_text(cfg: dict, name: str) -> str:
+    """Where the TensorBoard logs and final models went, or that none were kept."""
+    log_dir = cfg["log_dir"]
+    if not log_dir:
+        return "No TensorBoard logs or final models were kept (`--log-dir ''`)."
+    return (f"TensorBoard logs: `{log_dir}/{name}_s*`; final models: "
+            f"`{log_dir}/checkpoints/{name}_s*/checkpoint.zip` (not committed; "
+            "`tactofind_policies.learned.ship_agent` ships one).")
 
 
 def vec_text(cfg: dict) -> str:

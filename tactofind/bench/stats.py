@@ -26,6 +26,17 @@ def mean_se(values) -> tuple[float, float]:
     return float(values.mean()), se
 
 
+def wilson(successes: int, n: int, z: float = 1.96) -> tuple[float, float]:
+    """The Wilson score interval (95 % at the default ``z``) of ``successes`` out of ``n``;
+    (0, 1) when there are no trials."""
+    if n <= 0:
+        return 0.0, 1.0
+    p = successes / n
+    center = (p + z * z / (2 * n)) / (1 + z * z / n)
+    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / (1 + z * z / n)
+    return max(0.0, center - half), min(1.0, center + half)
+
+
 def fmt_mean_se(values, scale: float = 1.0, digits: int = 1, unit: str = "") -> str:
     """'12.3 ± 0.4 unit' (values times ``scale``); '-' when there are none."""
     mean, se = mean_se(np.asarray(values, float) * scale)
