@@ -1,0 +1,58 @@
+"""The `tactofind` command line: quick to ask (its help and version import no heavy library),
+one name per concept across subcommands, and help text on every flag."""
+
+from __future__ import annotations
+
+import argparse
+import subprocess
+import sys
+from importlib.metadata import version
+
+import pytest
+
+from tactofind.cli import COMMANDS, build_parser, main
+
+HEAVY = ("torch", "stable_baselines3", "sb3_contrib", "mujoco", "sklearn")
+LOADED = f"\nprint(' '.join(m for m in {HEAVY!r} if m in sys.modules))"
+
+
+def _heavy_after(code: str) -> str:
+    """The heavy modules a fresh interpreter has imported after running ``code``."""
+    out = subprocess.run([sys.executable, "-c", "import sys\n" + code + LOADED],
+                         capture_output=True, text=True, check=True)
+    return out.stdout.splitlines()[-1].strip() if out.stdout.strip() else ""
+
+
+def test_building_the_parser_imports_no_heavy_library():
+    assert _heavy_after("from tactofind.cli import build_parser\nbuild_parser()") == ""
+
+
+@pytest.mark.parametrize("flag", ["--help", "--version"])
+def test_help_and_version_import_no_heavy_library(flag):
+    code = ("from tactofind.cli import main\n"
+            f"try:\n    main([{flag!r}])\nexcept SystemExit:\n    pass")
+    assert _heavy_after(code) == ""
+
+
+def test_version_is_the_package_version(capsys):
+    with pytest.raises(SystemExit) as exit_:
+        main(["--version"])
+    assert exit_.value.code == 0
+    assert capsys.readouterr().out.strip() == f"tactofind {version('tactofind')}"
+
+
+def test_every_command_is_listed_and_loads_its_flags_when_used():
+    parser = build_parser()
+    assert all(name in parser.format_help() for name in COMMANDS)
+    args = parser.parse_args(["bench", "replay", "--per-row", "3"])
+    assert (args.command, args.per_row, callable(args.func)) == ("bench", 3, True)
+
+
+def _actions(parser: argparse.ArgumentParser, prefix=()):
+    """(command path, action) of every optional flag of every (nested) command."""
+    for action in parser._actions:
+        if isinstance(action, argparse._SubParsersAction):
+            for name, sub in action.choices.items():
+                yield from _actions(sub, (*prefix, name))
+        elif action.option_strings:
+            yield prefix, action
