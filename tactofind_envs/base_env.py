@@ -17,7 +17,7 @@ from gymnasium.utils import EzPickle
 
 from tactofind_envs import constants as C
 from tactofind_envs.actions import ActionLayout
-from tactofind_envs.controllers import PhysicsError
+from tactofind_envs.world.controllers import PhysicsError
 from tactofind_envs.object_pool import resolve_object_pool
 from tactofind_envs.world import FIDELITIES, make_world
 from tactofind_envs.world.scenarios import DEFAULT_SCENARIO

@@ -5,7 +5,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 from tactofind_envs.objects import SPLITS, load_object_set
-from tactofind_envs.primitives import default_primitives
+from tactofind_envs.world.primitives import default_primitives
 
 
 def resolve_object_pool(object_split: str = "train", object_set=None) -> tuple:

@@ -10,7 +10,7 @@ import numpy as np
 PHASES = ("localize", "cluster", "identify", "grasp")
 VIDEO_FPS = 25
 VIDEO_SPEEDUP = 8  # the video runs this many times faster than simulated time
-GRASP_HOLD = "10 cm up for 1 s (the success test: tactofind_envs.grasping)"
+GRASP_HOLD = "10 cm up for 1 s (the success test: tactofind_envs.world.grasping)"
 
 
 def add_subcommand(subparsers) -> None:

@@ -10,7 +10,7 @@ from gymnasium.utils import seeding
 
 from tactofind_envs.components import TapBuffer
 from tactofind_envs.components.tap_memory import tap_object_up
-from tactofind_envs.tapping import GAMMA
+from tactofind_envs.world.tapping import GAMMA
 from tactofind_envs.world.physics import PhysicsWorld
 from tactofind_envs.world.scenarios import DEFAULT_SCENARIO
 from tactofind_envs.world.settings import WorldSettings

@@ -14,11 +14,11 @@ import numpy as np  # noqa: E402
 import pytest  # noqa: E402
 
 from tactofind_envs import constants as C  # noqa: E402
-from tactofind_envs import scene  # noqa: E402
-from tactofind_envs.controllers import Controller, StopRule  # noqa: E402
-from tactofind_envs.hand import Hand  # noqa: E402
-from tactofind_envs.primitives import PrimitiveAsset  # noqa: E402
-from tactofind_envs.scene import Placement  # noqa: E402
+from tactofind_envs.world import scene  # noqa: E402
+from tactofind_envs.world.controllers import Controller, StopRule  # noqa: E402
+from tactofind_envs.world.hand import Hand  # noqa: E402
+from tactofind_envs.world.primitives import PrimitiveAsset  # noqa: E402
+from tactofind_envs.world.scene import Placement  # noqa: E402
 from tactofind_envs.world.sensing import SensingModel  # noqa: E402
 from tactofind_envs.world.settings import WorldSettings  # noqa: E402
 

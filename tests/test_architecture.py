@@ -158,6 +158,27 @@ def test_each_layer_imports_only_the_layers_below(package):
     assert offenders == []
 
 
+# The world's engine lives in world/: below it, only these of tactofind_envs are imported
+WORLD_MAY_IMPORT = ("tactofind_envs.world", "tactofind_envs.constants", "tactofind_envs.paths",
+                    "tactofind_envs.objects.catalog")
+
+
+def test_the_world_imports_nothing_above_it():
+    offenders = [(str(path.relative_to(ROOT)), line, module)
+                 for path in sorted((ROOT / "tactofind_envs" / "world").rglob("*.py"))
+                 for module, line, _ in _imports(path)
+                 if module.split(".")[0] == "tactofind_envs" and module != "tactofind_envs"
+                 and not any(module == m or module.startswith(m + ".") for m in WORLD_MAY_IMPORT)]
+    assert offenders == []
+
+
+def test_the_engine_modules_live_in_the_world():
+    """The package's top level holds what users and tasks meet; the engine sits in world/."""
+    engine = ("controllers", "tapping", "grasping", "scene", "hand", "primitives")
+    assert [m for m in engine if (ROOT / "tactofind_envs" / f"{m}.py").exists()] == []
+    assert all((ROOT / "tactofind_envs" / "world" / f"{m}.py").is_file() for m in engine)
+
+
 def test_the_core_runtime_loads_no_extra():
     """A module of the core install imports, when it is imported, no package of an extra and no
     module that needs one (so, transitively, ``gym.make`` needs only the core install)."""

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 import tactofind_envs
-from tactofind_envs.primitives import PrimitiveAsset
+from tactofind_envs.world.primitives import PrimitiveAsset
 from tactofind_envs.tasks.localize import LocalizeEnv
 
 FAST = dict(object_set="primitives")

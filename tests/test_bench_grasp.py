@@ -12,7 +12,7 @@ import pytest
 
 import tactofind_envs  # noqa: F401
 from tactofind.bench.grasp import CAUSES, failure_cause, pair_friction
-from tactofind_envs.primitives import PrimitiveAsset
+from tactofind_envs.world.primitives import PrimitiveAsset
 
 BALL = PrimitiveAsset("grasp_ball", "sphere", (0.035,), density=300)
 CYLINDER = PrimitiveAsset("grasp_cylinder", "cylinder", (0.04, 0.06), density=400)

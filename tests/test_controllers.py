@@ -9,7 +9,7 @@ import pytest
 from conftest import PRESS_BOX, Rig
 
 from tactofind_envs import constants as C
-from tactofind_envs.primitives import PrimitiveAsset, default_primitives
+from tactofind_envs.world.primitives import PrimitiveAsset, default_primitives
 from tactofind_envs.tasks.localize import LocalizeEnv
 
 TARGETS = [

@@ -217,7 +217,7 @@ def test_multi_object_rollouts_tap_among_distractors_drawn_by_the_rollout_seed(t
 
 def test_tapping_an_object_among_distractors_in_physics():
     """A real rollout: the tapped object shares the paper world's bin with two others."""
-    from tactofind_envs.primitives import default_primitives
+    from tactofind_envs.world.primitives import default_primitives
     from tactofind_policies.tapping import tap_object
 
     target, *others = default_primitives()[:3]
@@ -232,7 +232,7 @@ def test_distractors_that_do_not_fit_are_drawn_again():
     otherwise)."""
     import numpy as np
 
-    from tactofind_envs.scene import PlacementError
+    from tactofind_envs.world.scene import PlacementError
     from tactofind_policies.encoder.data import tap_among
 
     calls = []

@@ -56,7 +56,7 @@ def unit_fn(unit):
     if unit["fail_at"] is not None and unit["seed"] == unit["fail_at"]:
         raise RuntimeError("stop here")
     if unit.get("diverge_at") == unit["seed"]:
-        from tactofind_envs.controllers import PhysicsError
+        from tactofind_envs.world.controllers import PhysicsError
 
         raise PhysicsError("MuJoCo warning mjWARN_BADQACC at t=0.058s")
     return kill_once(unit)

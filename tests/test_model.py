@@ -7,8 +7,9 @@ import numpy as np
 import pytest
 
 from tactofind_envs import constants as C
-from tactofind_envs import paths, scene
-from tactofind_envs.primitives import default_primitives
+from tactofind_envs import paths
+from tactofind_envs.world import scene
+from tactofind_envs.world.primitives import default_primitives
 
 
 @pytest.fixture(scope="module")

@@ -9,7 +9,7 @@ from PIL import Image
 from stable_baselines3.common.evaluation import evaluate_policy
 
 import tactofind_envs  # noqa: F401
-from tactofind_envs.primitives import PrimitiveAsset, default_primitives
+from tactofind_envs.world.primitives import PrimitiveAsset, default_primitives
 from tactofind_policies import scripted_policy
 from tactofind_policies.base import run_episode
 from tactofind_policies.encoder import RadialHistogramMatcher

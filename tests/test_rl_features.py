@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 import tactofind_envs  # noqa: F401
-from tactofind_envs.tapping import MAX_LEVELS
+from tactofind_envs.world.tapping import MAX_LEVELS
 from tactofind_policies.encoder import RadialHistogramMatcher
 from tactofind_policies.identification import candidate_slots, sequence_from_slots
 from tactofind_policies.rl.features import KEY, TouchSimilarity

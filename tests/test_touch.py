@@ -11,7 +11,7 @@ from conftest import PRESS_BOX, Rig
 
 import tactofind_envs  # noqa: F401
 from tactofind_envs import constants as C
-from tactofind_envs.primitives import PrimitiveAsset
+from tactofind_envs.world.primitives import PrimitiveAsset
 from tactofind_envs.tasks.localize import LocalizeEnv
 
 FINGERS = range(C.NUM_FINGERS)
@@ -152,7 +152,7 @@ def test_joint_control_reads_through_the_sensing_model():
     first touch."""
     import copy
 
-    from tactofind_envs.controllers import HandReadout
+    from tactofind_envs.world.controllers import HandReadout
 
     env = LocalizeEnv(object_set="primitives", num_objects=1, control="joint")
     env.reset(seed=0)

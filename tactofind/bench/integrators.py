@@ -25,7 +25,7 @@ import tactofind_envs  # noqa: F401
 from tactofind.bench.provenance import RESULTS as RESULTS_DIR
 from tactofind.bench.provenance import provenance
 from tactofind_envs.atomic import atomic_write
-from tactofind_envs.controllers import PhysicsError
+from tactofind_envs.world.controllers import PhysicsError
 from tactofind_envs.world.bin_scene import INTEGRATORS
 
 RESULTS = RESULTS_DIR / "integrators.md"

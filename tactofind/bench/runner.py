@@ -75,7 +75,7 @@ class Timed:
         self.fn = fn
 
     def __call__(self, unit: dict) -> dict:
-        from tactofind_envs.controllers import PhysicsError
+        from tactofind_envs.world.controllers import PhysicsError
 
         start = time.process_time()
         try:

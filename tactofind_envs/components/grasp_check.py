@@ -11,7 +11,7 @@ import numpy as np
 from gymnasium import spaces
 
 from tactofind_envs import constants as C
-from tactofind_envs.grasping import SUCCESS_LIFT, HoldTimer
+from tactofind_envs.world.grasping import SUCCESS_LIFT, HoldTimer
 
 
 class GraspCheck:

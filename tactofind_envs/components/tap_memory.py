@@ -14,7 +14,7 @@ import numpy as np
 from gymnasium import spaces
 
 from tactofind_envs import constants as C
-from tactofind_envs.tapping import GAMMA, MAX_LEVELS, TAP_BASE, TAP_STEP
+from tactofind_envs.world.tapping import GAMMA, MAX_LEVELS, TAP_BASE, TAP_STEP
 
 SLOTS = MAX_LEVELS * 3
 MAX_TAP_COUNT = 1000.0  # observation bound of taps per (candidate, level); episodes end sooner

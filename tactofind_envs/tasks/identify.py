@@ -12,7 +12,7 @@ from tactofind_envs.base_env import TactoFindEnv, robot_observation_space
 from tactofind_envs.components import TapBuffer, TapMemory
 from tactofind_envs.components.tap_memory import tap_object_up
 from tactofind_envs.metrics import noisy_centers
-from tactofind_envs.tapping import MAX_LEVELS
+from tactofind_envs.world.tapping import MAX_LEVELS
 
 
 def present_target(world, index: int) -> TapBuffer:

@@ -11,7 +11,7 @@ from tactofind_envs.actions import ActionLayout
 from tactofind_envs.base_env import TactoFindEnv, num_objects_space, robot_observation_space
 from tactofind_envs.components import GraspCheck, OccupancyMap, ProbeGrid, TapMemory
 from tactofind_envs.metrics import SUCCESS_RADIUS, localization_metrics, matched_objects
-from tactofind_envs.tapping import MAX_LEVELS
+from tactofind_envs.world.tapping import MAX_LEVELS
 from tactofind_envs.tasks.grasp import GRASP_LEVELS
 from tactofind_envs.tasks.identify import present_target
 

@@ -5,7 +5,7 @@ touch ``data`` for control. A World is three parts: a ``BinScene`` (object draw,
 settle, ground truth, robot readings; shared by every backend), a ``Motion`` (how the hand
 moves: ``ServoMotion`` through MuJoCo dynamics, or the twin's ``GeometricMotion``) and a lift
 judge (which objects a grasp held). The paper's macro actions (probe, tap, grasp, ``go_to``)
-are written once, here and in tactofind_envs.tapping / .grasping, against the Motion.
+are written once, here and in tactofind_envs.world.tapping / .grasping, against the Motion.
 
 Ground truth (object positions) is offered for metrics and ``info`` only; the robot-side
 answers (contacts, fingertip positions, contact area, joints) are what observations are made of.
@@ -18,8 +18,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from tactofind_envs import constants as C
-from tactofind_envs.grasping import cage_and_lift
-from tactofind_envs.tapping import Tapper
+from tactofind_envs.world.grasping import cage_and_lift
+from tactofind_envs.world.tapping import Tapper
 
 TIPPED_DEGREES = 30.0  # an object whose up axis turned more than this has tipped over
 
@@ -55,7 +55,7 @@ class GraspResult:
     area: np.ndarray  # (3,) cm^2 when the lift started
     lifted: np.ndarray  # (K,) bool, ground truth: objects held SUCCESS_LIFT up the whole hold
     #: deg, ground truth for diagnosis: the steepest upward tilt of an object's surface under
-    #: a tip when the lift began (tactofind_envs.grasping.surface_tilt); NaN if none touched
+    #: a tip when the lift began (tactofind_envs.world.grasping.surface_tilt); NaN if none touched
     surface_tilt: float = float("nan")
 
 

@@ -3,7 +3,7 @@
 The object draw, their placement in the bin, per-episode friction and mass, the reset's
 physics settle (so a seed gives the same settled scene in either backend), ground truth for
 metrics, and the robot readings (observation keys through the sensing model). The compiled
-MuJoCo scene for a set of objects is cached (tactofind_envs.scene).
+MuJoCo scene for a set of objects is cached (tactofind_envs.world.scene).
 """
 
 from __future__ import annotations
@@ -12,9 +12,9 @@ import mujoco
 import numpy as np
 
 from tactofind_envs import constants as C
-from tactofind_envs import scene
-from tactofind_envs.controllers import Controller, StopRule
-from tactofind_envs.hand import Hand
+from tactofind_envs.world import scene
+from tactofind_envs.world.controllers import Controller, StopRule
+from tactofind_envs.world.hand import Hand
 from tactofind_envs.world.sensing import SensingModel
 from tactofind_envs.world.settings import WorldSettings
 

@@ -17,8 +17,8 @@ import mujoco
 import numpy as np
 
 from tactofind_envs import constants as C
-from tactofind_envs import scene
-from tactofind_envs.controllers import (
+from tactofind_envs.world import scene
+from tactofind_envs.world.controllers import (
     FINGER_SPEED,
     MOUNT_SPEED,
     PROBE_SPEED,

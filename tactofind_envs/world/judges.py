@@ -12,7 +12,7 @@ import math
 
 import numpy as np
 
-from tactofind_envs.grasping import HOLD_SECONDS, hold_lifted, surface_tilt
+from tactofind_envs.world.grasping import HOLD_SECONDS, hold_lifted, surface_tilt
 from tactofind_envs.world.settings import tip_object_friction
 
 # A caging grasp lifts when no tip sits on a surface tilted upwards by more than friction

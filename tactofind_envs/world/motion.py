@@ -1,7 +1,7 @@
 """The motion interface: how the hand moves, under the macro-action algorithms.
 
 Probe, tap, relocalize, grasp and ``go_to`` are written once (``tactofind_envs.world.base``,
-``tactofind_envs.tapping``, ``tactofind_envs.grasping``) against these moves; a backend
+``tactofind_envs.world.tapping``, ``tactofind_envs.world.grasping``) against these moves; a backend
 answers them its own way. Two implementations: ``ServoMotion`` (MuJoCo dynamics through the
 actuators, ``tactofind_envs.world.servo``) and ``GeometricMotion`` (the kinematic twin: rays
 and swept fingers, ``tactofind_envs.world.geometric``).
@@ -13,7 +13,7 @@ import abc
 
 import numpy as np
 
-from tactofind_envs.controllers import (
+from tactofind_envs.world.controllers import (
     FINGER_SPEED,
     MOUNT_SPEED,
     PROBE_SPEED,

@@ -1,6 +1,6 @@
 """ServoMotion: the physics backend's motion, MuJoCo dynamics through the hand's actuators.
 
-Every move is a guarded-move controller's (tactofind_envs.controllers.Controller): setpoints
+Every move is a guarded-move controller's (tactofind_envs.world.controllers.Controller): setpoints
 swept at finite speeds, position servos of finite gain, stops on the sensing model's late
 contact readings. Objects are put down above their resting height and settle under gravity.
 """
@@ -9,8 +9,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from tactofind_envs import scene
-from tactofind_envs.controllers import (
+from tactofind_envs.world import scene
+from tactofind_envs.world.controllers import (
     FINGER_SPEED,
     MOUNT_SPEED,
     PROBE_SPEED,

@@ -107,7 +107,7 @@ def tap_among(tap_fn, asset, seed: int, others: list, count: int, options: dict)
     """``tap_fn`` of ``asset`` among ``count`` distractors drawn from ``others`` without
     replacement by ``seed``; when they cannot be placed clear of each other
     (``PlacementError``), the same generator's next draw, up to ``DISTRACTOR_DRAWS``."""
-    from tactofind_envs.scene import PlacementError
+    from tactofind_envs.world.scene import PlacementError
 
     rng = np.random.default_rng(seed)
     for draw in range(DISTRACTOR_DRAWS):

@@ -26,7 +26,7 @@ from gymnasium import spaces
 
 from tactofind_envs import constants as C
 from tactofind_envs.components import TapProgress
-from tactofind_envs.tapping import MAX_LEVELS
+from tactofind_envs.world.tapping import MAX_LEVELS
 
 ACTIONS = ("env", "candidate")  # RLConfig.actions: the env's own space or this module's
 

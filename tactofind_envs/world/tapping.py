@@ -15,7 +15,7 @@ import numpy as np
 
 from tactofind_envs import constants as C
 from tactofind_envs import paths
-from tactofind_envs.controllers import TAP_SPEED
+from tactofind_envs.world.controllers import TAP_SPEED
 
 TAP_STEP = 0.01  # m between tap levels
 TAP_BASE = 0.015  # m, lowest fingertip-center height of the lowest tap's sweep

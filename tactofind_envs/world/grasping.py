@@ -10,7 +10,7 @@ import mujoco
 import numpy as np
 
 from tactofind_envs import constants as C
-from tactofind_envs.tapping import Tapper, closed_pose
+from tactofind_envs.world.tapping import Tapper, closed_pose
 
 GRASP_CLOSE_SPEED = 2.0  # rad/s
 SQUEEZE_STEP = 0.06  # rad added to every J1 setpoint per squeeze

@@ -30,7 +30,7 @@ import mujoco
 import numpy as np
 
 from tactofind_envs import constants as C
-from tactofind_envs.hand import Hand
+from tactofind_envs.world.hand import Hand
 
 MOUNT_SPEED = 0.40  # m/s, free moves above the objects (speed limit of the stand-in arm)
 MOUNT_ACCEL = 4.0  # m/s^2, setpoints ramp their speed up and down (no velocity steps)
