@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import argparse
 import time
 from pathlib import Path
 
@@ -15,12 +16,19 @@ GRASP_HOLD = "10 cm up for 1 s (the success test: tactofind_envs.world.grasping)
 
 def add_subcommand(subparsers) -> None:
     parser = subparsers.add_parser("retrieve", help="run the full retrieval on a default scene")
-    parser.add_argument("--objects", type=int, default=3, help="objects in the bin (default 3)")
-    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--num-objects", type=int, default=3,
+                        help="objects in the bin (default 3)")
+    parser.add_argument("--objects", type=int, dest="num_objects", default=argparse.SUPPRESS,
+                        help=argparse.SUPPRESS)  # deprecated: the old name of --num-objects
+    parser.add_argument("--seed", type=int, default=0,
+                        help="the scene's seed (the env reset's; default 0)")
     parser.add_argument("--target", default=None, help="name of the target object")
-    parser.add_argument("--split", default="val", choices=("train", "val", "test"))
+    parser.add_argument("--split", default="val", choices=("train", "val", "test"),
+                        help="the object split the scene draws from (default val)")
     parser.add_argument("--object-set", default=None, help="folder of your own meshes")
-    parser.add_argument("--out", type=Path, default=Path("retrieve_out"))
+    parser.add_argument("--out", type=Path, default=Path("retrieve_out"),
+                        help="folder for occupancy.png, taps.png and retrieve.mp4 "
+                             "(default retrieve_out)")
     parser.add_argument("--video", action="store_true", help="also write retrieve.mp4 (slower)")
     parser.add_argument("--policy", default="scripted", choices=("scripted", "learned"),
                         help="the paper's scripted pipeline or the shipped learned Retrieve agent")
@@ -38,7 +46,7 @@ def make_policy(kind: str, env):
     trained = policy.model.observation_space["candidate_mask"].shape
     if env.observation_space["candidate_mask"].shape != trained:
         raise SystemExit(f"--policy learned: the shipped agent was trained with env kwargs "
-                         f"{policy.info.get('env_kwargs')}; --objects must match")
+                         f"{policy.info.get('env_kwargs')}; --num-objects must match")
     return policy
 
 
@@ -142,7 +150,7 @@ def run(args) -> int:
     from tactofind_policies.retrieve_plots import plot_occupancy, plot_taps
 
     args.out.mkdir(parents=True, exist_ok=True)
-    env = gym.make("TactoFind/Retrieve-v0", num_objects=args.objects, object_split=args.split,
+    env = gym.make("TactoFind/Retrieve-v0", num_objects=args.num_objects, object_split=args.split,
                    object_set=args.object_set,
                    render_mode="rgb_array" if args.video else None, width=640, height=480)
     base = env.unwrapped

@@ -56,3 +56,34 @@ def _actions(parser: argparse.ArgumentParser, prefix=()):
                 yield from _actions(sub, (*prefix, name))
         elif action.option_strings:
             yield prefix, action
+
+
+def _loaded(parser):
+    """Every flag of every (nested) command, each command's module imported."""
+    for sub in parser._actions[-1].choices.values():
+        sub.format_usage()
+    return list(_actions(parser))
+
+
+# `objects` is the simulator side's (tactofind_envs.objects.builder.cli): its --jobs alias and
+# the help of `objects show --split` are left to it.
+OWN = [(path, action) for path, action in _loaded(build_parser()) if path[:1] != ("objects",)]
+
+
+@pytest.mark.parametrize("path, action", OWN, ids=[f"{' '.join(p)} {a.option_strings[0]}"
+                                                   for p, a in OWN])
+def test_every_flag_has_help(path, action):
+    assert action.help, f"tactofind {' '.join(path)} {action.option_strings[0]} has no help"
+
+
+def test_one_name_per_concept():
+    """--workers (never --jobs) for worker processes, --num-objects (never --objects) for the
+    objects in a bin; the old names are hidden, deprecated aliases."""
+    shown = {flag for _, action in OWN if action.help != argparse.SUPPRESS
+             for flag in action.option_strings}
+    assert {"--workers", "--num-objects"} <= shown and not {"--jobs", "--objects"} & shown
+    parser = build_parser()
+    assert parser.parse_args(["retrieve", "--objects", "2"]).num_objects == 2
+    assert parser.parse_args(["retrieve"]).num_objects == 3
+    assert parser.parse_args(["encoder", "data", "--out", "d", "--jobs", "3"]).workers == 3
+    assert parser.parse_args(["encoder", "data", "--out", "d"]).workers == 2

@@ -146,8 +146,8 @@ def test_encoder_data_gets_the_application_pools():
     from tactofind.cli import build_parser
 
     args = build_parser().parse_args(["encoder", "data", "--out", "x", "--backend", "ray",
-                                      "--address", "auto", "--jobs", "4"])
-    assert args.make_pool is make_pool and (args.backend, args.address, args.jobs) == \
+                                      "--address", "auto", "--workers", "4"])
+    assert args.make_pool is make_pool and (args.backend, args.address, args.workers) == \
         ("ray", "auto", 4)
 
 

@@ -125,7 +125,9 @@ def add_subcommand(subparsers) -> None:
     rl.add_argument("--num-objects", type=int, default=None, help="env_kwargs' num_objects")
     rl.add_argument("--ship", action="store_true",
                     help="copy training seed 0's agent to tactofind_policies/agents/")
-    rl.add_argument("--out", default="benchmarks/results")
+    rl.add_argument("--out", default="benchmarks/results",
+                    help="folder for the report (.md), its episodes (.json) and learning curve "
+                         "(.png) (default: benchmarks/results)")
     add_backend_arguments(rl, workers_default=1)
     rl.set_defaults(func=run_rl)
 
