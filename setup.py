@@ -18,6 +18,7 @@ setup(
         "tactofind_envs.xml": ["*.xml"],
         "tactofind_envs.meshes": ["*.json", "*.md", "*/*"],
         "tactofind_policies.encoder": ["weights/*.pt", "weights/*.json"],
-        "tactofind_policies": ["agents/*.zip", "agents/*.json"],
+        "tactofind_policies": ["agents/*.zip", "agents/*.json", "py.typed"],
+        "tactofind": ["py.typed"],  # PEP 561: the packages' type hints are for type checkers
     },
 )

@@ -105,6 +105,17 @@ def test_console_script_help(installed):
     assert "usage: tactofind" in out.stdout
 
 
+def test_wheel_ships_py_typed(installed):
+    """PEP 561 markers: type checkers read the installed packages' hints."""
+    venv, tmp = installed
+    code = ("import importlib.resources as r\n"
+            "for name in ('tactofind', 'tactofind_policies'):\n"
+            "    assert r.files(name).joinpath('py.typed').is_file(), name\n"
+            "print('OK')")
+    out = _run_outside(venv, tmp, [str(venv / "bin" / "python"), "-c", code])
+    assert out.returncode == 0 and "OK" in out.stdout, out.stderr[-3000:]
+
+
 def _run_outside(venv, tmp, argv):
     return subprocess.run(argv, cwd=tmp, capture_output=True, text=True,
                           env={"MUJOCO_GL": "egl", "PATH": "/usr/bin:/bin", "HOME": str(tmp)})
