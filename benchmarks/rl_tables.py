@@ -16,7 +16,8 @@ import time
 
 from tactofind.cli import main as tactofind
 
-COMMON = ["--seeds", "3", "--n-envs", "2", "--object-set", "primitives", "--no-progress"]
+COMMON = ["--seeds", "3", "--n-envs", "2", "--object-set", "primitives", "--no-progress",
+          "--publish"]
 RUNS = {
     "grasp_primitive": ["--task", "Grasp-v0", "--algo", "ppo", "--control", "primitive",
                         "--steps", "1024", "--eval-episodes", "20", "--curve-points", "4",

@@ -87,3 +87,24 @@ def test_one_name_per_concept():
     assert parser.parse_args(["retrieve"]).num_objects == 3
     assert parser.parse_args(["encoder", "data", "--out", "d", "--jobs", "3"]).workers == 3
     assert parser.parse_args(["encoder", "data", "--out", "d"]).workers == 2
+
+
+def test_outputs_go_to_out_and_only_publish_writes_the_published_folder():
+    from tactofind.bench.cli import DEFAULT_OUT, output_folder
+    from tactofind.bench.provenance import RESULTS
+
+    assert output_folder(None, False, 0) == DEFAULT_OUT == "bench_results"
+    assert output_folder("mine", False, 0) == "mine"
+    assert output_folder(None, True, 1_000_000) == str(RESULTS)
+    with pytest.raises(ValueError, match="leave out --out"):
+        output_folder("mine", True, 1_000_000)
+    with pytest.raises(ValueError, match="seeds from 1,000,000, not 999,999"):
+        output_folder(None, True, 999_999)
+
+
+@pytest.mark.parametrize("argv", [["bench", "tables", "--publish", "--seed-start", "5"],
+                                  ["bench", "rl", "--publish", "--eval-seed-start", "5"],
+                                  ["bench", "rl", "--publish", "--out", "x"]])
+def test_publish_refuses_development_seeds_and_an_out_folder(argv, capsys):
+    assert main(argv) == 2
+    assert "--publish" in capsys.readouterr().err

@@ -2,10 +2,10 @@
 
     tactofind bench tables [--only NAME ...] [--scenes N] [--seed-start S] [--rows ROW ...]
                            [--budget-minutes M] [--backend local|ray] [--address A]
-                           [--workers W] [--out DIR]
+                           [--workers W] [--out DIR | --publish]
     tactofind bench replay [--only NAME ...] [--records DIR] [--per-row N] [--report PATH]
     tactofind bench rl --task Localize-v0 --algo maskable_ppo --control primitive --steps 4096 \
-        --seeds 3 --eval-episodes 20 --object-set primitives [--backend ray]
+        --seeds 3 --eval-episodes 20 --object-set primitives [--backend ray] [--out DIR | --publish]
 
 ``tables`` writes ``DIR/NAME.md`` and the per-scene records ``DIR/NAME.json`` for each NAME
 among localization, interaction, encoder, retrieval, grasp (and twin, the kinematic twin's
@@ -14,8 +14,11 @@ trains one agent per training seed (one job unit, hence one Ray task, per seed) 
 ``<out>/rl_<task>_<control>_<algo>.md`` (table), ``.png`` (learning curve) and ``.json`` (raw
 evaluation episodes). ``replay`` re-runs a few recorded scenes of every row of
 ``DIR/NAME.json`` at the checked-out commit and reports which rows still hold
-(``tactofind.bench.replay``). Each command's flags are generated from its config dataclass
-(``TablesConfig``, ``ReplayConfig``, ``tactofind_policies.rl.harness.RLConfig``).
+(``tactofind.bench.replay``). ``tables`` and ``rl`` write into ``--out`` (default
+``./bench_results``); only ``--publish`` writes into the checkout's ``benchmarks/results``,
+and it refuses development seeds (below 1,000,000). Each command's flags are generated from
+its config dataclass (``TablesConfig``, ``ReplayConfig``,
+``tactofind_policies.rl.harness.RLConfig``).
 """
 
 from __future__ import annotations
@@ -31,6 +34,7 @@ from tactofind.jobs import add_backend_arguments, pool_from_args
 from tactofind_envs.seeds import EVAL_SEED_START
 from tactofind_policies.options import option
 
+DEFAULT_OUT = "bench_results"  # in the current directory: never the published folder by default
 TABLES = ("localization", "interaction", "encoder", "retrieval", "grasp")  # the paper's
 ALL_TABLES = (*TABLES, "twin")  # and the kinematic twin's agreement with physics
 
@@ -54,7 +58,9 @@ class TablesConfig:
     scenes: int = option(200, help="scenes (episodes, trials) per row")
     seed_start: int = option(EVAL_SEED_START, help="first seed (published tables from the "
                                                    "default; tune below it)")
-    out: str = option("benchmarks/results", help="folder for NAME.md/NAME.json")
+    out: str | None = option(None, help=f"folder for NAME.md/NAME.json (default: ./{DEFAULT_OUT})")
+    publish: bool = option(False, help="write into the checkout's benchmarks/results (seeds from "
+                                       f"{EVAL_SEED_START:,} only; not with --out)")
     rows: list | None = option(None, nargs="+", help="a subset of the table's rows (every table "
                                                      "takes them; the twin's rows are scenarios)")
     weights: list = option(factory=list, action="append", metavar="NAME=PATH",
@@ -125,11 +131,33 @@ def add_subcommand(subparsers) -> None:
     rl.add_argument("--num-objects", type=int, default=None, help="env_kwargs' num_objects")
     rl.add_argument("--ship", action="store_true",
                     help="copy training seed 0's agent to tactofind_policies/agents/")
-    rl.add_argument("--out", default="benchmarks/results",
+    rl.add_argument("--out", default=None,
                     help="folder for the report (.md), its episodes (.json) and learning curve "
-                         "(.png) (default: benchmarks/results)")
+                         f"(.png) (default: ./{DEFAULT_OUT})")
+    rl.add_argument("--publish", action="store_true",
+                    help="write into the checkout's benchmarks/results (evaluation seeds from "
+                         f"{EVAL_SEED_START:,} only; not with --out)")
     add_backend_arguments(rl, workers_default=1)
     rl.set_defaults(func=run_rl)
+
+
+def output_folder(out: str | None, publish: bool, first_seed: int) -> str:
+    """Where a bench command writes: ``--out`` (default ``./bench_results``), or with
+    ``--publish`` the checkout's ``benchmarks/results``. ValueError for ``--publish`` with
+    ``--out``, with development seeds (below ``EVAL_SEED_START``) or outside a checkout."""
+    from tactofind.bench.provenance import REPO, RESULTS
+
+    if not publish:
+        return out or DEFAULT_OUT
+    if out is not None:
+        raise ValueError(f"--publish writes into {RESULTS}: leave out --out")
+    if first_seed < EVAL_SEED_START:
+        raise ValueError(f"--publish: published results use seeds from {EVAL_SEED_START:,}, "
+                         f"not {first_seed:,} (develop on lower seeds with --out)")
+    if not (REPO / "pyproject.toml").is_file():
+        raise ValueError(f"--publish writes into a checkout's benchmarks/results; {REPO} is an "
+                         "installed package")
+    return str(RESULTS)
 
 
 def run_tables(args) -> int:
@@ -138,6 +166,11 @@ def run_tables(args) -> int:
     cfg = TablesConfig(**config_kwargs(TablesConfig, args))
     if cfg.scenes < 1:
         print("--scenes must be at least 1", file=sys.stderr)
+        return 2
+    try:
+        cfg.out = output_folder(cfg.out, cfg.publish, cfg.seed_start)
+    except ValueError as error:
+        print(f"tactofind bench tables: {error}", file=sys.stderr)
         return 2
     if cfg.render_only is not None:
         for name in cfg.only:
@@ -223,6 +256,7 @@ def run_rl(args) -> int:
         return 2
     try:
         cfg = rl_config(args)
+        out = output_folder(args.out, args.publish, cfg.eval_seed_base)
         check_env_kwargs(cfg)
     except (TypeError, ValueError) as error:
         print(f"tactofind bench rl: {error}", file=sys.stderr)
@@ -235,10 +269,10 @@ def run_rl(args) -> int:
         # The curve is evaluated on the first curve_episodes evaluation seeds: so is the level.
         scripted = summarize(results["scripted"][: cfg.curve_episodes], ())
         png = f"{cfg.name}.png"
-        plot_learning_curve(results["curves"], scripted, Path(args.out) / png,
+        plot_learning_curve(results["curves"], scripted, Path(out) / png,
                             f"{cfg.task}, {cfg.control} control: {cfg.algo} ({cfg.steps} steps, "
                             f"{len(cfg.seeds)} seeds) vs scripted")
-    path = write_report(results, args.out, rl_provenance(results, args, workers), png)
+    path = write_report(results, out, rl_provenance(results, args, workers), png)
     print(Path(path).read_text())
     if args.ship:
         from tactofind.bench.provenance import commit
