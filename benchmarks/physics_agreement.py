@@ -16,7 +16,10 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import time
 from pathlib import Path
+
+import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
 RESULTS = ROOT / "benchmarks" / "results"
@@ -42,12 +45,44 @@ def _value(text: str):
 
 
 def episode(task: str, keywords: dict, seed: int, error_key: str | None) -> dict:
-    from tactofind.bench.runner import scripted_episode
+    """One scripted episode, with its trace: per step the action and the contacts it reported
+    (every probe's and tap's result), and the objects' largest displacement so far (ground
+    truth, to name the cause where two traces part)."""
+    import gymnasium as gym
 
-    info, steps, wall, _, _ = scripted_episode(task, "tactofind", seed, **keywords)
-    return {"seed": seed, "is_success": bool(info["is_success"]), "steps": steps,
+    import tactofind_envs  # noqa: F401
+    from tactofind_envs.world.controllers import PhysicsError
+    from tactofind_policies import scripted_policy
+
+    env = gym.make(task, **keywords)
+    policy = scripted_policy(env)
+    world = env.unwrapped.world
+    start = time.perf_counter()
+    obs, info = env.reset(seed=seed)
+    if hasattr(policy, "reset"):
+        policy.reset()
+    trace, moved = [], []
+    while True:
+        action, _ = policy.predict(obs)
+        try:
+            obs, _, terminated, truncated, info = env.step(action)
+        except PhysicsError as error:  # a failure, counted as one
+            trace.append(f"physics error: {error}")
+            info = {"is_success": False}
+            break
+        bits = "".join("1" if c > 0.5 else "0" for c in np.asarray(obs["contact"]).ravel())
+        trace.append(f"{np.asarray(action).tolist()}:{bits}")
+        moved.append(round(float(world.object_displacements().max()), 6))
+        if terminated or truncated:
+            break
+    wall = time.perf_counter() - start
+    controller = getattr(world.motion, "controller", None)
+    env.close()
+    return {"seed": seed, "is_success": bool(info["is_success"]), "steps": len(trace),
             "displacement": float(info.get("displacement", float("nan"))),
-            "error": float(info[error_key]) if error_key else None, "wall": wall}
+            "error": float(info[error_key]) if error_key else None, "wall": wall,
+            "trace": trace, "moved": moved,
+            "jumped_substeps": getattr(controller, "jumped_substeps", 0)}
 
 
 def run(keyword: str, value, scenes: int, path: Path, seed_start: int = SEED_START) -> None:

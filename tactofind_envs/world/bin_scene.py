@@ -14,6 +14,7 @@ import numpy as np
 from tactofind_envs import constants as C
 from tactofind_envs.world import scene
 from tactofind_envs.world.controllers import Controller, StopRule
+from tactofind_envs.world.free_air import FreeAir
 from tactofind_envs.world.hand import Hand
 from tactofind_envs.world.sensing import SensingModel
 from tactofind_envs.world.settings import WorldSettings
@@ -63,6 +64,7 @@ class BinScene:
             [self.model.geom(n).id for n in (C.TABLE_GEOM, *C.BIN_WALL_GEOMS)]
         )
         self._hand_geoms = np.flatnonzero(self.model.geom_contype == C.HAND_CONTYPE)
+        self.free_air = FreeAir(self.model, self.data, self.hand)
         if self.on_model_change is not None:
             self.on_model_change()
 
@@ -141,9 +143,11 @@ class BinScene:
         self.settled_qpos = self.data.qpos.copy()
 
     def servo(self, on_substep=None) -> Controller:
-        """A servo controller of this scene's hand, holding the targets now in ``data.ctrl``."""
+        """A servo controller of this scene's hand, holding the targets now in ``data.ctrl``
+        (with free-air jumps when the ``fast_forward`` setting is on)."""
+        free_air = self.free_air if self.settings.fast_forward else None
         return Controller(self.model, self.data, self.hand, self.sensing, self.stop_rule,
-                          on_substep)
+                          on_substep, free_air)
 
     def set_island_sleep(self, on: bool) -> None:
         """MuJoCo's island sleeping: resting objects stop being simulated until touched or

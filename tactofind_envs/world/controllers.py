@@ -30,6 +30,7 @@ import mujoco
 import numpy as np
 
 from tactofind_envs import constants as C
+from tactofind_envs.world.free_air import FreeAir, JumpReadout
 from tactofind_envs.world.hand import Hand
 
 MOUNT_SPEED = 0.40  # m/s, free moves above the objects (speed limit of the stand-in arm)
@@ -44,6 +45,7 @@ ANGLE_TOL = 0.02  # rad
 SETTLE_TIME = 0.25  # s, longest wait for the servos to settle after a setpoint arrives
 FINGER_LEVER = 0.1  # m from a finger's J1 axis to its tip: turns m/s^2 into rad/s^2
 PHYSICS_CHECK_EVERY = 40  # substeps between checks for MuJoCo warnings inside a move
+JUMP_RETRY = 10  # substeps between tries of a free-air jump while the hand is not yet steady
 # A move gives up after the longer of these and TIMEOUT_MARGIN x its travel time at its
 # (possibly capped) speed, so a slow guarded move is never cut short by a fixed timeout.
 MOUNT_TIMEOUT = 8.0  # s
@@ -148,7 +150,8 @@ class Controller:
     ``sensing`` is the robot's touch reading (a tactofind_envs.world.sensing.SensingModel,
     advanced after every substep; ``begin()`` at the start of a guarded move, ``known()``
     what it has learnt since); ``stop`` the StopRule; ``on_substep()`` is called after every
-    physics substep (video frames).
+    physics substep (video frames); ``free_air`` (tactofind_envs.world.free_air.FreeAir)
+    lets mount moves jump across empty air where nothing watches every substep.
     """
 
     def __init__(
@@ -159,8 +162,10 @@ class Controller:
         sensing,
         stop: StopRule,
         on_substep: Callable[[], None] | None = None,
+        free_air: FreeAir | None = None,
     ):
         self.model, self.data, self.hand = model, data, hand
+        self.free_air = free_air  # free-air jumps (fast_forward); None steps every substep
         self.sensing = sensing
         self.stop = stop
         self.on_substep = on_substep
@@ -168,6 +173,8 @@ class Controller:
         self.dt = model.opt.timestep
         self._latency_steps = int(round(stop.stop_delay / self.dt))
         self.substeps = 0
+        self.jumped_substeps = 0  # of ``substeps``, those advanced by free-air jumps
+        self._last_jump_end = -1  # ``substeps`` when the last jump ended
         self._unseen = 0  # substeps run that the sensing model has not yet been advanced by
         self._until_look = 0  # substeps until the sensing model or the physics check is due
         # setpoints start at the actuator targets the env put in data.ctrl
@@ -344,8 +351,17 @@ class Controller:
         s0, s1, s2, s3 = (float(v) for v in self.mount_setpoint)
         every_substep = (self.on_substep is not None or deflection
                          or (guard and self.stop.force_guard is not None))
+        # free-air jumps, unless something watches every substep: an observer, the deflection
+        # guard's joint readings, or a force guard's noise draws (a noiseless one reads zero
+        # load in free air, so it may jump)
+        jumps = (self.free_air is not None and self.on_substep is None and not deflection
+                 and (self.stop.force_guard is None or self.stop.force_guard_noise == 0))
+        cruise_end = speed * speed / (2 * MOUNT_ACCEL)  # m from the target where braking begins
+        retry_at = 0  # substep count from which a free-air jump may be tried
         self.catch_up()
-        for _ in range(int(timeout / dt)):
+        budget = int(timeout / dt)
+        while budget > 0:
+            budget -= 1
             d0, d1, d2, d3 = t0 - s0, t1 - s1, t2 - s2, t3 - s3
             dist = math.sqrt(d0 ** 2 + d1 ** 2 + d2 ** 2)
             if stopping:
@@ -362,7 +378,18 @@ class Controller:
             # the mount's velocity feed-forward (the yaw servo has its own kv: no lead)
             ctrl[mount_act] = (s0 + lead_gain * (m0 / dt), s1 + lead_gain * (m1 / dt),
                                s2 + lead_gain * (m2 / dt), s3)
-            if every_substep:
+            jump = 0
+            if (jumps and velocity == speed and not stopping and not m3
+                    and self.substeps + self._unseen >= retry_at):
+                jump, wait = self._free_air_jump_length(
+                    (m0, m1, m2), dist - cruise_end - 2 * step, budget + 1)
+                retry_at = self.substeps + self._unseen + wait
+            if jump:  # this substep and up to jump - 1 more in one closed-form jump
+                extra = self._jump((m0, m1, m2), jump, guard) - 1
+                budget -= extra
+                s0, s1, s2 = s0 + extra * m0, s1 + extra * m1, s2 + extra * m2
+                looked = True
+            elif every_substep:
                 if self.on_substep is not None:  # observers see every substep's setpoint
                     self.mount_setpoint[:] = (s0, s1, s2, s3)
                 self.substep()
@@ -399,6 +426,47 @@ class Controller:
         self.check_physics()
         return ContactResult(touched, self.hand.tip_positions(self.data), False, False,
                              self.reported_area())
+
+    def _free_air_jump_length(self, step: tuple, cruise_left: float,
+                              budget: int) -> tuple[int, int]:
+        """(substeps a free-air jump may cover now, 0 for none; substeps to wait before the
+        next try) for a mount cruising by ``step`` (m per substep). The state must be one a
+        real substep left (after a jump, kinematics lag), the hand steady and the scene
+        still (tactofind_envs.world.free_air)."""
+        if self._unseen == 0 and self._last_jump_end == self.substeps:
+            return 0, 1
+        step = np.asarray(step)
+        if not self.free_air.steady(step / self.dt):
+            return 0, JUMP_RETRY
+        return self.free_air.jump_length(step, cruise_left, budget)
+
+    def _jump(self, step, substeps: int, guard: bool) -> int:
+        """Advance a steady mount translation of ``step`` (m per substep) by up to
+        ``substeps`` substeps in closed form (tactofind_envs.world.free_air), feeding the
+        sensing model each frame it would have taken; a guarded move's jump ends at the
+        delivery of a reading that reports contact. Returns the substeps advanced; the
+        setpoint is the caller's."""
+        self.catch_up()
+        sensing, start = self.sensing, self.sensing.clock
+        readout = JumpReadout(self.hand.tip_positions(self.data), np.asarray(step), start)
+        remaining = substeps
+        while remaining > 0:
+            chunk = min(remaining, sensing.substeps_to_event())
+            readout.now = sensing.clock + chunk
+            sensing.advance(chunk, readout)
+            remaining -= chunk
+            if guard and sensing.known()[1] is not None:
+                break
+        done = substeps - remaining
+        data, qpos = self.data, self.hand.mount_qpos
+        for axis in range(3):
+            data.qpos[qpos[axis]] += done * step[axis]
+        data.time += done * self.dt
+        self.substeps += done
+        self.jumped_substeps += done
+        self._last_jump_end = self.substeps
+        self.catch_up()
+        return done
 
     def descend(self, speed: float = PROBE_SPEED, floor: float = 0.0) -> ContactResult:
         """Guarded descent: straight down until any fingertip touches, or the tips are

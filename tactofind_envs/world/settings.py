@@ -285,6 +285,14 @@ class WorldSettings:
         kind="bool",
         source=ASSUMED, basis="a MuJoCo speed lever, ours (the scripted results of 30 "
         "development scenes per task agree with every body awake)")
+    fast_forward: bool = setting(
+        True, "free-air fast-forward: a hand cruising through empty air (transients gone, "
+        "every object asleep, a 2 mm margin to every surface) jumps ahead in closed form instead "
+        "of stepping, every camera frame still taken; False steps every substep (the reference)",
+        kind="bool",
+        source=ASSUMED, basis="a speed lever, ours: stepping and jumping agree on the hand "
+        "state at first contact to 1e-9 m (tests/test_free_air.py); paired scripted episodes "
+        "in benchmarks/results/agreement_fast_forward.md")
 
     def __post_init__(self):
         for f in fields(self):  # normalise the validated values of a frozen dataclass

@@ -48,11 +48,16 @@ class GoldenWorld:
     modes: tuple = ("scripted", "joint")
 
 
+# The physics worlds replay stepping every substep (fast_forward=False), the reference the
+# free-air jumps are measured against: jumped and stepped states agree to about 1e-11 m, and
+# contacts amplify that (tests/test_free_air.py and benchmarks/results/agreement_fast_forward.md
+# compare the two).
+STEPPED = {"fast_forward": False}
 WORLDS = (
     # The first recording predates scenarios (scenario="ideal" reproduces its world) and the
     # low grasp (tactofind_policies.grasping): its policy is the high_grasp variant.
-    GoldenWorld("", {"scenario": "ideal"}, "high_grasp"),
-    GoldenWorld("paper/", {}),
+    GoldenWorld("", {"scenario": "ideal", **STEPPED}, "high_grasp"),
+    GoldenWorld("paper/", dict(STEPPED)),
     GoldenWorld("twin/", {"fidelity": "kinematic"}, tasks=TWIN_TASKS, modes=("scripted",)),
 )
 IDEAL = WORLDS[0]
