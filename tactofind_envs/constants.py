@@ -53,9 +53,7 @@ GRID_WALL_MARGIN = 0.025
 CONTACT_THRESHOLD_N = 0.02
 TIP_RADIUS = 0.011
 MAX_CONTACT_AREA = 50.0  # cm^2, upper bound of the contact-area observation
-# Touch sensors keep their last TOUCH_HISTORY substeps (MuJoCo sensor history), so a
-# multi-substep mj_step can still latch a contact that lasted one substep.
-TOUCH_HISTORY = 64
+MAX_FRAME_SKIP = 64  # physics substeps per joint-control step, at most
 
 # Sliding, torsional and rolling friction of objects as built (xml/scene.xml's default class
 # for static scenery says the same); the sliding value is set per episode from ``friction``.

@@ -39,9 +39,6 @@ class Hand:
         contiguous = np.array_equal(self.touch_adr, self.touch_adr[0] + np.arange(len(touch_ids)))
         self.touch_slice = (slice(self.touch_adr[0], self.touch_adr[-1] + 1) if contiguous
                             else self.touch_adr)
-        self.history_adr = np.array([model.sensor_historyadr[i] for i in touch_ids])
-        self.history_len = int(model.sensor_history[touch_ids[0], 0]) if len(touch_ids) else 0
-        self._history_values = (self.history_adr + 2 + self.history_len)[:, None]
         self.tip_sites = np.array([model.site(n).id for n in C.TIP_SITES])
         self.tip_geoms = np.array([model.geom(n).id for n in C.TIP_GEOMS])
         mount_x = self.actuators[0]
@@ -55,15 +52,6 @@ class Hand:
     def touch_forces(self, data: mujoco.MjData) -> np.ndarray:
         """(3,) normal force inside each fingertip's sensing volume, N."""
         return data.sensordata[self.touch_adr].copy()
-
-    def touch_history(self, data: mujoco.MjData, substeps: int) -> np.ndarray:
-        """(3, substeps) touch forces of the last ``substeps`` physics substeps, N, from the
-        sensors' history buffers (block: 2 header values with the cursor second, then
-        nsample times, then nsample values; the newest sample sits at the cursor)."""
-        n = self.history_len
-        cursor = data.history[self.history_adr + 1].astype(int)
-        idx = (cursor[:, None] - np.arange(substeps)) % n
-        return data.history[self._history_values + idx]
 
     def contact_area(self, data: mujoco.MjData) -> np.ndarray:
         """(3,) contact-area proxy per fingertip, cm^2.

@@ -53,9 +53,6 @@ def _build_spec(assets: Sequence, static: bool) -> mujoco.MjSpec:
     spec = mujoco.MjSpec.from_file(str(paths.scene_xml()))
     for key in list(spec.keys):  # keyframes would not cover the objects' joints
         spec.delete(key)
-    for sensor in spec.sensors:
-        if sensor.type == mujoco.mjtSensor.mjSENS_TOUCH:
-            sensor.nsample = C.TOUCH_HISTORY
     for k, asset in enumerate(assets):
         child = asset.build_spec()
         frame = spec.worldbody.add_frame()

@@ -107,6 +107,8 @@ class Spec:
         if value is None and self.optional:
             return None
         if self.kind == "bool":
+            if not isinstance(value, (bool, np.bool_)):  # "false" would read as True
+                raise ValueError(f"{name}={value!r} is not a bool (valid: True, False)")
             return bool(value)
         if self.kind == "choice":
             value = dict(self.aliases).get(value, value)
@@ -184,7 +186,7 @@ class WorldSettings:
         source=PAPER, basis="\"All objects are rigid and movable, and the agent has no prior "
         "knowledge of distractor object shapes.\" (Problem Setup)")
     frame_skip: int = setting(20, "physics substeps (2.5 ms) per joint-control step",
-                              kind="count", high=C.TOUCH_HISTORY,
+                              kind="count", high=C.MAX_FRAME_SKIP,
         source=ASSUMED, basis="joint control is ours (the paper has no joint-level agent): 20 "
         "substeps, a 20 Hz control rate")
     sensor_rate: float | None = setting(
