@@ -4,11 +4,17 @@ Runs the paper's scripted policy on the same development scenes (seeds below 1,0
 per value of one world keyword, one value per process, and appends one JSON line per episode
 to ``--records`` (a stopped run resumes). ``--summarise`` writes the paired comparison: success
 rates and their paired difference (within 2 standard errors passes), mean displacement and
-center error (within 10 % passes).
+center error (within 10 % passes), the share of scenes whose every probe and tap result is
+the same, and where the others part.
 
     python benchmarks/physics_agreement.py --keyword island_sleep --value false --scenes 30 &
     python benchmarks/physics_agreement.py --keyword island_sleep --value true --scenes 30
     python benchmarks/physics_agreement.py --keyword island_sleep --summarise
+
+A control for the scenes that differ: ``--nudge 1e-11 --value false`` replays only those
+scenes with the baseline value and the hand (its mount and setpoint) moved up ``--nudge``
+metres after reset (as far as a free-air jump's rounding moves it); a scene that parts from the baseline under that
+nudge as well is chaotic at that scale, which the summary names as its cause.
 """
 
 from __future__ import annotations
@@ -44,7 +50,8 @@ def _value(text: str):
         return text
 
 
-def episode(task: str, keywords: dict, seed: int, error_key: str | None) -> dict:
+def episode(task: str, keywords: dict, seed: int, error_key: str | None,
+            nudge: float = 0.0) -> dict:
     """One scripted episode, with its trace: per step the action and the contacts it reported
     (every probe's and tap's result), and the objects' largest displacement so far (ground
     truth, to name the cause where two traces part)."""
@@ -59,6 +66,10 @@ def episode(task: str, keywords: dict, seed: int, error_key: str | None) -> dict
     world = env.unwrapped.world
     start = time.perf_counter()
     obs, info = env.reset(seed=seed)
+    if nudge:  # the control: the hand, setpoint and all, moved up by a jump's rounding
+        world.data.qpos[world.hand.mount_qpos[2]] += nudge
+        world.data.ctrl[world.hand.mount_act[2]] += nudge
+        world.motion.controller.mount_setpoint[2] += nudge
     if hasattr(policy, "reset"):
         policy.reset()
     trace, moved = [], []
@@ -81,27 +92,52 @@ def episode(task: str, keywords: dict, seed: int, error_key: str | None) -> dict
     return {"seed": seed, "is_success": bool(info["is_success"]), "steps": len(trace),
             "displacement": float(info.get("displacement", float("nan"))),
             "error": float(info[error_key]) if error_key else None, "wall": wall,
-            "trace": trace, "moved": moved,
+            "trace": trace, "moved": moved, "nudge": nudge,
             "jumped_substeps": getattr(controller, "jumped_substeps", 0)}
 
 
-def run(keyword: str, value, scenes: int, path: Path, seed_start: int = SEED_START) -> None:
+def _done(path: Path) -> set:
     done = set()
     if path.exists():
-        for line in path.read_text().splitlines():
-            try:
-                record = json.loads(line)
-            except json.JSONDecodeError:  # a line cut by a killed run
-                continue
+        for record in _records(path).values():
             done.add((record["row"], record["seed"]))
+    return done
+
+
+def _records(path: Path) -> dict:
+    """(row, seed) -> record of a records file (a line cut by a killed run is skipped)."""
+    records = {}
+    for line in path.read_text().splitlines():
+        try:
+            record = json.loads(line)
+        except json.JSONDecodeError:
+            continue
+        records[(record["row"], record["seed"])] = record
+    return records
+
+
+def run(keyword: str, value, scenes: int, path: Path, seed_start: int = SEED_START,
+        units=None, nudge: float = 0.0) -> None:
+    """Append the missing episodes of ``scenes`` seeds from ``seed_start`` (or only ``units``,
+    (row, seed) pairs) to ``path``."""
+    done = _done(path)
+    todo = units or [(row, seed) for seed in range(seed_start, seed_start + scenes)
+                     for row, *_ in ROWS]
+    spec = {row: (task, keywords, error_key) for row, task, keywords, error_key in ROWS}
     with path.open("a") as out:
-        for seed in range(seed_start, seed_start + scenes):
-            for row, task, keywords, error_key in ROWS:
-                if (row, seed) in done:
-                    continue
-                record = episode(task, {**keywords, keyword: value}, seed, error_key)
-                out.write(json.dumps({"row": row, **record}) + "\n")
-                out.flush()
+        for row, seed in todo:
+            if (row, seed) in done:
+                continue
+            task, keywords, error_key = spec[row]
+            record = episode(task, {**keywords, keyword: value}, seed, error_key, nudge)
+            out.write(json.dumps({"row": row, **record}) + "\n")
+            out.flush()
+
+
+def differing(keyword: str, values: tuple[str, str]) -> list:
+    """(row, seed) of the paired scenes whose traces differ."""
+    off, on = (_records(RESULTS / f"agreement_{keyword}_{v}.jsonl") for v in values)
+    return [key for key in sorted(off) if key in on and _parting(off[key], on[key])]
 
 
 def _mean_se(values) -> tuple[float, float]:
@@ -119,35 +155,64 @@ def _figure(a: list[dict], b: list[dict], key: str, scale: float = 100.0) -> tup
         return "-", True
     paired = _mean_se([y[key] - x[key] for x, y in zip(a, b, strict=True)
                        if x[key] is not None and y[key] is not None])
-    close = abs(mb[0] - ma[0]) <= 0.10 * abs(ma[0]) or abs(paired[0]) <= 2 * paired[1]
-    return f"{ma[0] * scale:.2f} → {mb[0] * scale:.2f}", close
+    close = abs(mb[0] - ma[0]) <= 0.10 * abs(ma[0])
+    return (f"{ma[0] * scale:.2f} → {mb[0] * scale:.2f} ({paired[0] * scale:+.2f} ± "
+            f"{paired[1] * scale:.2f})"), close
 
 
-def summarise(keyword: str, values: tuple[str, str], out: Path) -> None:
+def _parting(a: dict, b: dict) -> dict | None:
+    """Where two paired episodes' traces part: None when every probe and tap result (and
+    action) is the same; else the first differing step, what each did there, and how far
+    the objects had been pushed before it."""
+    ta, tb = a.get("trace"), b.get("trace")
+    if ta is None or tb is None or ta == tb:
+        return None
+    k = next((i for i, (x, y) in enumerate(zip(ta, tb, strict=False)) if x != y), min(len(ta), len(tb)))
+    moved = a.get("moved") or []
+    return {"step": k + 1, "steps": (len(ta), len(tb)),
+            "was": ta[k] if k < len(ta) else "(ended)", "now": tb[k] if k < len(tb) else "(ended)",
+            "pushed_before": moved[k - 1] if 0 < k <= len(moved) else 0.0}
+
+
+def _cause(parting: dict, baseline: dict, nudged: dict | None) -> str:
+    """A differing scene's cause, from its records: whether stepping itself parts under a
+    nudge the size of a jump's rounding (the scene is chaotic at that scale), and how far
+    the objects had been pushed before the traces parted."""
+    pushed = parting["pushed_before"]
+    before = (f"an object pushed {pushed * 100:.1f} cm before" if pushed >= 1e-4
+              else "no object moved before")
+    if nudged is None:
+        return f"{before}; no control run"
+    control = _parting(baseline, nudged)
+    if control is None:
+        return f"{before}; stepping with the nudge keeps the baseline's results"
+    return f"{before}; stepping with the nudge parts too (step {control['step']})"
+
+
+def summarise(keyword: str, values: tuple[str, str], out: Path, made_at: str = "") -> None:
     from tactofind.bench.provenance import provenance
 
-    def load(value):
-        path = RESULTS / f"agreement_{keyword}_{value}.jsonl"
-        records = {}
-        for line in path.read_text().splitlines():
-            try:
-                r = json.loads(line)
-            except json.JSONDecodeError:
-                continue
-            records[(r["row"], r["seed"])] = r
-        return records
-
-    off, on = (load(v) for v in values)
+    off, on = (_records(RESULTS / f"agreement_{keyword}_{v}.jsonl") for v in values)
+    control_path = RESULTS / f"agreement_{keyword}_{values[0]}_nudged.jsonl"
+    control = _records(control_path) if control_path.exists() else {}
+    nudges = {r.get("nudge") for r in control.values()}
+    nudge_text = ", ".join(f"{n:g} m" for n in sorted(n for n in nudges if n)) or "-"
+    seeds = sorted({seed for _, seed in off if any(k[1] == seed for k in on)})
+    made = f" The records were made at commit {made_at}." if made_at else ""
     lines = [f"# Agreement: `{keyword}={values[1]}` against `{keyword}={values[0]}`", "",
              "Scripted policy (the paper's method), default world, the same development scenes "
-             f"(seeds from {SEED_START:,}) with the keyword at each value, paired by seed. "
+             f"(seeds {seeds[0]:,}..{seeds[-1]:,}) with the keyword at each value, paired by "
+             f"seed, each value in its own process.{made} "
              "Success: paired difference ± its standard error (passes within 2 SE); "
-             "displacement and error: means (pass within 10 %, or within 2 SE of the paired "
-             "difference where the mean is small).", "",
+             "displacement and error: means, then the paired difference ± its standard error "
+             "(pass within 10 % of the mean). Same results: the share of scenes whose every "
+             "action and every probe and tap result (the contacts each step reported) is "
+             "identical.", "",
              f"| row | scenes | success ({values[0]}) | success ({values[1]}) | paired diff | "
-             "pass | displacement cm | error cm | s / episode |",
-             "|---|---|---|---|---|---|---|---|---|"]
-    passed_all = True
+             "pass | displacement cm | error cm | same results | s / episode |",
+             "|---|---|---|---|---|---|---|---|---|---|"]
+    passed_all, failed = True, []
+    partings = []
     for row, *_ in ROWS:
         keys = sorted(k for k in off if k[0] == row and k in on)
         if not keys:
@@ -163,11 +228,37 @@ def summarise(keyword: str, values: tuple[str, str], out: Path) -> None:
         wall = f"{_mean_se([r['wall'] for r in a])[0]:.1f} → {_mean_se([r['wall'] for r in b])[0]:.1f}"
         row_ok = ok and ok_d and ok_e
         passed_all &= row_ok
+        failed += [] if row_ok else [row]
+        parted = [(row, k[1], _parting(x, y), x, y) for k, x, y in zip(keys, a, b, strict=True)]
+        parted = [p for p in parted if p[2] is not None]
+        partings += parted
+        same = 1 - len(parted) / len(keys)
         lines.append(f"| {row} | {len(keys)} | {sa[0]:.1%} | {sb[0]:.1%} | "
                      f"{diff[0]:+.1%} ± {diff[1]:.1%} | {'yes' if row_ok else '**no**'} | "
-                     f"{displacement} | {error} | {wall} |")
-    lines += ["", f"Agreement {'passes' if passed_all else '**fails**'} on every row.", "",
-              *provenance(f"{SEED_START}.. (development)", 0.0, "1 process per value")]
+                     f"{displacement} | {error} | {same:.0%} | {wall} |")
+    lines += ["", "Agreement passes on every row." if passed_all else
+              f"Agreement **fails** on: {', '.join(failed)}."]
+    if partings:
+        pushed = sum(p[2]["pushed_before"] >= 1e-4 for p in partings)
+        checked = [p for p in partings if (p[0], p[1]) in control]
+        chaotic = sum(_parting(p[3], control[(p[0], p[1])]) is not None for p in checked)
+        lines += ["", "## Scenes whose results differ", "",
+                  f"{len(partings)} scenes; in {pushed} of them an object had been pushed before "
+                  f"the traces parted. Control: {len(checked)} of them replayed with "
+                  f"`{keyword}={values[0]}` and the mount nudged {nudge_text} after reset (what "
+                  f"a jump's rounding moves it); {chaotic} of those part from the baseline too, "
+                  "so there the scene itself, not the jump, decides: contact amplifies a "
+                  "difference of that size.", "",
+                  f"| row | seed | first differing step | {values[0]} | {values[1]} | "
+                  f"steps | success ({values[0]} → {values[1]}) | cause |",
+                  "|---|---|---|---|---|---|---|---|"]
+        for row, seed, parting, x, y in partings:
+            lines.append(f"| {row} | {seed} | {parting['step']} | `{parting['was']}` | "
+                         f"`{parting['now']}` | {parting['steps'][0]} → {parting['steps'][1]} | "
+                         f"{x['is_success']} → {y['is_success']} | "
+                         f"{_cause(parting, x, control.get((row, seed)))} |")
+    lines += ["", *provenance(f"{seeds[0]}..{seeds[-1]} (development)", 0.0,
+                              "1 process per value")]
     out.write_text("\n".join(lines) + "\n")
     print(out)
 
@@ -182,12 +273,24 @@ def main() -> None:
     parser.add_argument("--summarise", action="store_true")
     parser.add_argument("--values", nargs=2, default=("false", "true"),
                         help="the baseline value and the lever's, for --summarise")
+    parser.add_argument("--nudge", type=float, default=0.0,
+                        help="replay only the differing scenes with the mount moved this far "
+                             "(m) after reset: the control run")
+    parser.add_argument("--made-at", default="",
+                        help="for --summarise: the commit the records were made at")
     args = parser.parse_args()
     if args.summarise:
-        summarise(args.keyword, tuple(args.values), RESULTS / f"agreement_{args.keyword}.md")
+        summarise(args.keyword, tuple(args.values), RESULTS / f"agreement_{args.keyword}.md",
+                  args.made_at)
         return
     if args.value is None:
         parser.error("--value is required unless --summarise")
+    if args.nudge:
+        units = differing(args.keyword, tuple(args.values))
+        run(args.keyword, _value(args.value), 0,
+            RESULTS / f"agreement_{args.keyword}_{args.value}_nudged.jsonl", units=units,
+            nudge=args.nudge)
+        return
     run(args.keyword, _value(args.value), args.scenes,
         RESULTS / f"agreement_{args.keyword}_{args.value}.jsonl", args.seed_start)
 
