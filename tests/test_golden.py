@@ -76,7 +76,7 @@ GOLDEN = json.loads(episodes.GOLDEN_FILE.read_text())
 # Info keys added after the recording, on purpose (documented in the task's Version History).
 ADDED_INFO_KEYS = {"identified", "localized_and_identified", "max_displacement", "tipped",
                    "success_3cm", "estimated_num_objects", "objects", "families", "surface_tilt",
-                   "grasped_near_target"}
+                   "grasped_near_target", "others_lifted"}
 
 
 def assert_close(got, want, where: str) -> None:

@@ -25,14 +25,14 @@ class GraspCheck:
         self.observe_center = observe_center
         self.center = np.zeros(2)
         self.rest_heights = np.zeros(0)
-        self.timer = HoldTimer()
+        self.timers: list[HoldTimer] = []
         self.potential = 0.0
 
     def reset(self, rest_heights: np.ndarray, center: np.ndarray | None = None) -> None:
         self.rest_heights = np.asarray(rest_heights, float).copy()
         if center is not None:
             self.center = np.asarray(center, float)
-        self.timer = HoldTimer()
+        self.timers = [HoldTimer() for _ in self.rest_heights]  # one hold per object
         self.potential = 0.0
 
     def space(self) -> dict[str, spaces.Box]:
@@ -54,12 +54,21 @@ class GraspCheck:
         delta, self.potential = potential - self.potential, potential
         return delta
 
-    def held(self, world, now: float, only: int | None = None) -> int | None:
-        """Joint control: the object lifted SUCCESS_LIFT for HOLD_SECONDS (restarting whenever
-        no object is up), else None. ``only`` restricts the check to one object."""
+    def held(self, world, now: float, only: int | None = None,
+             prefer: int | None = None) -> int | None:
+        """Joint control: an object lifted SUCCESS_LIFT for HOLD_SECONDS (each object's hold
+        restarts whenever it drops), else None; ``prefer`` when it is among those held, else
+        the lowest index held. ``only`` restricts the check to one object."""
         lifted = self.lifts(world) >= SUCCESS_LIFT
         if only is not None:
             lifted = np.where(np.arange(len(lifted)) == only, lifted, False)
-        if self.timer.update(bool(lifted.any()), now):
-            return int(np.flatnonzero(lifted)[0])
-        return None
+        done = [timer.update(bool(up), now) for timer, up in zip(self.timers, lifted, strict=True)]
+        return held_object(np.array(done, bool), prefer)
+
+
+def held_object(lifted: np.ndarray, prefer: int | None = None) -> int | None:
+    """The object a lift counts for: ``prefer`` (Retrieve's target) when it is among the
+    ``lifted`` ones, whatever its index; else the lowest index lifted; None when none is."""
+    if prefer is not None and lifted[prefer]:
+        return int(prefer)
+    return int(np.flatnonzero(lifted)[0]) if lifted.any() else None

@@ -10,7 +10,9 @@ from tactofind_envs import constants as C
 from tactofind_envs.actions import ActionLayout
 from tactofind_envs.base_env import TactoFindEnv, num_objects_space, robot_observation_space
 from tactofind_envs.components import GraspCheck, OccupancyMap, ProbeGrid, TapMemory
+from tactofind_envs.components.grasp_check import held_object
 from tactofind_envs.metrics import SUCCESS_RADIUS, localization_metrics, matched_objects
+from tactofind_envs.world.grasping import SUCCESS_LIFT
 from tactofind_envs.world.tapping import MAX_LEVELS
 from tactofind_envs.tasks.grasp import GRASP_LEVELS
 from tactofind_envs.tasks.identify import present_target
@@ -26,7 +28,10 @@ class RetrieveEnv(TactoFindEnv):
     Identify-v0), then every object stands at a random pose in the bin and nothing about the
     bin is given: the agent probes the grid (Localize-v0's occupancy map), clusters it into K
     candidates, taps them (Identify-v0's tap memory) and grasps one (Grasp-v0's check).
-    Success: the target rises 10 cm and is held 1 s.
+    Success: the target rises 10 cm and is held 1 s, whatever its index among the objects.
+    An object lifted together with the target does not undo it (the paper's real-world test
+    "deems ... grasping to be successful if the robot is able to lift the chosen object");
+    info ``others_lifted`` counts them. Lifting only other objects is a failure.
 
     ## Action Space
     ``control="primitive"``: ``Discrete(M + 1 + K * 20 + K + K * 10)``, M grid cells (81);
@@ -70,7 +75,7 @@ class RetrieveEnv(TactoFindEnv):
 
     ## Episode End
     ``terminated`` after a grasp action (primitive) or when any object has been held 10 cm up
-    for 1 s (joint). ``truncated`` at the time limit: 400 steps (primitive), 1200 steps = 60 s
+    for 1 s (joint; a success when the target is among those held). ``truncated`` at the time limit: 400 steps (primitive), 1200 steps = 60 s
     (joint), with ``grasped_index`` -1.
 
     ## Info
@@ -81,7 +86,9 @@ class RetrieveEnv(TactoFindEnv):
     candidate the agent chose stands for the target), ``grasped_near_target`` (the grasped candidate's center lay within 7.5 cm of the
     target when the grasp began; ``identified``'s old meaning), ``localized_and_identified``
     (``localized`` and ``identified``; both identification keys False in joint control),
-    ``grasped_index`` (true object lifted, -1 if none), ``target_index``,
+    ``grasped_index`` (the object lifted: the target when it was, else the lowest index
+    lifted, -1 if none), ``others_lifted`` (objects other than the target lifted and held with
+    it, or instead of it), ``target_index``,
     ``successful_taps``, ``probes``, after a primitive grasp ``surface_tilt`` (deg, as in
     Grasp-v0), and the bin's motion: ``displacement``, ``max_displacement`` (m), ``tipped``.
 
@@ -237,8 +244,7 @@ class RetrieveEnv(TactoFindEnv):
         near = bool(np.linalg.norm(center - truth[self.target_index, :2]) <= SUCCESS_RADIUS)
         result = self.world.grasp(center, level)
         self._contact = result.contact
-        grasped = int(np.flatnonzero(result.lifted)[0]) if result.lifted.any() else -1
-        return {**self.retrieve_metrics(grasped, identified, near),
+        return {**self.retrieve_metrics(result.lifted, identified, near),
                 "surface_tilt": result.surface_tilt}
 
     def _joint_step(self, action) -> dict | None:
@@ -250,19 +256,27 @@ class RetrieveEnv(TactoFindEnv):
             self.clustered = True
         if self.clustered:
             self.taps.record_joint_contacts(self._contact, self.world.tip_positions())
-        held = self.check.held(self.world, self.world.data.time)
-        return None if held is None else self.retrieve_metrics(held, False, False)
+        held = self.check.held(self.world, self.world.data.time, prefer=self.target_index)
+        if held is None:
+            return None
+        lifted = self.check.lifts(self.world) >= SUCCESS_LIFT
+        lifted[held] = True
+        return self.retrieve_metrics(lifted, False, False)
 
     def _end_metrics(self) -> dict:
-        return self.retrieve_metrics(-1, False, False)
+        return self.retrieve_metrics(np.zeros(self.num_objects, bool), False, False)
 
-    def retrieve_metrics(self, grasped: int, identified: bool, near: bool) -> dict:
-        """The end-of-episode info; ``identified``: the chosen candidate is the target,
+    def retrieve_metrics(self, lifted: np.ndarray, identified: bool, near: bool) -> dict:
+        """The end-of-episode info from the objects ``lifted`` and held (K,): a success when
+        the target is among them; ``identified``: the chosen candidate is the target,
         ``near``: its center lay within 7.5 cm of the target (both False without a grasp
         action: joint control, the time limit)."""
+        grasped = held_object(lifted, self.target_index)
+        others = int(np.count_nonzero(lifted)) - int(bool(lifted[self.target_index]))
         return {
-            "is_success": bool(grasped == self.target_index),
-            "grasped_index": int(grasped),
+            "is_success": grasped == self.target_index,
+            "grasped_index": -1 if grasped is None else grasped,
+            "others_lifted": others,
             "target_index": self.target_index,
             **self.cluster_metrics,
             "identified": identified,
