@@ -136,12 +136,12 @@ def test_committed_table_rows_recompute_from_their_records(name):
     render of benchmarks/results/NAME.json reproduces NAME.md's table lines."""
     from pathlib import Path
 
-    from tactofind.bench.records import measured
+    from tactofind.bench.records import scored
 
     results = Path(__file__).resolve().parents[1] / "benchmarks" / "results"
     records = list(json.loads((results / f"{name}.json").read_text())["records"].values())
     records.sort(key=lambda r: (r["row"], r["seed"]))
-    rendered = [line for line in table_module(name).render(measured(records), [])
+    rendered = [line for line in table_module(name).render(scored(records), [])
                 if line.startswith("|")]
     committed = [line for line in (results / f"{name}.md").read_text().splitlines()
                  if line.startswith("|")]
@@ -163,3 +163,34 @@ def test_rendering_keeps_the_machine_the_records_were_measured_on(tmp_path):
     assert [line for line in lines if line.startswith("- machine:")] == [
         "- machine: lab (x86_64, Z80, Linux, 64 CPUs)"]
     assert any(line.startswith("| ours, 1 object |") for line in lines)
+
+
+# -- failed scenes (issue 40, item 4) ----------------------------------------------------------
+def test_a_scene_that_diverged_is_a_failure_in_every_table():
+    from tactofind.bench import encoder, grasp, interaction, localization, retrieval
+    from tactofind.bench.records import scored
+
+    for table, extra in ((localization, {"center_error": 0.01, "families": ["a"],
+                                         "object_errors": [0.01]}),
+                         (interaction, {"successful_taps": 10, "matcher": "M"}),
+                         (retrieval, {"localized": True, "identified": True, "center_error": 0.01,
+                                      "localized_and_identified": True, "grasped_index": 0,
+                                      "target_index": 0, "successful_taps": 9, "probes": 20}),
+                         (grasp, {"caged": True, "surface_tilt": 0.0, "mu": 0.5})):
+        row = next(iter(table.ROWS))
+        good = {"row": row, "seed": 1_000_000, "is_success": True, "wall": 1.0,
+                "displacement": 0.01, "max_displacement": 0.02, "tipped": 0,
+                "family": "f", "steps": 3, **extra}
+        bad = {"row": row, "seed": 1_000_001, "physics_error": "mjWARN_BADQACC", "cpu": 0.1}
+        text = "\n".join(table.render(scored([good, bad]), []))
+        assert "2 (1 diverged, counted as failed)" in text, table.NAME
+    assert encoder  # rendered by its own test; the cell is scene_count too
+
+
+def test_a_step_that_diverges_makes_a_failed_record_not_a_key_error(monkeypatch):
+    from tactofind.bench import interaction, runner
+
+    monkeypatch.setattr(runner, "run_episode", lambda env, policy, seed: (
+        {"physics_error": "non-finite state at t=0.100s", "is_success": False}, 4))
+    record = runner.Timed(interaction.run_unit)({"row": interaction.MAIN_ROW, "seed": 5})
+    assert record["physics_error"].startswith("non-finite") and record["seed"] == 5

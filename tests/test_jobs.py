@@ -196,18 +196,19 @@ def test_a_run_on_other_units_keeps_the_records_already_there(tmp_path):
     assert sorted(r["seed"] for r in kept.values()) == [0, 1, 2, 10, 11]
 
 
-def test_a_scene_whose_simulation_diverges_is_kept_named_and_left_out_of_the_table(tmp_path):
+def test_a_scene_whose_simulation_diverges_is_kept_named_and_counted_as_failed(tmp_path):
     """A PhysicsError ends that scene only: the run finishes, the JSON keeps the scene with
-    its error (a resumed run does not retry it), and the report leaves it out and names it.
-    Any other exception still stops the run (test_interrupted_run_resumes_from_its_records)."""
+    its error (a resumed run does not retry it), and the report counts it as a failure and
+    names it. Any other exception still stops the run
+    (test_interrupted_run_resumes_from_its_records)."""
     out = tmp_path / "out"
     result = run_table(fake_table(tmp_path, diverge_at=2), 4, 0, LocalPool(1), out,
                        progress=False)
     assert [r["seed"] for r in result["records"]] == [0, 1, 2, 3]
     assert "BADQACC" in result["records"][2]["physics_error"]
     text = (out / "fake.md").read_text()
-    assert "# fake: 3 records" in text
-    assert "left out, the simulation diverged (PhysicsError): 1 scene(s): r seed 2" in text
+    assert "# fake: 4 records" in text and "| 2 | False |" in text  # seed 2 even: a failure now
+    assert "counted as failures, the simulation diverged (PhysicsError): 1 scene(s): r seed 2" in text
     again = run_table(fake_table(tmp_path, diverge_at=2), 4, 0, LocalPool(1), out,
                       progress=False)
     assert again["ran"] == 0

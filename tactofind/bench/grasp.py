@@ -26,6 +26,7 @@ from __future__ import annotations
 import math
 
 from tactofind.bench.ablations import GRASP_SQUEEZE
+from tactofind.bench.records import failed, scene_count
 from tactofind.bench.runner import scripted_episode, select_rows
 from tactofind.bench.stats import family_table, fmt_mean_se, table_head, table_row
 from tactofind.bench.threads import single_threaded
@@ -47,7 +48,8 @@ ROWS = {  # name -> (policy variant, env keywords)
     "hard, contact debounce 2": ("tactofind", {"scenario": "hard", "contact_debounce": 2}),
 }
 MAIN_ROW = "ours (level 0)"
-CAUSES = ("not caged", "beyond the friction cone", "slipped")
+DIVERGED = "simulation diverged"  # a PhysicsError: a failure, its row shown when one occurred
+CAUSES = ("not caged", "beyond the friction cone", "slipped", DIVERGED)
 
 
 def units(scenes: int, seed_start: int, rows: tuple | None = None) -> list[dict]:
@@ -64,6 +66,8 @@ def failure_cause(record: dict) -> str | None:
     """None for a success, else one of CAUSES (see the module docstring)."""
     if record["is_success"]:
         return None
+    if failed(record):
+        return DIVERGED
     if not record["caged"]:
         return "not caged"
     tilt = record["surface_tilt"]
@@ -110,11 +114,13 @@ def render(records: list[dict], units_: list[dict]) -> list[str]:
         *table_head("metric", *rows),
         line("lifted and held", lambda got: pct([r["is_success"] for r in got])),
         line("caged", lambda got: pct([r["caged"] for r in got])),
-        line("tip-object friction mu", lambda got: f"{got[0]['mu']:g}"),
-        *(line(f"failed: {cause}", cause_share(cause)) for cause in CAUSES),
+        line("tip-object friction mu",
+             lambda got: " ".join(sorted({f"{r['mu']:g}" for r in got if not failed(r)}))),
+        *(line(f"failed: {cause}", cause_share(cause)) for cause in CAUSES
+          if cause != DIVERGED or any(failed(r) for r in records)),
         line("object displacement", lambda got: fmt_mean_se([r["displacement"] for r in got],
                                                            100, 2, "cm")),
-        line("episodes", lambda got: str(len(got))), "",
+        line("episodes", scene_count), "",
         "Mean ± standard error over scenes.",
     ]
     families = sorted({r["family"] for r in records})

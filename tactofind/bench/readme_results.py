@@ -24,6 +24,7 @@ import subprocess
 from pathlib import Path
 
 from tactofind.bench.provenance import REPO
+from tactofind.bench.records import scene_count, scored
 from tactofind.bench.stats import fmt_mean_se, table_head
 from tactofind_envs.atomic import atomic_write
 
@@ -143,13 +144,15 @@ def load(results: Path, table: str) -> tuple[dict, str]:
     return data["records"], commit
 
 
-def cell(records: dict, row: str, metrics) -> tuple[str, int]:
-    got = [r for r in records.values() if r["row"] == row and "physics_error" not in r]
+def cell(records: dict, row: str, metrics) -> tuple[str, str]:
+    """A row's figures and its scene count; a diverged scene counts as a failure
+    (``tactofind.bench.records.scored``)."""
+    got = scored([r for r in records.values() if r["row"] == row])
     if not got:
-        return "not run", 0
+        return "not run", "0"
     parts = [fmt_mean_se([r[key] for r in got if r.get(key) is not None], scale, digits, unit)
              for key, scale, digits, unit in metrics]
-    return " / ".join(parts), len(got)
+    return " / ".join(parts), scene_count(got)
 
 
 def row_commit(records: dict, row: str, file_commit: str) -> str:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import math
 import os
 import time
 from pathlib import Path
@@ -30,18 +31,49 @@ def without_timing(record: dict) -> dict:
     return {k: v for k, v in record.items() if not is_timing(k)}
 
 
-def measured(records: list[dict]) -> list[dict]:
-    """The records a table reports: those whose scene did not end in a PhysicsError."""
-    return [r for r in records if "physics_error" not in r]
+def failed(record: dict) -> bool:
+    """Whether the scene's reset or a step raised a PhysicsError (the simulation diverged)."""
+    return "physics_error" in record
+
+
+def scored(records: list[dict]) -> list[dict]:
+    """The records a table reports: every scene, a failed one (``failed``) counted as a
+    failure. Its rates (each key the other records hold a bool in) are False; its other
+    metrics are missing (NaN numbers, "unknown" names, empty lists), so means leave it out."""
+    kinds: dict[str, object] = {}
+    for record in records:
+        if not failed(record):
+            for key, value in record.items():
+                kinds.setdefault(key, value)
+    blank = {bool: False, int: math.nan, float: math.nan, str: "unknown", list: [], dict: {}}
+    out = []
+    for record in records:
+        if failed(record):
+            filled = {"is_success": False,
+                      **{k: blank.get(type(v), None) for k, v in kinds.items()}}
+            record = {**filled, **record}
+        out.append(record)
+    return out
+
+
+def failed_count(records: list[dict]) -> int:
+    return sum(failed(r) for r in records)
+
+
+def scene_count(records: list[dict]) -> str:
+    """A table's scene count: ``40``, or ``40 (1 diverged, counted as failed)``."""
+    bad = failed_count(records)
+    return f"{len(records)}" + (f" ({bad} diverged, counted as failed)" if bad else "")
 
 
 def physics_error_lines(records: list[dict]) -> list[str]:
-    """A provenance line naming the scenes left out because the simulation diverged."""
-    failed = [r for r in records if "physics_error" in r]
-    if not failed:
+    """A provenance line naming the scenes whose simulation diverged (counted as failures)."""
+    bad = [r for r in records if failed(r)]
+    if not bad:
         return []
-    return [f"- left out, the simulation diverged (PhysicsError): {len(failed)} scene(s): "
-            + "; ".join(f"{r['row']} seed {r['seed']} ({r['physics_error']})" for r in failed)]
+    return [f"- counted as failures, the simulation diverged (PhysicsError): {len(bad)} "
+            "scene(s): " + "; ".join(f"{r['row']} seed {r['seed']} ({r['physics_error']})"
+                                     for r in bad)]
 
 
 def plain(value):

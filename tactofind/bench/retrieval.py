@@ -10,6 +10,7 @@ wall time.
 from __future__ import annotations
 
 from tactofind.bench.ablations import DEFLECTION_GUARD, GRASP_SQUEEZE
+from tactofind.bench.records import scene_count
 from tactofind.bench.runner import scripted_episode, select_rows, target_family
 from tactofind.bench.stats import PAPER_SETUP, family_table, fmt_mean_se, table_head
 from tactofind.bench.threads import single_threaded
@@ -94,7 +95,7 @@ def render(records: list[dict], units_: list[dict]) -> list[str]:
         line("max displacement", "max_displacement", lambda v: fmt_mean_se(v, 100, 2, "cm")),
         line("objects tipped per episode", "tipped", lambda v: fmt_mean_se(v, 1, 2)),
         line("wall time per retrieval", "wall", lambda v: fmt_mean_se(v, 1, 1, "s")),
-        f"| episodes | {' | '.join(str(len(by_row[row])) for row in rows)} | |", "",
+        f"| episodes | {' | '.join(scene_count(by_row[row]) for row in rows)} | |", "",
         "Mean ± standard error over episodes; the metrics are Retrieve-v0's final `info`.",
         "", PAPER_SETUP,
     ]

@@ -22,7 +22,7 @@ from pathlib import Path
 
 from tactofind.bench.provenance import commit as checked_out_commit
 from tactofind.bench.provenance import measured_at_summary, provenance, with_measured_at
-from tactofind.bench.records import RecordStore, measured, physics_error_lines, unit_key
+from tactofind.bench.records import RecordStore, physics_error_lines, scored, unit_key
 from tactofind_envs.atomic import atomic_write
 from tactofind_policies.base import run_episode  # the one episode loop
 
@@ -31,11 +31,15 @@ UNIT_SELECTORS = ("rows",)  # run_table options that choose units without changi
 
 def scripted_episode(env_id: str, variant: str, seed: int, **env_kwargs) -> tuple:
     """One scripted episode of a table's unit, in a fresh env: ``(final info, steps, wall s,
-    env, policy)``. The env is closed; its ``unwrapped.config`` and the policy stay readable."""
+    env, policy)``. The env is closed; its ``unwrapped.config`` and the policy stay readable.
+    A PhysicsError in a step (the env truncates with ``info["physics_error"]``) is raised
+    here, as one in the reset is, so ``Timed`` records the scene as failed."""
     import gymnasium as gym
 
     import tactofind_envs  # noqa: F401  (registers the ids in a fresh worker)
     from tactofind_policies import scripted_policy
+
+    from tactofind_envs.world.controllers import PhysicsError
 
     env = gym.make(env_id, **env_kwargs)
     try:
@@ -45,6 +49,8 @@ def scripted_episode(env_id: str, variant: str, seed: int, **env_kwargs) -> tupl
         wall = time.perf_counter() - start
     finally:
         env.close()
+    if "physics_error" in info:  # a step diverged: the scene fails as a diverged reset does
+        raise PhysicsError(info["physics_error"])
     return info, steps, wall, env, policy
 
 
@@ -95,7 +101,7 @@ def table_config(table, options: dict) -> dict:
 
 def _write_markdown(table, out: Path, records: list[dict], units: list[dict], seeds: str,
                     wall: float, workers: str, measured_at: str, rendered: bool = False) -> Path:
-    lines = table.render(measured(records), units) + ["", *provenance(
+    lines = table.render(scored(records), units) + ["", *provenance(
         seeds, wall, workers, getattr(table, "EXTRA_PACKAGES", ())), *physics_error_lines(records)]
     lines = with_measured_at(lines, measured_at)
     path = out / f"{table.NAME}.md"

@@ -8,6 +8,8 @@ import math
 import numpy as np
 from scipy import stats
 
+from tactofind.bench.records import scene_count
+
 # What the paper column of every table compares against: the paper's own simulation.
 PAPER_SETUP = ("Paper column: the paper's simulated figures, from PyBullet with 150 scanned and "
                "ShapeNet meshes; ours are a MuJoCo world with generated objects and our "
@@ -48,19 +50,21 @@ def fmt_mean_se(values, scale: float = 1.0, digits: int = 1, unit: str = "") -> 
 
 def metric_cells(records: list[dict], columns) -> str:
     """``| a | b | ...`` cells of mean ± SE, one per (record key, scale, digits, unit)."""
-    return " | ".join(fmt_mean_se([r[key] for r in records], scale, digits, unit)
+    return " | ".join(fmt_mean_se([r.get(key) for r in records], scale, digits, unit)
                       for key, scale, digits, unit in columns)
 
 
 def row_lines(records: list[dict], rows, columns, paper: dict) -> list[str]:
     """A Markdown row per table row with records: its metric cells (``columns``), its record
-    count, its mean wall seconds and the paper's figure (``paper[row]``, else '-')."""
+    count (with the diverged scenes among them), its mean wall seconds and the paper's figure
+    (``paper[row]``, else '-')."""
     lines = []
     for row in rows:
         got = [r for r in records if r["row"] == row]
         if got:
-            lines.append(f"| {row} | {metric_cells(got, columns)} | {len(got)} "
-                         f"| {np.mean([r['wall'] for r in got]):.1f} | {paper.get(row, '-')} |")
+            lines.append(f"| {row} | {metric_cells(got, columns)} | {scene_count(got)} "
+                         f"| {mean_se([r.get('wall') for r in got])[0]:.1f} "
+                         f"| {paper.get(row, '-')} |")
     return lines
 
 
