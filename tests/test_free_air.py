@@ -27,7 +27,10 @@ def _probes(fast_forward: bool, seed: int, cells=CELLS, **keywords):
     results = []
     for xy in cells:
         r = world.probe(xy)
-        results.append((r.contact.copy(), r.tips.copy(), world.data.qpos.copy(), world.data.time))
+        # the tips as forward kinematics has them now (what the next observation reads)
+        kinematics = np.concatenate([world.hand.tip_positions(world.data).ravel(),
+                                     world.data.qpos])
+        results.append((r.contact.copy(), r.tips.copy(), kinematics, world.data.time))
     jumped, total = world.motion.controller.jumped_substeps, world.motion.controller.substeps
     env.close()
     return results, jumped, total
@@ -164,3 +167,30 @@ def test_fast_forward_is_a_world_setting_on_by_default():
     env.close()
     with pytest.raises(ValueError, match="fast_forward"):
         gym.make("TactoFind/Localize-v0", object_set="primitives", fast_forward="yes")
+
+
+def test_a_move_that_ends_on_a_jump_leaves_kinematics_as_stepping_does():
+    """Ideal world (instant stop) with false contacts: a descent that a false reading stops at
+    the end of a jump returns at once, and what the next action reads of the hand (forward
+    kinematics) is what stepping leaves."""
+    ended_on_a_jump = 0
+    for seed in range(6):
+        after = []
+        for fast_forward in (False, True):
+            env = gym.make("TactoFind/Localize-v0", scenario="ideal", false_contact_rate=0.002,
+                           num_objects=1, object_set="primitives", fast_forward=fast_forward)
+            env.reset(seed=seed)
+            world = env.unwrapped.world
+            controller = world.motion.controller
+            world.motion.move_mount((0.15, 0.15, world.motion.mount_position()[2]))
+            result = world.motion.descend()
+            jumped_last = controller._last_jump_end == controller.substeps
+            after.append((world.hand.tip_positions(world.data).copy(), result.tips.copy(),
+                          world.data.time, jumped_last))
+            env.close()
+        (tips, at, clock, _), (tips_j, at_j, clock_j, jumped_last) = after
+        ended_on_a_jump += jumped_last
+        np.testing.assert_allclose(tips_j, tips, rtol=0, atol=AT_CONTACT)
+        np.testing.assert_allclose(at_j, at, rtol=0, atol=AT_CONTACT)
+        assert clock_j == pytest.approx(clock, abs=1e-9)
+    assert ended_on_a_jump > 0  # the case this test is about happened

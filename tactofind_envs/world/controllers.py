@@ -459,8 +459,12 @@ class Controller:
                 break
         done = substeps - remaining
         data, qpos = self.data, self.hand.mount_qpos
+        # positions as after mj_step: those of the state one substep before the last
         for axis in range(3):
-            data.qpos[qpos[axis]] += done * step[axis]
+            data.qpos[qpos[axis]] += (done - 1) * step[axis]
+        mujoco.mj_kinematics(self.model, data)
+        for axis in range(3):
+            data.qpos[qpos[axis]] += step[axis]
         data.time += done * self.dt
         self.substeps += done
         self.jumped_substeps += done
