@@ -13,8 +13,9 @@ the same, and where the others part.
 
 A control for the scenes that differ: ``--nudge 1e-11 --value false`` replays only those
 scenes with the baseline value and the hand (its mount and setpoint) moved up ``--nudge``
-metres after reset (as far as a free-air jump's rounding moves it); a scene that parts from the baseline under that
-nudge as well is chaotic at that scale, which the summary names as its cause.
+metres after reset (as far as a free-air jump's rounding moves it); a scene that parts from
+the baseline under that nudge as well is chaotic at that scale, which the summary names as
+its cause.
 """
 
 from __future__ import annotations

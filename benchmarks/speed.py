@@ -35,8 +35,8 @@ import numpy as np
 import tactofind_envs  # noqa: F401
 from tactofind.bench.provenance import provenance
 from tactofind_envs import constants as C
-from tactofind_envs.world import scene
 from tactofind_envs.atomic import atomic_write
+from tactofind_envs.world import scene
 from tactofind_envs.world.bin_scene import SETTLE_SECONDS
 from tactofind_policies.base import run_episode
 

@@ -20,9 +20,9 @@ import numpy as np
 from tactofind.bench.provenance import provenance
 from tactofind_envs import constants as C
 from tactofind_envs.atomic import atomic_write
+from tactofind_envs.tasks.localize import LocalizeEnv
 from tactofind_envs.world.controllers import MOUNT_SPEED, PROBE_SPEED
 from tactofind_envs.world.primitives import default_primitives
-from tactofind_envs.tasks.localize import LocalizeEnv
 
 RESULTS = Path(__file__).resolve().parent / "results" / "world.md"
 

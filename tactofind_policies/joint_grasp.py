@@ -35,8 +35,8 @@ from __future__ import annotations
 import numpy as np
 
 from tactofind_envs import constants as C
-from tactofind_envs.world.tapping import CLOSED_J1, level_mount_z, wall_safe_yaw
 from tactofind_envs.world.servo import JOINT_DELTA
+from tactofind_envs.world.tapping import CLOSED_J1, level_mount_z, wall_safe_yaw
 from tactofind_policies.base import ScriptedPolicy
 from tactofind_policies.grasping import DEFAULT_GRASP_LEVEL
 

@@ -10,10 +10,10 @@ from gymnasium.utils import seeding
 
 from tactofind_envs.components import TapBuffer
 from tactofind_envs.components.tap_memory import tap_object_up
-from tactofind_envs.world.tapping import GAMMA
 from tactofind_envs.world.physics import PhysicsWorld
 from tactofind_envs.world.scenarios import DEFAULT_SCENARIO
 from tactofind_envs.world.settings import WorldSettings
+from tactofind_envs.world.tapping import GAMMA
 
 LOCALIZATION_NOISE = 0.01  # m per axis: the start estimate is a localized, not a true, center
 

@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 import tactofind_envs
-from tactofind_envs.world.primitives import PrimitiveAsset
 from tactofind_envs.tasks.localize import LocalizeEnv
+from tactofind_envs.world.primitives import PrimitiveAsset
 
 FAST = dict(object_set="primitives")
 

@@ -9,8 +9,8 @@ import pytest
 from conftest import PRESS_BOX, Rig
 
 from tactofind_envs import constants as C
-from tactofind_envs.world.primitives import PrimitiveAsset, default_primitives
 from tactofind_envs.tasks.localize import LocalizeEnv
+from tactofind_envs.world.primitives import PrimitiveAsset, default_primitives
 
 TARGETS = [
     (0.10, 0.10, 0.40, 0.0),

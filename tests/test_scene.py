@@ -13,9 +13,9 @@ import numpy as np
 import pytest
 
 from tactofind_envs import constants as C
+from tactofind_envs.tasks.localize import LocalizeEnv
 from tactofind_envs.world import scene
 from tactofind_envs.world.primitives import default_primitives
-from tactofind_envs.tasks.localize import LocalizeEnv
 
 PRIMS = default_primitives()
 

@@ -14,8 +14,8 @@ from conftest import PRESS_BOX, Rig
 
 import tactofind_envs
 from tactofind_envs import constants as C
-from tactofind_envs.world import scene
 from tactofind_envs.components import OccupancyMap, ProbeGrid
+from tactofind_envs.world import scene
 from tactofind_envs.world import sensing as sensing_model
 from tactofind_envs.world.base import ProbeResult
 from tactofind_envs.world.scenarios import SCENARIOS

@@ -12,9 +12,9 @@ import pytest
 
 import tactofind_envs  # noqa: F401  (registers the ids)
 from tactofind_envs.base_env import WORLD_KEYWORDS, TactoFindEnv
-from tactofind_envs.world.controllers import StopRule
 from tactofind_envs.tasks.localize import LocalizeEnv
 from tactofind_envs.world import scenarios
+from tactofind_envs.world.controllers import StopRule
 from tactofind_envs.world.scenarios import DEFAULT_SCENARIO, SCENARIO_ALIASES, SCENARIOS
 from tactofind_envs.world.settings import (
     ASSUMED,

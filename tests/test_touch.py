@@ -11,8 +11,8 @@ from conftest import PRESS_BOX, Rig
 
 import tactofind_envs  # noqa: F401
 from tactofind_envs import constants as C
-from tactofind_envs.world.primitives import PrimitiveAsset
 from tactofind_envs.tasks.localize import LocalizeEnv
+from tactofind_envs.world.primitives import PrimitiveAsset
 
 FINGERS = range(C.NUM_FINGERS)
 

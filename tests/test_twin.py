@@ -12,10 +12,10 @@ from stable_baselines3.common.env_checker import check_env as sb3_check_env
 
 import tactofind_envs  # noqa: F401  (registers the ids)
 from tactofind_envs import constants as C
-from tactofind_envs.world.primitives import PrimitiveAsset
-from tactofind_envs.world.tapping import CLOSED_J1, level_mount_z
 from tactofind_envs.world.kinematic import KinematicWorld
 from tactofind_envs.world.kinematic_geometry import axis_rotation
+from tactofind_envs.world.primitives import PrimitiveAsset
+from tactofind_envs.world.tapping import CLOSED_J1, level_mount_z
 from tactofind_policies import scripted_policy
 
 OPEN = np.array(C.OPEN_FINGER_POSE, float)

@@ -25,8 +25,8 @@ import tactofind_envs  # noqa: F401
 from tactofind.bench.provenance import RESULTS as RESULTS_DIR
 from tactofind.bench.provenance import provenance
 from tactofind_envs.atomic import atomic_write
-from tactofind_envs.world.controllers import PhysicsError
 from tactofind_envs.world.bin_scene import INTEGRATORS
+from tactofind_envs.world.controllers import PhysicsError
 
 RESULTS = RESULTS_DIR / "integrators.md"
 SCENES = (("TactoFind/Localize-v0", "paper", {}), ("TactoFind/Retrieve-v0", "hard",

@@ -30,7 +30,7 @@ import mujoco
 import numpy as np
 
 from tactofind_envs import constants as C
-from tactofind_envs.world.free_air import FreeAir, JumpReadout
+from tactofind_envs.world.free_air import FreeAir
 from tactofind_envs.world.hand import Hand
 
 MOUNT_SPEED = 0.40  # m/s, free moves above the objects (speed limit of the stand-in arm)
@@ -441,31 +441,10 @@ class Controller:
         return self.free_air.jump_length(step, cruise_left, budget)
 
     def _jump(self, step, substeps: int, guard: bool) -> int:
-        """Advance a steady mount translation of ``step`` (m per substep) by up to
-        ``substeps`` substeps in closed form (tactofind_envs.world.free_air), feeding the
-        sensing model each frame it would have taken; a guarded move's jump ends at the
-        delivery of a reading that reports contact. Returns the substeps advanced; the
-        setpoint is the caller's."""
+        """A free-air jump of up to ``substeps`` substeps (FreeAir.jump); returns the substeps
+        advanced. The setpoint is the caller's."""
         self.catch_up()
-        sensing, start = self.sensing, self.sensing.clock
-        readout = JumpReadout(self.hand.tip_positions(self.data), np.asarray(step), start)
-        remaining = substeps
-        while remaining > 0:
-            chunk = min(remaining, sensing.substeps_to_event())
-            readout.now = sensing.clock + chunk
-            sensing.advance(chunk, readout)
-            remaining -= chunk
-            if guard and sensing.known()[1] is not None:
-                break
-        done = substeps - remaining
-        data, qpos = self.data, self.hand.mount_qpos
-        # positions as after mj_step: those of the state one substep before the last
-        for axis in range(3):
-            data.qpos[qpos[axis]] += (done - 1) * step[axis]
-        mujoco.mj_kinematics(self.model, data)
-        for axis in range(3):
-            data.qpos[qpos[axis]] += step[axis]
-        data.time += done * self.dt
+        done = self.free_air.jump(self.sensing, np.asarray(step), substeps, guard)
         self.substeps += done
         self.jumped_substeps += done
         self._last_jump_end = self.substeps

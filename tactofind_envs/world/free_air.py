@@ -138,3 +138,28 @@ class FreeAir:
             return n, 0
         # a distance shrinks by at most the travel: no jump before the hand has moved this far
         return 0, max(1, math.ceil((MIN_JUMP * travel - free) / travel))
+
+    def jump(self, sensing, step: np.ndarray, substeps: int, stop_on_contact: bool) -> int:
+        """Advance the steady translation by ``step`` (m per substep) ``substeps`` substeps in
+        closed form, feeding ``sensing`` every frame it would have taken; with
+        ``stop_on_contact`` (a guarded move) the jump ends at the delivery of a reading that
+        reports contact. Returns the substeps advanced; data's positions are left as after
+        ``mj_step`` (those of the state one substep before the last)."""
+        data, qpos = self.data, self.hand.mount_qpos
+        readout = JumpReadout(self.hand.tip_positions(data), step, sensing.clock)
+        remaining = substeps
+        while remaining > 0:
+            chunk = min(remaining, sensing.substeps_to_event())
+            readout.now = sensing.clock + chunk
+            sensing.advance(chunk, readout)
+            remaining -= chunk
+            if stop_on_contact and sensing.known()[0].any():
+                break
+        done = substeps - remaining
+        for axis in range(3):
+            data.qpos[qpos[axis]] += (done - 1) * step[axis]
+        mujoco.mj_kinematics(self.model, data)
+        for axis in range(3):
+            data.qpos[qpos[axis]] += step[axis]
+        data.time += done * self.model.opt.timestep
+        return done

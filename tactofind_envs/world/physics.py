@@ -7,9 +7,9 @@ that move when pushed, and a grasp holds what stays up for the whole hold (HeldL
 
 from __future__ import annotations
 
-from tactofind_envs.world.controllers import Controller
 from tactofind_envs.world.base import World
 from tactofind_envs.world.bin_scene import BinScene
+from tactofind_envs.world.controllers import Controller
 from tactofind_envs.world.judges import HeldLift
 from tactofind_envs.world.servo import ServoMotion
 from tactofind_envs.world.settings import WorldSettings
