@@ -102,6 +102,14 @@ class TactoFindEnv(gym.Env, EzPickle):
 
     ``env.unwrapped.config`` is a read-only mapping of every world setting in force.
 
+    ## Rendering
+    ``render_mode="rgb_array"`` renders the ``camera`` view. ``metadata["render_fps"]`` is the
+    rate of one frame per env step: the control rate 1 / ``dt`` (20 Hz) in joint control, and 2
+    in primitive control, where a step is a macro action seconds long (two macro actions a
+    second of video). ``tactofind_envs.video.SubstepVideo`` records the frames inside macro
+    actions too (``env.unwrapped.substep_callback``); Gymnasium's ``RecordVideo`` works with
+    the ``[video]`` extra.
+
     ## Episode end
     At the end of every episode ``info`` also carries the bin's motion (``displacement``,
     ``max_displacement``, ``tipped``) and the ground truth ``objects`` and ``families`` (names,
@@ -114,7 +122,10 @@ class TactoFindEnv(gym.Env, EzPickle):
     ``info["physics_error"]``.
     """
 
-    metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 25}
+    metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 2}
+    #: frames a second of a video with one frame per env step (Gymnasium's RecordVideo):
+    #: the control rate in joint control, two macro actions a second in primitive control
+    PRIMITIVE_RENDER_FPS = 2
     max_num_objects = MAX_NUM_OBJECTS
     #: env steps before truncation, per control mode (tasks override)
     time_limits: dict[str, int] = {"primitive": 100, "joint": 400}
@@ -171,6 +182,8 @@ class TactoFindEnv(gym.Env, EzPickle):
         self.world = make_world(fidelity, self.settings, self.object_pool)
         self.world.on_model_change = self._close_renderer
         self.control = control
+        fps = round(1.0 / self.dt) if control == "joint" else self.PRIMITIVE_RENDER_FPS
+        self.metadata = {**type(self).metadata, "render_fps": fps}
         self.render_mode = render_mode
         self.width, self.height, self.camera = width, height, camera
         self.time_cost = float(time_cost)

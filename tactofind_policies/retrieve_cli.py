@@ -153,22 +153,12 @@ def run(args) -> int:
     env = gym.make("TactoFind/Retrieve-v0", num_objects=args.num_objects, object_split=args.split,
                    object_set=args.object_set,
                    render_mode="rgb_array" if args.video else None, width=640, height=480)
-    base = env.unwrapped
-    writer = None
     if args.video:
-        from tactofind_envs.extras import import_extra
+        from tactofind_envs.video import SubstepVideo
 
-        imageio = import_extra("imageio.v2", "video")
-        writer = imageio.get_writer(args.out / "retrieve.mp4", fps=VIDEO_FPS)
-        every = int(round(VIDEO_SPEEDUP / (VIDEO_FPS * base.model.opt.timestep)))
-        counter = {"n": 0}
-
-        def capture():  # frames stream to the file; nothing accumulates in memory
-            counter["n"] += 1
-            if counter["n"] % every == 0:
-                writer.append_data(base.render())
-
-        base.substep_callback = capture
+        env = SubstepVideo(env, args.out, name_prefix="retrieve", fps=VIDEO_FPS,
+                           speedup=VIDEO_SPEEDUP)
+    base = env.unwrapped
     policy = make_policy(args.policy, env)
     masks = {"action_masks": base.action_masks} if args.policy == "learned" else {}
     start = time.perf_counter()
@@ -208,9 +198,9 @@ def run(args) -> int:
                    when=f"after {info.get('probes')} probes, at the K-means answer")
     plot_taps(base, args.out / "taps.png")
     written = ["occupancy.png", "taps.png"]
-    if writer is not None:
-        writer.close()
-        written.append("retrieve.mp4")
     env.close()
+    if args.video:  # the wrapper names videos by episode; this command makes one
+        env.last_path.replace(args.out / "retrieve.mp4")
+        written.append("retrieve.mp4")
     print(f"wrote {', '.join(str(args.out / w) for w in written)}")
     return 0

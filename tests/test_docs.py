@@ -58,6 +58,16 @@ def test_the_generator_makes_one_page_per_registered_id():
         assert "## Version History" in page, task_id
 
 
+def test_every_task_page_opens_with_its_committed_animation():
+    generator = _generator()
+    for task_id in _registered():
+        image = generator.IMAGES_DIR / generator.image_name(task_id)
+        assert image.exists(), f"no {image}: run docs/task_images.py"
+        assert image.stat().st_size < 400_000, image  # small enough to commit
+        page = generator.task_page(task_id, generator.task_classes()[task_id])
+        assert f"(../images/tasks/{image.name})" in page.split("| | |")[0], task_id
+
+
 def test_the_docs_build_without_warnings_and_show_every_task(tmp_path):
     out = tmp_path / "html"
     run = subprocess.run(
