@@ -24,6 +24,7 @@ COMMANDS = {
                 "build or inspect the object set, import your own meshes"),
     "encoder": ("tactofind_policies.encoder.cli", "touch encoder: dataset, training, evaluation"),
     "bench": ("tactofind.bench.cli", "benchmarks: the paper's tables, learned vs scripted"),
+    "record": ("tactofind.record", "record episodes of a policy as a Minari dataset"),
 }
 
 

@@ -17,6 +17,7 @@ EXTRAS = {
     "dm": "the dm_env wrapper (tactofind_envs.dm_env)",
     "video": "videos of episodes",
     "ray": "Ray pools for long jobs (--backend ray)",
+    "data": "episode datasets in Minari's format (`tactofind record`)",
     "docs": "the documentation build",
 }
 

@@ -4,7 +4,8 @@ Agents trained from scratch settle early on these tasks (a fresh Identify-v0 age
 random; Retrieve-v0 learns to grasp without tapping), so a run may start from demonstrations.
 ``teacher_data(cfg, episodes)`` runs the run's scripted teacher (``teacher_for``) on scenes
 seeded ``WARM_START_SEED_BASE + i`` (development seeds, below the published ones);
-``behaviour_clone(model, data)`` fits the policy to its choices (cross-entropy under the action
+``minari_demonstrations(dataset, gamma)`` reads the same from a Minari dataset (``tactofind
+record``); ``behaviour_clone(model, data)`` fits the policy to its choices (cross-entropy under the action
 masks with the deciding actions weighted as much as all the others, or for continuous actions
 the squared error of the mean action, leaving the spread to PPO) and the value head to the
 discounted returns. ``KeepClone`` keeps the cloning term during RL, as DAPG does (Rajeswaran et
@@ -134,14 +135,42 @@ def demonstrations(env, episodes: int, gamma: float, seed_base: int = WARM_START
             obs, reward, terminated, truncated, _ = env.step(action)
             rewards.append(float(reward))
             done = terminated or truncated
-        discounted, total = [], 0.0
-        for reward in reversed(rewards):
-            total = reward + gamma * total
-            discounted.append(total)
-        returns.extend(reversed(discounted))
+        returns.extend(_discounted(rewards, gamma))
     stacked = {k: np.stack([o[k] for o in observations]) for k in observations[0]}
     return Demonstrations(stacked, np.array(actions), np.stack(masks) if masked else None,
                           np.array(returns, np.float32), np.array(decisive, bool))
+
+
+def _discounted(rewards, gamma: float) -> list[float]:
+    """Each step's discounted return to the episode's end."""
+    out, total = [], 0.0
+    for reward in reversed(rewards):
+        total = float(reward) + gamma * total
+        out.append(total)
+    return out[::-1]
+
+
+def minari_demonstrations(dataset, gamma: float, decides=None) -> Demonstrations:
+    """``Demonstrations`` from a Minari dataset (``tactofind record``, or any with the same
+    spaces): its observations and actions, the masks its ``infos["action_masks"]`` hold
+    (all valid where it has none; None for continuous actions) and discounted returns;
+    ``decides(action) -> bool`` marks the decisive samples (default none)."""
+    observations, actions, masks, returns = [], [], [], []
+    for episode in dataset.iterate_episodes():
+        n = len(episode.actions)
+        observations.append({k: np.asarray(v)[:n] for k, v in episode.observations.items()})
+        actions.append(np.asarray(episode.actions))
+        infos = episode.infos or {}
+        if "action_masks" in infos:
+            masks.append(np.asarray(infos["action_masks"], bool)[:n])
+        elif hasattr(dataset.action_space, "n"):
+            masks.append(np.ones((n, int(dataset.action_space.n)), bool))
+        returns.extend(_discounted(episode.rewards, gamma))
+    actions = np.concatenate(actions)
+    decisive = np.array([bool(decides(a)) for a in actions] if decides else [False] * len(actions))
+    stacked = {k: np.concatenate([o[k] for o in observations]) for k in observations[0]}
+    return Demonstrations(stacked, actions, np.concatenate(masks) if masks else None,
+                          np.array(returns, np.float32), decisive)
 
 
 def sample_weights(decisive: np.ndarray) -> np.ndarray:
