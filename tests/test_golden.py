@@ -57,6 +57,13 @@ seeds 0 and 1 were re-recorded when its reset brought body positions up to date 
 settled qpos (the settle's last substep had left them behind): the same actions; displacement
 up to 5e-6 m is now 0, as a world that never moves objects reports.
 
+The 12 joint episodes of ``paper/`` were re-recorded when joint readings gained encoder noise
+(world setting ``joint_encoder_noise``, 4.4e-4 rad in the default world, 0 in ``ideal``): only
+the observed ``joints`` moved (by at most 7.5e-4 rad); rewards, contacts and areas reproduced,
+and so did every scripted episode (no scripted policy reads the joints) and every ``ideal`` and
+``twin/`` golden. The same change took each observed contact's area from the reading that
+reported the contact (not the latest reading): no golden's figures moved.
+
 Actions must match exactly; rewards and info values to 1e-9 (sums may reorder).
 """
 

@@ -52,8 +52,8 @@ class LocalizeEnv(TactoFindEnv):
     |---|---|---|---|
     | tip_pos | 9 | m | fingertip centers, world frame (forward kinematics) |
     | contact | 3 | 0/1 | binary contact per fingertip (force > 0.02 N), latched over the action |
-    | contact_area | 3 | cm^2 | contact-area proxy per fingertip |
-    | joints | 13 | m, rad | mount x, y, z, yaw, then nine finger joints |
+    | contact_area | 3 | cm^2 | contact-area proxy per fingertip, from the reading that reported its contact (0 without one) |
+    | joints | 13 | m, rad | mount x, y, z, yaw, then nine finger joints (``joint_encoder_noise`` on the ten revolute ones) |
     | probed | N | 0/1 | cells probed so far |
     | occupied | N | 0/1 | cells where a probe touched an object |
     | contact_height | N | m | height above the table of the first touch in each cell |
@@ -62,7 +62,8 @@ class LocalizeEnv(TactoFindEnv):
     ## Rewards
     ``reward_progress``: ``progress_weight`` (10) x decrease of the center error of the current
     K-means answer (capped at 0.25 m; a potential difference, so it telescopes to the final
-    error); ``reward_time``: -``time_cost`` (0.001) per simulated second; ``reward_invalid``:
+    error). With K hidden the shaping has no K to cluster with (the true K is not used): its
+    loss is the mean distance from each object to the nearest occupied cell; ``reward_time``: -``time_cost`` (0.001) per simulated second; ``reward_invalid``:
     -``invalid_action_cost`` (0.01) for a repeated probe; ``reward_success``:
     ``success_reward`` (1) at the end when localization succeeds. Each term is in ``info``.
 
@@ -162,9 +163,13 @@ class LocalizeEnv(TactoFindEnv):
     def _center_loss(self) -> float:
         if not self.map.occupied.any():
             return LOSS_CAP
-        k = None if self.settings.known_num_objects else self.num_objects  # shaping knows K
-        # localization_metrics' center_error, without the success scores
-        errors = match_centers(self.predicted_centers(k), self.world.object_positions())
+        truth = self.world.object_positions()
+        if self.settings.known_num_objects:
+            # localization_metrics' center_error, without the success scores
+            errors = match_centers(self.predicted_centers(), truth)
+        else:  # no K to cluster with: how far each object is from the nearest occupied cell
+            cells = self.grid.centers[self.map.occupied]
+            errors = np.linalg.norm(truth[:, None, :2] - cells[None], axis=2).min(axis=1)
         return min(float(errors.mean()), LOSS_CAP)
 
     def _task_step(self, action):

@@ -243,7 +243,7 @@ class RetrieveEnv(TactoFindEnv):
         identified = bool(matched_objects(centers, truth)[j] == self.target_index)
         near = bool(np.linalg.norm(center - truth[self.target_index, :2]) <= SUCCESS_RADIUS)
         result = self.world.grasp(center, level)
-        self._contact = result.contact
+        self._contact, self._area = result.contact, None  # the hold's readings
         return {**self.retrieve_metrics(result.lifted, identified, near),
                 "surface_tilt": result.surface_tilt}
 

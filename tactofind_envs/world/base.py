@@ -172,8 +172,10 @@ class World:
         return self.bin_scene.read_contacts(data)
 
     def robot_observation(self, contact: np.ndarray, area: np.ndarray | None = None) -> dict:
-        """The robot keys of every task's observation (see ``robot_observation_space``)."""
-        return self.bin_scene.robot_observation(contact, area)
+        """The robot keys of every task's observation (see ``robot_observation_space``):
+        ``contact`` as the action reported it, each contact's area from the reading that
+        reported it (``Motion.reading_area``; ``area``: the macro action's, for the twin)."""
+        return self.bin_scene.robot_observation(contact, self.motion.reading_area(contact, area))
 
     def tip_positions(self) -> np.ndarray:
         """(3, 3) fingertip centers, world frame (forward kinematics, sensing noise), m."""

@@ -185,18 +185,17 @@ class BinScene:
         """The latest reading the robot received (tactofind_envs.world.sensing.Reading)."""
         return self.sensing.latest
 
-    def robot_observation(self, contact: np.ndarray, area: np.ndarray | None = None) -> dict:
-        """The robot keys: ``contact`` and ``area`` as the macro action reported them (area
-        None: the latest reading's), fingertip positions from the joint encoders with
-        ``tip_position_noise``, the joint readings."""
-        area = self.sensing.latest.area if area is None else area
+    def robot_observation(self, contact: np.ndarray, area: np.ndarray) -> dict:
+        """The robot keys: ``contact`` and ``area`` of the readings that reported them (the
+        World passes each contact's own reading's area), fingertip positions from the joint
+        encoders with ``tip_position_noise``, the joint readings with ``joint_encoder_noise``."""
         data, hand = self.data, self.hand
         tips = self.sensing.noisy_tips(data.site_xpos[hand.tip_sites])
         return {
             "tip_pos": tips.astype(np.float32).reshape(-1),
             "contact": contact.astype(np.float32),
             "contact_area": np.minimum(area, C.MAX_CONTACT_AREA).astype(np.float32),
-            "joints": data.qpos[hand.qpos_slice].astype(np.float32),
+            "joints": self.sensing.noisy_joints(data.qpos[hand.qpos_slice]).astype(np.float32),
         }
 
     def tip_positions(self) -> np.ndarray:

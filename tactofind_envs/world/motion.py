@@ -53,6 +53,12 @@ class Motion(abc.ABC):
     def contact_area(self) -> np.ndarray:
         """(3,) contact-area proxy per fingertip now, cm^2."""
 
+    def reading_area(self, contact: np.ndarray, area: np.ndarray | None = None) -> np.ndarray:
+        """(3,) cm^2 an observation reports with ``contact``: each tip's area from the reading
+        its contact came from, 0 where no contact. Here (the twin, whose contacts and areas
+        come from one geometric stop) ``area`` as the move reported it, else now's."""
+        return np.where(contact, self.contact_area() if area is None else area, 0.0)
+
     # -- moves ------------------------------------------------------------------------------
     @abc.abstractmethod
     def move_mount(self, xyz=None, yaw: float | None = None, speed: float = MOUNT_SPEED,

@@ -45,6 +45,7 @@ SCENARIOS = {
     "ideal": {"contact_latency": 0.0, "sensor_rate": None, "stop_deceleration": math.inf,
               "force_guard": 2.0,
               "force_guard_noise": 0.0, "min_gap": 0.03, "tip_friction": 1.0,
+              "joint_encoder_noise": 0.0,
               "overtravel_budget": None,
               # 1 cm of Gaussian noise per axis: a mean distance of 1 cm x sqrt(pi/2)
               "candidate_center_noise": 0.01 * math.sqrt(math.pi / 2)},
@@ -52,7 +53,10 @@ SCENARIOS = {
     # 20-100 g objects diverge under implicitfast (a lying bottle spins up while it waits
     # outside the bin: 11 of 200 full-retrieval table scenes), so "hard" integrates Coriolis forces.
     "hard": {**_CLUTTER, "mass_range": (0.02, 0.1), "contact_miss_rate": 0.05,
-             "false_contact_rate": 0.01, "tip_position_noise": 0.003, "integrator": "implicit"},
+             "false_contact_rate": 0.01, "tip_position_noise": 0.003, "integrator": "implicit",
+             # joints about as uncertain as the tips: 0.02 rad per joint moves a fingertip
+             # 2.8 mm per axis (sd, forward kinematics of the home pose)
+             "joint_encoder_noise": 0.02},
 }
 
 

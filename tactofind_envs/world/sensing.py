@@ -90,6 +90,7 @@ class SensingModel:
         self.miss_rate = float(settings.contact_miss_rate)
         self.false_rate = float(settings.false_contact_rate)
         self.tip_noise = float(settings.tip_position_noise)
+        self.joint_noise = float(settings.joint_encoder_noise)
         self.delay = int(round(settings.contact_latency / dt))
         self.period = frame_period(settings, dt)
         self.debounce = int(settings.contact_debounce)
@@ -105,6 +106,9 @@ class SensingModel:
         self._pending: deque = deque()
         self._held = np.zeros(C.NUM_FINGERS, int)  # consecutive frames each tip was reported
         self.latest = _NOTHING
+        # per tip, the area of the latest reading that reported that tip's contact: an
+        # observation's area comes from the reading its contact came from
+        self.touch_area = np.zeros(C.NUM_FINGERS)
         self._since = -1
         self.latched = _NO_CONTACT.copy()
 
@@ -121,6 +125,16 @@ class SensingModel:
         if self.tip_noise > 0:
             return tips + self.rng.normal(0.0, self.tip_noise, tips.shape)
         return tips
+
+    def noisy_joints(self, qpos: np.ndarray) -> np.ndarray:
+        """The 13 joint readings (mount x, y, z, yaw, nine finger joints) as the encoders report
+        them: Gaussian ``joint_encoder_noise`` on the ten revolute joints (rad); the mount's
+        linear axes read exactly."""
+        if self.joint_noise > 0:
+            noise = np.zeros(len(qpos))
+            noise[3:] = self.rng.normal(0.0, self.joint_noise, len(qpos) - 3)
+            return qpos + noise
+        return qpos
 
     # -- the camera ---------------------------------------------------------------------------
     def substeps_to_frame(self) -> int:
@@ -150,6 +164,7 @@ class SensingModel:
             self.latest = reading
             if reading.contact[0] or reading.contact[1] or reading.contact[2]:
                 self.latched = self.latched | reading.contact
+                self.touch_area = np.where(reading.contact, reading.area, self.touch_area)
 
     def _take_frame(self, readout) -> None:
         touching = self.classify(readout.forces())
@@ -188,6 +203,12 @@ class SensingModel:
         if reading.frame_substep <= self._since:
             return _NO_CONTACT, None
         return reading.contact, reading.tips
+
+    def contact_area(self, contact: np.ndarray) -> np.ndarray:
+        """(3,) cm^2: for each tip in ``contact``, the area of the latest reading that reported
+        it (so contact and area come from one reading, a false contact's area included); 0
+        elsewhere."""
+        return np.where(contact, self.touch_area, 0.0)
 
     def start_latch(self) -> None:
         """Joint control: collect every contact delivered from now on (``latched``)."""

@@ -10,6 +10,7 @@ from __future__ import annotations
 import numpy as np
 
 from tactofind_envs.world import scene
+from tactofind_envs.world.bin_scene import SETTLE_SECONDS
 from tactofind_envs.world.controllers import (
     FINGER_SPEED,
     MOUNT_SPEED,
@@ -18,7 +19,6 @@ from tactofind_envs.world.controllers import (
     ContactResult,
     Controller,
 )
-from tactofind_envs.world.bin_scene import SETTLE_SECONDS
 from tactofind_envs.world.motion import Motion
 
 # Joint control: largest change of each setpoint per env step (action 1.0).
@@ -48,6 +48,11 @@ class ServoMotion(Motion):
 
     def contact_area(self) -> np.ndarray:
         return self.controller.reported_area()
+
+    def reading_area(self, contact: np.ndarray, area: np.ndarray | None = None) -> np.ndarray:
+        """Each contact's area from the reading that reported it (the sensing model's memory),
+        not the latest reading's: a false contact is gone a frame later, a real one is not."""
+        return self.bin_scene.sensing.contact_area(contact)
 
     # -- moves ------------------------------------------------------------------------------
     def move_mount(self, xyz=None, yaw: float | None = None, speed: float = MOUNT_SPEED,

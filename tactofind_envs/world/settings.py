@@ -39,6 +39,7 @@ MAX_NUM_OBJECTS = 8
 MAX_GRASP_SQUEEZE = 0.5
 MAX_DEBOUNCE = 5  # readings; 5 camera frames are 0.13 s of extra delay on every stop
 POSES = ("stable", "any")
+JOINT_ENCODER_SIGMA = 2 * math.pi / 4096 / math.sqrt(12)  # rad, one count's rounding (4.4e-4)
 # MuJoCo integrators a world may use. implicitfast drops the Coriolis derivatives: fast, but a
 # light (< ~0.1 kg) object rolling on its side can spin up until the solver diverges; implicit
 # keeps them, at 35-41 % fewer raw steps/s with island sleeping (benchmarks/results/integrators.md).
@@ -241,6 +242,14 @@ class WorldSettings:
                                         unit="m", low=0.0, high=0.02,
         source=ASSUMED, basis="the robot \"observes fingertip positions ... estimated "
         "through joint encoders\"; the paper states no error for them, so none is ours")
+    joint_encoder_noise: float = setting(
+        JOINT_ENCODER_SIGMA, "sigma of each revolute joint reading (mount yaw, nine finger "
+        "joints) in the joints observation; the mount's linear axes read exactly", unit="rad",
+        low=0.0, high=0.1,
+        source=ASSUMED, basis="the paper states no encoder error; ours: the D'Claw's Dynamixel "
+        "servos read 4,096 counts a turn, and a count's rounding is uniform, sd "
+        "2 pi / 4096 / sqrt(12) = 4.4e-4 rad (so joint readings are not exact where tip "
+        "positions are noisy)")
     tip_friction: float | None = setting(
         None, "friction of the fingertip gel; None: tip-object pairs follow friction (a pair "
         "takes the larger of the two)", low=0.01, high=5.0, optional=True,

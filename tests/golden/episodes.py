@@ -12,7 +12,9 @@ as physics runs them, same actions and outcomes; ``--only Retrieve-v0/ paper/Ret
 twin/Retrieve-v0/`` after Retrieve's ``identified`` became "the grasped candidate is the
 target" by the candidates' matching to the objects, the old distance test kept as info
 ``grasped_near_target``: same actions and rewards; ``paper/`` seed 2 now counts as identified,
-its chosen candidate standing for the target though 7.5 cm or more from it) and replayed by
+its chosen candidate standing for the target though 7.5 cm or more from it; ``--only
+paper/Localize-v0/joint paper/Identify-v0/joint paper/Grasp-v0/joint paper/Retrieve-v0/joint``
+after joint readings gained ``joint_encoder_noise``: only the observed joints moved) and replayed by
 tests/test_golden.py: a change that claims "behaviour unchanged" must reproduce the same
 actions, rewards and end-of-episode info.
 """
