@@ -18,7 +18,9 @@ setup(
         "tactofind_envs.xml": ["*.xml"],
         "tactofind_envs.meshes": ["*.json", "*.md", "*/*"],
         "tactofind_policies.encoder": ["weights/*.pt", "weights/*.json"],
-        "tactofind_policies": ["agents/*.zip", "agents/*.json", "py.typed"],
-        "tactofind": ["py.typed"],  # PEP 561: the packages' type hints are for type checkers
+        "tactofind_policies": ["agents/*.zip", "agents/*.json", "zoo/*.yml", "py.typed"],
+        # PEP 561: the packages' type hints are for type checkers
+        "tactofind": ["py.typed"],
+        "tactofind_envs": ["py.typed"],
     },
 )

@@ -65,9 +65,7 @@ def _loaded(parser):
     return list(_actions(parser))
 
 
-# `objects` is the simulator side's (tactofind_envs.objects.builder.cli): its --jobs alias and
-# the help of `objects show --split` are left to it.
-OWN = [(path, action) for path, action in _loaded(build_parser()) if path[:1] != ("objects",)]
+OWN = list(_loaded(build_parser()))  # `objects` (tactofind_envs.objects.builder.cli) too
 
 
 @pytest.mark.parametrize("path, action", OWN, ids=[f"{' '.join(p)} {a.option_strings[0]}"
@@ -87,6 +85,9 @@ def test_one_name_per_concept():
     assert parser.parse_args(["retrieve"]).num_objects == 3
     assert parser.parse_args(["encoder", "data", "--out", "d", "--jobs", "3"]).workers == 3
     assert parser.parse_args(["encoder", "data", "--out", "d"]).workers == 2
+    assert parser.parse_args(["objects", "build", "--jobs", "3"]).jobs == 3
+    assert parser.parse_args(["objects", "build", "--workers", "4"]).jobs == 4
+    assert parser.parse_args(["objects", "build"]).jobs == 2
 
 
 def test_outputs_go_to_out_and_only_publish_writes_the_published_folder():

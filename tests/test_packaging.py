@@ -109,8 +109,10 @@ def test_wheel_ships_py_typed(installed):
     """PEP 561 markers: type checkers read the installed packages' hints."""
     venv, tmp = installed
     code = ("import importlib.resources as r\n"
-            "for name in ('tactofind', 'tactofind_policies'):\n"
+            "for name in ('tactofind', 'tactofind_envs', 'tactofind_policies'):\n"
             "    assert r.files(name).joinpath('py.typed').is_file(), name\n"
+            "for algo in ('ppo', 'sac'):  # the RL Zoo hyperparameter files\n"
+            "    assert r.files('tactofind_policies').joinpath(f'zoo/{algo}.yml').is_file()\n"
             "print('OK')")
     out = _run_outside(venv, tmp, [str(venv / "bin" / "python"), "-c", code])
     assert out.returncode == 0 and "OK" in out.stdout, out.stderr[-3000:]

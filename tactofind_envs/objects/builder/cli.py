@@ -199,11 +199,13 @@ def _positive(kind):
 
 
 def _add_backend_arguments(parser, workers_default: int | None, workers_help: str) -> None:
-    """--workers (alias --jobs), --backend and --address, as ``tactofind.jobs`` defines them."""
-    parser.add_argument("--workers", "--jobs", dest="jobs", type=_positive(int),
-                        default=workers_default, metavar="N",
-                        help=f"worker processes (local) or CPUs of the embedded Ray "
-                             f"({workers_help}); --jobs is the same option")
+    """--workers, --backend and --address, as ``tactofind.jobs`` defines them (``--jobs``: a
+    hidden deprecated alias of --workers)."""
+    parser.add_argument("--workers", dest="jobs", type=_positive(int), default=workers_default,
+                        metavar="N", help=f"worker processes (local) or CPUs of the embedded "
+                                          f"Ray ({workers_help})")
+    parser.add_argument("--jobs", dest="jobs", type=_positive(int), default=argparse.SUPPRESS,
+                        help=argparse.SUPPRESS)  # deprecated: the old name of --workers
     parser.add_argument("--backend", default="local", choices=BACKENDS,
                         help="local: worker processes here (default); ray: one Ray task per "
                              "unit")
@@ -223,7 +225,8 @@ def add_subcommand(subparsers) -> None:
     p_build.add_argument("--only", default=None, help="rebuild one object by name")
     p_build.set_defaults(func=_cmd_build)
     p_show = sub.add_parser("show", help="render a contact sheet of a split")
-    p_show.add_argument("--split", choices=SPLITS, default="train")
+    p_show.add_argument("--split", choices=SPLITS, default="train",
+                        help="the object split to show (default train)")
     p_show.add_argument("--object-set", default=None, help="a folder of your own meshes instead")
     p_show.add_argument("--out", default="sheet.png", help="PNG to write")
     p_show.add_argument("--size", type=int, default=160, help="pixels per tile")
