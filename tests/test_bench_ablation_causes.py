@@ -19,7 +19,7 @@ def test_paired_difference_is_over_the_scenes_both_rows_ran(tmp_path):
     lines = ablation_causes.paired_lines(rows)
     (line,) = [ln for ln in lines if "`noisy sensors`" in ln]
     # seeds 1..3 in both: noisy 3 of 3, ours 1 of 3 (seed 2): +66.7 points
-    assert "| 3 |" in line and "100.0 ± 0.0 %" in line and "+66.7" in line
+    assert "| 3 |" in line and "100.0 % [43.9, 100.0]" in line and "+66.7" in line
 
 
 def test_friction_rows_count_failures_that_came_with_a_far_push(tmp_path):
@@ -30,7 +30,8 @@ def test_friction_rows_count_failures_that_came_with_a_far_push(tmp_path):
     path.write_text(json.dumps({"table": "localization", "config": {}, "records": records}))
     (line,) = [ln for ln in ablation_causes.friction_lines(path) if ln.startswith(f"| {row}")]
     # 1 failure (seed 0), pushed far; 2 of 4 scenes pushed far; success without: 2 of 2
-    assert "| 4 | 75.0 % | 50.0 % | 1 of 1 | 100.0 % | 50.0 % |" in line
+    assert ("| 4 | 75.0 % [30.1, 95.4] | 50.0 % [15.0, 85.0] | 1 of 1 | 100.0 % [34.2, 100.0] "
+            "| 50.0 % [9.5, 90.5] |") in line
 
 
 def test_the_committed_report_is_the_scripts_output(tmp_path):

@@ -127,7 +127,8 @@ def test_encoder_table_shows_a_dash_where_a_row_was_not_measured_with_an_embedde
     assert ours.split(" | ")[1].startswith("50.0") and ours.split(" | ")[3].startswith("0.0")
     assert noisy.split(" | ")[1:3] == ["-", "-"] and noisy.split(" | ")[3].startswith("100.0")
     # The main row per target family, by the shipped encoder (5 candidates)
-    assert "| cup | 100.0 % | 1 |" in lines and "| superquadric | 0.0 % | 1 |" in lines
+    assert "| cup | 100.0 % [20.7, 100.0] | 1 |" in lines
+    assert "| superquadric | 0.0 % [0.0, 79.3] | 1 |" in lines
 
 
 @pytest.mark.parametrize("name", ALL_TABLES)
@@ -184,6 +185,7 @@ def test_a_scene_that_diverged_is_a_failure_in_every_table():
         bad = {"row": row, "seed": 1_000_001, "physics_error": "mjWARN_BADQACC", "cpu": 0.1}
         text = "\n".join(table.render(scored([good, bad]), []))
         assert "2 (1 diverged, counted as failed)" in text, table.NAME
+        assert "± 0.0" not in text and "50.0 % [" in text, table.NAME
     assert encoder  # rendered by its own test; the cell is scene_count too
 
 
@@ -194,3 +196,29 @@ def test_a_step_that_diverges_makes_a_failed_record_not_a_key_error(monkeypatch)
         {"physics_error": "non-finite state at t=0.100s", "is_success": False}, 4))
     record = runner.Timed(interaction.run_unit)({"row": interaction.MAIN_ROW, "seed": 5})
     assert record["physics_error"].startswith("non-finite") and record["seed"] == 5
+
+
+# -- intervals (issue 40, item 8) --------------------------------------------------------------
+def test_rates_carry_wilson_intervals_and_never_plus_minus_zero():
+    from scipy.stats import binomtest
+
+    from tactofind.bench.stats import fmt_mean_se, wilson
+
+    ci = binomtest(7, 10).proportion_ci(0.95, method="wilson")
+    assert wilson(7, 10) == pytest.approx((ci.low, ci.high))
+    assert fmt_mean_se([True] * 40, 100, 1, "%") == "100.0 % [91.2, 100.0]"
+    assert fmt_mean_se([False] * 40, 100, 1, "%").startswith("0.0 % [0.0, 8.8]")
+    assert fmt_mean_se([81.0] * 5, 1, 1) == "81.0"  # constant: no interval to show
+    assert fmt_mean_se([1.0, 1.001, 0.999], 1, 1) == "1.0 ± <0.1"
+    assert "±" in fmt_mean_se([1.0, 2.0, 4.0], 1, 1)
+
+
+def test_no_committed_table_prints_plus_minus_zero():
+    from pathlib import Path
+
+    results = Path(__file__).resolve().parents[1] / "benchmarks" / "results"
+    for name in ALL_TABLES:
+        text = (results / f"{name}.md").read_text()
+        ours = [line.rsplit("|", 2)[0] if "paper" in line else line
+                for line in text.splitlines() if line.startswith("|")]
+        assert not any("± 0.0 " in line or "± 0.00 " in line for line in ours), name

@@ -28,7 +28,7 @@ from pathlib import Path
 import numpy as np
 
 from tactofind.bench.provenance import RESULTS, provenance
-from tactofind.bench.stats import fmt_mean_se, markdown_table, mean_se
+from tactofind.bench.stats import fmt_mean_se, fmt_rate, markdown_table, mean_se, t_half_width
 from tactofind_envs.atomic import atomic_write
 from tactofind_envs.metrics import SUCCESS_RADIUS
 
@@ -62,10 +62,10 @@ def paired_lines(rows: dict[str, dict[int, dict]]) -> list[str]:
         seeds = sorted(set(rows[row]) & set(rows[base]))
         got = np.array([rows[row][s]["is_success"] for s in seeds], float)
         ref = np.array([rows[base][s]["is_success"] for s in seeds], float)
-        diff, se = mean_se(got - ref)
+        diff, _ = mean_se(got - ref)
         table.append((what, f"`{row}`", f"`{base}`", len(seeds),
-                      fmt_mean_se(got, 100, 1, "%"), fmt_mean_se(ref, 100, 1, "%"),
-                      f"{100 * diff:+.1f} ± {100 * se:.1f}",
+                      fmt_rate(list(got.astype(bool))), fmt_rate(list(ref.astype(bool))),
+                      f"{100 * diff:+.1f} ± {100 * t_half_width(got - ref):.1f}",
                       fmt_mean_se([rows[row][s]["displacement"] for s in seeds], 100, 2, "cm")))
     return markdown_table(("isolates", "row", "against", "scenes", "accuracy", "base accuracy",
                            "paired difference (points)", "displacement"), table)
@@ -81,10 +81,10 @@ def friction_lines(path: Path) -> list[str]:
         recs = list(rows[row].values())
         success = np.array([r["is_success"] for r in recs], bool)
         far = np.array([r["max_displacement"] > SUCCESS_RADIUS for r in recs], bool)
-        table.append((row, len(recs), f"{100 * success.mean():.1f} %", f"{100 * far.mean():.1f} %",
+        table.append((row, len(recs), fmt_rate(list(success)), fmt_rate(list(far)),
                       f"{int((~success & far).sum())} of {int((~success).sum())}",
-                      f"{100 * success[~far].mean():.1f} %" if (~far).any() else "-",
-                      f"{100 * success[far].mean():.1f} %" if far.any() else "-",
+                      fmt_rate(list(success[~far])) if (~far).any() else "-",
+                      fmt_rate(list(success[far])) if far.any() else "-",
                       fmt_mean_se([r["displacement"] for r in recs], 100, 2, "cm")))
     return markdown_table(("row", "scenes", "success", "an object pushed > 7.5 cm",
                            "failures with such a push", "success without one",

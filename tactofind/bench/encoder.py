@@ -23,7 +23,7 @@ import numpy as np
 
 from tactofind.bench.records import scene_count
 from tactofind.bench.runner import select_rows
-from tactofind.bench.stats import family_table, fmt_mean_se, table_head, table_row
+from tactofind.bench.stats import INTERVALS, family_table, fmt_mean_se, table_head, table_row
 from tactofind.bench.threads import single_threaded
 
 NAME = "encoder"
@@ -153,7 +153,7 @@ def render(records: list[dict], units_: list[dict]) -> list[str]:
         cells += [fmt_mean_se([r["contacts"] for r in got], 1, 1),
                   fmt_mean_se([r["displacement"] for r in got], 100, 2, "cm"), scene_count(got)]
         lines.append(table_row(*cells))
-    lines += ["", "Mean ± standard error over trials. Each trial taps the target once and each "
+    lines += ["", INTERVALS.replace("scenes", "trials") + " Each trial taps the target once and each "
               f"of its {CANDIDATES} candidates once (`tactofind_policies.tapping.tap_object`). "
               "Rows naming a scenario tap in that scenario's world "
               "(`tactofind_envs.world.scenarios`); the others in the paper's."]

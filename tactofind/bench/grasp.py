@@ -28,7 +28,7 @@ import math
 from tactofind.bench.ablations import GRASP_SQUEEZE
 from tactofind.bench.records import failed, scene_count
 from tactofind.bench.runner import scripted_episode, select_rows
-from tactofind.bench.stats import family_table, fmt_mean_se, table_head, table_row
+from tactofind.bench.stats import INTERVALS, family_table, fmt_mean_se, table_head, table_row
 from tactofind.bench.threads import single_threaded
 from tactofind_envs.world.settings import tip_object_friction
 
@@ -121,7 +121,7 @@ def render(records: list[dict], units_: list[dict]) -> list[str]:
         line("object displacement", lambda got: fmt_mean_se([r["displacement"] for r in got],
                                                            100, 2, "cm")),
         line("episodes", scene_count), "",
-        "Mean ± standard error over scenes.",
+        INTERVALS,
     ]
     families = sorted({r["family"] for r in records})
     lines += ["", "Lifted and held per object family (scenes):", "",

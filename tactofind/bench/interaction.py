@@ -11,7 +11,7 @@ from __future__ import annotations
 
 from tactofind.bench.ablations import DEFLECTION_GUARD
 from tactofind.bench.runner import scripted_episode, select_rows, target_family
-from tactofind.bench.stats import PAPER_SETUP, family_table, row_lines, table_head
+from tactofind.bench.stats import INTERVALS, PAPER_SETUP, family_table, row_lines, table_head
 
 NAME = "interaction"
 NOISY_SIGMA = 1.0  # N, sensor_noise of the noisy-sensors row
@@ -81,7 +81,7 @@ def render(records: list[dict], units_: list[dict]) -> list[str]:
                          "max displacement", "tipped", "episodes", "wall s/episode",
                          "paper (accuracy, taps)")]
     lines += row_lines(records, ROWS, COLUMNS, PAPER)
-    lines += ["", "Mean ± standard error over episodes. Successful taps: fingertip contacts "
+    lines += ["", INTERVALS.replace("scenes", "episodes") + " Successful taps: fingertip contacts "
               "recorded on the candidates.", "", PAPER_SETUP, "",
               "Where a row's direction differs from the paper's (noisy sensors help, static "
               "objects do not), the measured cause is in `ablation_causes.md`: our "

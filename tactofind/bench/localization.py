@@ -11,7 +11,7 @@ import numpy as np
 
 from tactofind.bench.ablations import DEFLECTION_GUARD
 from tactofind.bench.runner import scripted_episode, select_rows
-from tactofind.bench.stats import PAPER_SETUP, fmt_mean_se, row_lines, table_head, table_row
+from tactofind.bench.stats import INTERVALS, PAPER_SETUP, fmt_mean_se, row_lines, table_head, table_row
 
 NAME = "localization"
 CONFIG = {"env": "TactoFind/Localize-v0", "object_split": "test"}
@@ -102,7 +102,7 @@ def render(records: list[dict], units_: list[dict]) -> list[str]:
              "| tipped / scene | probes | scenes | wall s/scene | paper (success, error, displacement) |",
              "|---|---|---|---|---|---|---|---|---|---|---|"]
     lines += row_lines(records, ROWS, COLUMNS, PAPER)
-    lines += ["", "Mean ± standard error over scenes. Success: every true center matched "
+    lines += ["", INTERVALS + " Success: every true center matched "
               "one-to-one within 7.5 cm (`tactofind_envs.metrics.SUCCESS_RADIUS`). "
               "Displacement: mean horizontal motion of the objects; tipped: objects whose up "
               "axis turned more than 30 degrees.", "", PAPER_SETUP, "",

@@ -2,7 +2,8 @@
 
 Scenes of 3 novel objects (``val`` split). Per scene, from the episode's final ``info``: overall
 success (the target lifted 10 cm and held 1 s), localization success and center error after
-clustering, ``identified`` (the grasped candidate's center lay within 7.5 cm of the target), the
+clustering, ``identified`` (the grasped candidate stands for the target under the candidates'
+one-to-one matching to the objects, ``RetrieveEnv``'s info), the
 paper's ``localized_and_identified`` (both), successful taps, probes, displacement; and the
 wall time.
 """
@@ -12,7 +13,7 @@ from __future__ import annotations
 from tactofind.bench.ablations import DEFLECTION_GUARD, GRASP_SQUEEZE
 from tactofind.bench.records import scene_count
 from tactofind.bench.runner import scripted_episode, select_rows, target_family
-from tactofind.bench.stats import PAPER_SETUP, family_table, fmt_mean_se, table_head
+from tactofind.bench.stats import INTERVALS, PAPER_SETUP, family_table, fmt_mean_se, table_head
 from tactofind.bench.threads import single_threaded
 
 NAME = "retrieval"
@@ -87,7 +88,7 @@ def render(records: list[dict], units_: list[dict]) -> list[str]:
              "76.8 ± 2.3 %"),
         line("localization", "localized", pct, "91.3 ± 1.7 %"),
         line("center error", "center_error", cm),
-        line("identified (grasped candidate within 7.5 cm of the target)", "identified", pct),
+        line("identified (the grasped candidate stands for the target)", "identified", pct),
         line("grasp success when identified", "is_success", pct, subset="identified"),
         line("successful taps", "successful_taps", lambda v: fmt_mean_se(v, 1, 1)),
         line("probes", "probes", lambda v: fmt_mean_se(v, 1, 1)),
@@ -96,7 +97,7 @@ def render(records: list[dict], units_: list[dict]) -> list[str]:
         line("objects tipped per episode", "tipped", lambda v: fmt_mean_se(v, 1, 2)),
         line("wall time per retrieval", "wall", lambda v: fmt_mean_se(v, 1, 1, "s")),
         f"| episodes | {' | '.join(scene_count(by_row[row]) for row in rows)} | |", "",
-        "Mean ± standard error over episodes; the metrics are Retrieve-v0's final `info`.",
+        INTERVALS.replace("scenes", "episodes") + " The metrics are Retrieve-v0's final `info`.",
         "", PAPER_SETUP,
     ]
     if MAIN_ROW in by_row:

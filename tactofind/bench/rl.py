@@ -11,7 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
-from tactofind.bench.stats import mean_se, table_head, table_row, wilson
+from tactofind.bench.stats import fmt_rate, mean_se, table_head, table_row, wilson
 from tactofind_envs.atomic import atomic_write
 from tactofind_policies.rl.harness import learned_rows, summarize
 
@@ -34,7 +34,7 @@ def _fmt(values, scale=1.0, fmt=".2f", percent=False) -> str:
         return "-"
     mean, se = mean_se(values)
     unit = " %" if percent else ""
-    se_txt = "" if not np.isfinite(se) else f" ± {se:{fmt}}"
+    se_txt = "" if not np.isfinite(se) or se == 0 else f" ± {se:{fmt}}"  # never "± 0.0"
     return f"{mean:{fmt}}{se_txt}{unit}"
 
 
@@ -45,17 +45,20 @@ def table_lines(results: dict) -> list[str]:
     head += [COLUMNS[m][0] for m in metrics] + ["n"]
     lines = table_head(*head)
     per_seed = learned_rows(results)
+    learned = [e for eps in results["learned"].values() for e in eps]
     rows = [(f"learned: {cfg['algo']} ({cfg['steps']} steps)", cfg["control"],
-             list(per_seed.values()), f"{len(per_seed)} seeds x {cfg['eval_episodes']} ep")]
+             list(per_seed.values()), f"{len(per_seed)} seeds x {cfg['eval_episodes']} ep",
+             learned)]
     scripted = results["scripted"]
     rows.append(("scripted: tactofind", "primitive",
-                 [summarize([e], metrics) for e in scripted], f"{len(scripted)} ep"))
+                 [summarize([e], metrics) for e in scripted], f"{len(scripted)} ep", scripted))
     joint = results.get("scripted_joint")
     if joint:  # the same grasp as setpoint deltas: the warm start's teacher
         rows.append(("scripted: tactofind, as setpoint deltas", "joint",
-                     [summarize([e], metrics) for e in joint], f"{len(joint)} ep"))
-    for name, control, summaries, n in rows:
-        cells = [name, control, _fmt([s["is_success"] for s in summaries], fmt=".1f", percent=True),
+                     [summarize([e], metrics) for e in joint], f"{len(joint)} ep", joint))
+    for name, control, summaries, n, episodes in rows:
+        # success: the pooled episodes' rate with its Wilson interval
+        cells = [name, control, fmt_rate([bool(e["is_success"]) for e in episodes]),
                  _fmt([s["return"] for s in summaries]),
                  _fmt([s["length"] for s in summaries], fmt=".1f")]
         for m in metrics:
@@ -105,8 +108,9 @@ def write_report(results: dict, out_dir, provenance_lines: list[str],
     lines = [f"# Learned vs scripted: {cfg['task']}, {cfg['control']} control, {cfg['algo']}", "",
              verdict(results), ""] + table_lines(results) + [
         "",
-        f"Learned: mean ± SE over training seeds ({seeds}) of each seed's mean over the evaluation "
-        "episodes. Scripted: mean ± SE over the same episodes (the paper's policy, primitive "
+        "Success: the rate over every evaluation episode with its 95 % Wilson interval. Other "
+        f"columns: learned, mean ± SE over training seeds ({seeds}) of each seed's mean over the "
+        "evaluation episodes; scripted, mean ± SE over the same episodes (the paper's policy, primitive "
         "control; a deterministic policy has no training seeds). Episode i of both is the env reset "
         f"with seed {results['scripted'][0]['seed']} + i, so both face the same scenes"
         + (" (joint-control agents: the same scenes, since the reset does not depend on the "

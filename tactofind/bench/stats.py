@@ -1,5 +1,7 @@
-"""Mean ± standard error, and the Markdown a table is written in: every table's numbers and
-lines come from here."""
+"""Intervals and the Markdown a table is written in: every table's numbers and lines come
+from here. A rate (a list of bools) prints with its 95 % Wilson interval (SciPy's
+``binomtest(...).proportion_ci(method="wilson")``), any other metric as mean ± the half-width
+of its 95 % t interval; neither ever prints "± 0.0" for a rate that is all one way."""
 
 from __future__ import annotations
 
@@ -28,28 +30,64 @@ def mean_se(values) -> tuple[float, float]:
     return float(values.mean()), se
 
 
-def wilson(successes: int, n: int, z: float = 1.96) -> tuple[float, float]:
-    """The Wilson score interval (95 % at the default ``z``) of ``successes`` out of ``n``;
+CONFIDENCE = 0.95
+INTERVALS = ("Rates: the share with its 95 % Wilson interval in brackets; other metrics: "
+             "mean ± the half-width of the 95 % t interval over scenes.")
+
+
+def wilson(successes: int, n: int, confidence: float = CONFIDENCE) -> tuple[float, float]:
+    """The Wilson score interval of ``successes`` out of ``n`` (SciPy's ``binomtest``);
     (0, 1) when there are no trials."""
     if n <= 0:
         return 0.0, 1.0
-    p = successes / n
-    center = (p + z * z / (2 * n)) / (1 + z * z / n)
-    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / (1 + z * z / n)
-    return max(0.0, center - half), min(1.0, center + half)
+    ci = stats.binomtest(int(successes), int(n)).proportion_ci(confidence, method="wilson")
+    return float(ci.low), float(ci.high)
+
+
+def t_half_width(values, confidence: float = CONFIDENCE) -> float:
+    """Half-width of the t interval of the mean of the finite ``values`` (NaN below 2)."""
+    mean, se = mean_se(values)
+    n = int(np.isfinite(np.asarray(values, float)).sum())
+    if n < 2 or not math.isfinite(se):
+        return float("nan")
+    return float(stats.t.ppf(0.5 + confidence / 2, n - 1) * se)
+
+
+def is_rate(values) -> bool:
+    """Whether ``values`` are outcomes (bools), whose summary is a rate."""
+    return len(values) > 0 and all(isinstance(v, (bool, np.bool_)) for v in values)
+
+
+def fmt_rate(values, digits: int = 1) -> str:
+    """'62.5 % [48.3, 75.1]': the share of True in percent and its 95 % Wilson interval."""
+    n, k = len(values), int(sum(bool(v) for v in values))
+    if n == 0:
+        return "-"
+    low, high = wilson(k, n)
+    return f"{100 * k / n:.{digits}f} % [{100 * low:.{digits}f}, {100 * high:.{digits}f}]"
 
 
 def fmt_mean_se(values, scale: float = 1.0, digits: int = 1, unit: str = "") -> str:
-    """'12.3 ± 0.4 unit' (values times ``scale``); '-' when there are none."""
-    mean, se = mean_se(np.asarray(values, float) * scale)
+    """A metric's cell: a rate (bools) as ``fmt_rate``; else '12.3 ± 0.4 unit', the mean
+    (values times ``scale``) ± its 95 % t half-width (no ± from one value or when every value
+    is the same); '-' when there are none."""
+    values = [v for v in values if v is not None]
+    if is_rate(values):
+        return fmt_rate(values, digits)
+    scaled = np.asarray(values, float) * scale
+    mean, _ = mean_se(scaled)
     if not math.isfinite(mean):
         return "-"
-    se_txt = f" ± {se:.{digits}f}" if math.isfinite(se) else ""
-    return f"{mean:.{digits}f}{se_txt}{(' ' + unit) if unit else ''}"
+    half = t_half_width(scaled)
+    half_txt = ""
+    if math.isfinite(half) and half > 0:  # below the last digit shown: say so, never "± 0.0"
+        half_txt = (f" ± {half:.{digits}f}" if round(half, digits) > 0
+                    else f" ± <{10 ** -digits:.{digits}f}")
+    return f"{mean:.{digits}f}{half_txt}{(' ' + unit) if unit else ''}"
 
 
 def metric_cells(records: list[dict], columns) -> str:
-    """``| a | b | ...`` cells of mean ± SE, one per (record key, scale, digits, unit)."""
+    """``| a | b | ...`` cells (``fmt_mean_se``), one per (record key, scale, digits, unit)."""
     return " | ".join(fmt_mean_se([r.get(key) for r in records], scale, digits, unit)
                       for key, scale, digits, unit in columns)
 

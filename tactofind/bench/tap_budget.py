@@ -98,7 +98,7 @@ def main(argv=None) -> int:
     if args.episodes < 1:
         parser.error(f"--episodes={args.episodes}: must be at least 1")
     from tactofind.bench.provenance import provenance
-    from tactofind.bench.stats import mean_se
+    from tactofind.bench.stats import fmt_rate
     from tactofind.bench.threads import single_threaded
     from tactofind_envs.atomic import atomic_write
 
@@ -114,7 +114,7 @@ def main(argv=None) -> int:
         *"\n\n".join(__doc__.split("\n\n")[1:4]).splitlines(),
         "",
         f"{args.episodes} episodes, {args.fidelity} world. Full tapping: "
-        f"{np.mean(full):.1f} taps per episode. Accuracy ± standard error over episodes:",
+        f"{np.mean(full):.1f} taps per episode. Accuracy with its 95 % Wilson interval:",
         "",
         *table_head("taps (share of the episode's full tapping)",
                     *(f"{int(100 * f)} %" for f in FRACTIONS)),
@@ -124,8 +124,7 @@ def main(argv=None) -> int:
         for f in FRACTIONS:
             hits = [hit_at(answers, target, n, f) for (answers, target), n in zip(results, full,
                                                                                    strict=True)]
-            mean, se = mean_se(np.array(hits, float))
-            cells.append(f"{100 * mean:.1f} ± {100 * se:.1f} %")
+            cells.append(fmt_rate(hits))
         lines.append(table_row(order, *cells))
     lines += ["", *table_head("eliminate (k taps each, then the m most similar finished)", "taps",
                               "share of full", "accuracy")]
@@ -133,9 +132,8 @@ def main(argv=None) -> int:
         results = [episode(env, s, "eliminate", (k, m)) for s in seeds]
         taps = [len(answers) - 1 for answers, _ in results]
         hits = [answers[-1] == target for answers, target in results]
-        mean, se = mean_se(np.array(hits, float))
         lines.append(f"| k={k}, m={m} | {np.mean(taps):.1f} | "
-                     f"{100 * np.mean(taps) / np.mean(full):.0f} % | {100 * mean:.1f} ± {100 * se:.1f} % |")
+                     f"{100 * np.mean(taps) / np.mean(full):.0f} % | {fmt_rate(hits)} |")
     env.close()
     lines += ["", *provenance(f"{args.seed_start}..{args.seed_start + args.episodes - 1}",
                              time.perf_counter() - start, "1 process")]

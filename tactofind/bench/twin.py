@@ -26,7 +26,7 @@ import time
 import numpy as np
 
 from tactofind.bench.runner import select_rows
-from tactofind.bench.stats import fmt_mean_se, markdown_table
+from tactofind.bench.stats import fmt_mean_se, fmt_rate, markdown_table
 from tactofind.bench.threads import single_threaded
 from tactofind_envs.world import FIDELITIES
 from tactofind_envs.world.scenarios import SCENARIO_ALIASES, SCENARIOS
@@ -189,9 +189,9 @@ def render(records: list[dict], units_: list[dict]) -> list[str]:
             k = np.array([r[f"{task}_kinematic_success"] for r in got])
             wp = np.median([r[f"{task}_physics_wall"] for r in got])
             wk = np.median([r[f"{task}_kinematic_wall"] for r in got])
-            rows.append((sc, task, f"{100 * p.mean():.1f}", f"{100 * k.mean():.1f}",
+            rows.append((sc, task, fmt_rate(list(p)), fmt_rate(list(k)),
                          f"{100 * np.mean(p == k):.1f}", f"{wp:.2f}", f"{wk:.3f}"))
-    lines += ["", "Scripted success both ways (% of scenes; *agree*: both succeeded or both failed):",
+    lines += ["", "Scripted success both ways (% of scenes, 95 % Wilson intervals; *agree*: both succeeded or both failed):",
               "", *markdown_table(("scenario", "task", "physics", "kinematic", "agree",
                                    "physics s/episode", "kinematic s/episode"), rows)]
     rows = []
@@ -201,7 +201,7 @@ def render(records: list[dict], units_: list[dict]) -> list[str]:
         if got:
             p = np.array([r["retrieve_physics_success"] for r in got])
             k = np.array([r["retrieve_kinematic_success"] for r in got])
-            rows.append((sc, len(got), f"{100 * p.mean():.1f}", f"{100 * k.mean():.1f}",
+            rows.append((sc, len(got), fmt_rate(list(p)), fmt_rate(list(k)),
                          f"{100 * np.mean(p == k):.1f}"))
     lines += ["", "The grasp rule alone: Retrieve scenes where both fidelities grasped the true "
               "target's candidate (`identified`), and how often each lifted it:", "",
@@ -210,7 +210,7 @@ def render(records: list[dict], units_: list[dict]) -> list[str]:
     lines += ["", "Cells: the occupied bit of every cell of the 9 x 9 grid after probing all of "
               "them. Tap distance: per scene the mean distance between the contact points of the "
               "(level, finger) slots both fidelities filled (target presentation and every "
-              "candidate), then mean ± SE over scenes; median: the median over scenes of each "
+              "candidate), then mean ± 95 % t half-width over scenes; median: the median over scenes of each "
               "scene's median; within 2 mm: pooled over every matched slot. Slots in one only: "
               "filled by one fidelity and not the other (a tap that touched in one world only). "
               "Seconds per episode are medians and "
