@@ -4,3 +4,6 @@
 from __future__ import annotations
 
 EVAL_SEED_START = 1_000_000
+# Learning curves (and any comparison between agent variants) evaluate here: development
+# seeds, so a checkpoint or a variant is never chosen on the seeds its score is published on.
+CURVE_SEED_START = 900_000

@@ -27,7 +27,8 @@ class OnTheGrid(EveryNTimesteps):
 
 
 class CurvePoint(BaseCallback):
-    """Evaluate the agent on the curve seeds; ``record`` gets a (step, success, return) point,
+    """Evaluate the agent on the curve seeds (development seeds from ``CURVE_SEED_START``,
+    never the published evaluation seeds); ``record`` gets a (step, success, return) point,
     and a fresh run (an empty ``record``) its first point at the start of training."""
 
     def __init__(self, cfg, eval_env, record: list):
@@ -41,9 +42,11 @@ class CurvePoint(BaseCallback):
     def _on_step(self) -> bool:
         from tactofind_policies.rl.harness import evaluate_episodes, summarize
 
-        cfg = self.cfg
+        from tactofind_envs.seeds import CURVE_SEED_START
+
+        cfg = self.cfg  # development seeds: only the final scores use the published ones
         episodes = evaluate_episodes(self.model, self.eval_env, cfg.curve_episodes,
-                                     cfg.algo == "maskable_ppo", cfg.eval_seed_base)
+                                     cfg.algo == "maskable_ppo", CURVE_SEED_START)
         summary = summarize(episodes, ())
         self.record.append((int(self.num_timesteps), summary["is_success"], summary["return"]))
         self.logger.record("curve/success_rate", summary["is_success"])
