@@ -514,6 +514,10 @@ class Controller:
         omega = [float(speed)] * C.NUM_FINGERS  # each finger's sweep speed, rad/s
         touched = [False] * C.NUM_FINGERS
         fingers = range(C.NUM_FINGERS)
+        # Only the joints whose setpoint is off its goal move (in a tap, the J1s): the others
+        # would add 0.0 every substep, so they are left out of the loop and of the ctrl writes.
+        moving = [[k for k in range(3 * j, 3 * j + 3) if setpoint[k] != goal[k]] for j in fingers]
+        actuator = [int(a) for a in finger_act]
         reached = False  # every untouched finger's setpoint at its goal (stays so once true)
         self.catch_up()
         for i in range(int(timeout / dt)):
@@ -522,9 +526,9 @@ class Controller:
                     omega[j] = max(0.0, omega[j] - alpha * dt)
                 if omega[j] > 0:
                     step = omega[j] * dt
-                    for k in range(3 * j, 3 * j + 3):
-                        setpoint[k] += min(max(goal[k] - setpoint[k], -step), step)
-            ctrl[finger_act] = setpoint
+                    for k in moving[j]:
+                        value = setpoint[k] + min(max(goal[k] - setpoint[k], -step), step)
+                        setpoint[k] = ctrl[actuator[k]] = value
             if self.on_substep is not None:  # observers see the setpoint of every substep
                 self.finger_setpoint[:] = setpoint
                 self.substep()
@@ -547,7 +551,7 @@ class Controller:
             if all(touched) and not any(omega):
                 break
             reached = reached or all(setpoint[k] == goal[k] for j in fingers if not touched[j]
-                                     for k in range(3 * j, 3 * j + 3))
+                                     for k in moving[j])
             if reached and not any(omega[j] for j in fingers if touched[j]):
                 done_since = i if done_since is None else done_since
                 if (i - done_since) * dt > 0.1:
