@@ -48,6 +48,8 @@ class JumpReadout:
     steady translation puts them (a frame after substep c reads the state of substep c - 1,
     as after ``mj_step``)."""
 
+    untouched = True  # no force on any tip: a noiseless, infallible sensor has nothing to draw
+
     def __init__(self, tips: np.ndarray, step: np.ndarray, clock: int):
         self._tips, self._step, self._clock = tips, step, clock
         self.now = clock  # the sensing model's clock when the next frame is taken

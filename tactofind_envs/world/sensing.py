@@ -167,6 +167,11 @@ class SensingModel:
                 self.touch_area = np.where(reading.contact, reading.area, self.touch_area)
 
     def _take_frame(self, readout) -> None:
+        if getattr(readout, "untouched", False) and not self.fallible and not self.sensor_noise:
+            # a free-air jump's frame with nothing to draw: no force, so no contact
+            self._held = np.zeros(C.NUM_FINGERS, int)
+            self._queue(Reading(self.clock, _NO_CONTACT, np.zeros(C.NUM_FINGERS), None))
+            return
         touching = self.classify(readout.forces())
         reported = touching
         if self.fallible:
@@ -187,6 +192,10 @@ class SensingModel:
             reading = Reading(self.clock, reported, area, readout.tips())
         else:
             reading = Reading(self.clock, _NO_CONTACT, np.zeros(C.NUM_FINGERS), None)
+        self._queue(reading)
+
+    def _queue(self, reading: Reading) -> None:
+        """Send a frame's reading on its way (delivered ``delay`` substeps later)."""
         self._pending.append(reading)
         self._frame += 1
         self._next_frame = math.ceil(self._frame * self.period - 1e-9)
