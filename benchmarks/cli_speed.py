@@ -24,7 +24,7 @@ from tactofind.bench.provenance import RESULTS, provenance
 from tactofind_envs.atomic import atomic_write
 
 AFTER = Path(__file__).resolve().parents[1]
-TINY_RL = ["--task", "Localize-v0", "--steps", "64", "--seeds", "1", "--eval-episodes", "1",
+TINY_RL = ["--task", "Localize-v1", "--steps", "64", "--seeds", "1", "--eval-episodes", "1",
            "--n-envs", "1", "--vec-env", "dummy", "--fidelity", "kinematic", "--eval-fidelity",
            "kinematic", "--num-objects", "1", "--curve-points", "0", "--log-dir", ""]
 COMMANDS = [

@@ -30,13 +30,14 @@ import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
 RESULTS = ROOT / "benchmarks" / "results"
-# (row, task id, env keywords, the info key of the row's error figure or None)
+# (row, task id, env keywords, the info key of the row's error figure or None). The labels
+# are the keys of development records measured at -v0 (benchmarks/results/agreement_*): kept.
 ROWS = (
-    ("Localize-v0, 1 object", "TactoFind/Localize-v0", {"num_objects": 1}, "center_error"),
-    ("Localize-v0, 3 objects", "TactoFind/Localize-v0", {}, "center_error"),
-    ("Identify-v0", "TactoFind/Identify-v0", {}, None),
-    ("Grasp-v0", "TactoFind/Grasp-v0", {}, None),
-    ("Retrieve-v0", "TactoFind/Retrieve-v0", {}, None),
+    ("Localize-v0, 1 object", "TactoFind/Localize-v1", {"num_objects": 1}, "center_error"),
+    ("Localize-v0, 3 objects", "TactoFind/Localize-v1", {}, "center_error"),
+    ("Identify-v0", "TactoFind/Identify-v1", {}, None),
+    ("Grasp-v0", "TactoFind/Grasp-v1", {}, None),
+    ("Retrieve-v0", "TactoFind/Retrieve-v1", {}, None),
 )
 SEED_START = 2_000  # development seeds
 

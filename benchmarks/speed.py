@@ -41,7 +41,7 @@ from tactofind_envs.world.bin_scene import SETTLE_SECONDS
 from tactofind_policies.base import run_episode
 
 RESULTS = Path(__file__).resolve().parent / "results" / "speed.md"
-TASK = "TactoFind/Localize-v0"
+TASK = "TactoFind/Localize-v1"
 LAYERS = ("raw", "loop", "world", "unwrapped", "env")
 CASES = ("free air", "pressing")
 OVERHEAD_TARGET = 1.2
@@ -334,7 +334,7 @@ def main() -> None:
 
     print("scripted episodes ...", flush=True)
     loc = [scripted_episode(TASK, args.object_set, s) for s in range(1 if q else 3)]
-    ret = scripted_episode("TactoFind/Retrieve-v0", args.object_set, 0)
+    ret = scripted_episode("TactoFind/Retrieve-v1", args.object_set, 0)
     walls = [w for w, _, _ in loc]
     lines += ["## 5. Scripted episodes (one core)", "",
               "| episode | wall s | env steps | success |", "|---|---|---|---|"]

@@ -1,6 +1,6 @@
 """Env steps per second of the kinematic twin against physics, one core, in one run.
 
-Localize-v0 and Identify-v0 in primitive control on the committed mesh ``train`` split, with
+Localize-v1 and Identify-v1 in primitive control on the committed mesh ``train`` split, with
 random valid macro actions (uniform over ``action_masks()``, numpy ``default_rng(seed)``) as a
 learner's exploration would take them. Each row measures both fidelities in this process,
 one after the other, on the same seeds. Rates are per CPU second of this single-threaded
@@ -28,8 +28,8 @@ from pathlib import Path
 import numpy as np
 
 RESULTS = Path(__file__).resolve().parent / "results" / "twin_speed.md"
-TASKS = ("TactoFind/Localize-v0", "TactoFind/Identify-v0")
-TARGETS = {"TactoFind/Localize-v0": 5000, "TactoFind/Identify-v0": 1000}
+TASKS = ("TactoFind/Localize-v1", "TactoFind/Identify-v1")
+TARGETS = {"TactoFind/Localize-v1": 5000, "TactoFind/Identify-v1": 1000}
 # (label, function name as cProfile shows it, file suffix) for the twin's breakdown
 PARTS = (
     ("World.probe on GeometricMotion (rays, state writes)", "probe", "world/base.py"),
@@ -110,7 +110,7 @@ def macro_rate(task: str, calls: int, seed: int) -> float:
     base = env.unwrapped
     env.reset(seed=seed)
     world, rng = base.world, np.random.default_rng(seed)
-    if task.endswith("Localize-v0"):
+    if task.endswith("Localize-v1"):
         cells = base.grid.centers[rng.integers(len(base.grid.centers), size=calls)]
         start = time.process_time()
         for xy in cells:
@@ -177,7 +177,7 @@ def main() -> None:
             lines.append(f"| {task} | {fidelity} | {steps}{spread} | {step_rate:.0f} ({wall_rate:.0f}) | "
                          f"{with_resets:.0f} ({wall_resets:.0f}) | {reset_ms:.0f} | {target} | {ratio} |")
             print(lines[-1], flush=True)
-        if task.endswith("Localize-v0"):
+        if task.endswith("Localize-v1"):
             for label, option in (("diagnostic: K-means off", {"without_kmeans": True}),):
                 r, spread = median_run(task, "kinematic", args.twin_steps, args.seed,
                                        args.repeats, **option)
@@ -189,7 +189,7 @@ def main() -> None:
                     f"{1000 * r['cpu_reset'] / max(r['episodes'], 1):.0f} | | |")
                 print(lines[-1], flush=True)
         rate = macro_rate(task, args.twin_steps, args.seed)
-        what = "probes" if task.endswith("Localize-v0") else "taps"
+        what = "probes" if task.endswith("Localize-v1") else "taps"
         lines.append(f"| {task} | kinematic world alone: {what} (no env step) | {args.twin_steps} | "
                      f"{rate:.0f} {what}/s | | | | |")
         print(lines[-1], flush=True)

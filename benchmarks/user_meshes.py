@@ -44,8 +44,8 @@ from tactofind_envs.seeds import EVAL_SEED_START  # noqa: E402
 ROOT = Path(__file__).resolve().parents[1]
 RESULTS = ROOT / "benchmarks" / "results"
 FORMATS = (".stl", ".obj", ".ply", ".glb")
-TASKS = ("TactoFind/Localize-v0", "TactoFind/Identify-v0", "TactoFind/Grasp-v0",
-         "TactoFind/Retrieve-v0")
+TASKS = ("TactoFind/Localize-v1", "TactoFind/Identify-v1", "TactoFind/Grasp-v1",
+         "TactoFind/Retrieve-v1")
 SEED = EVAL_SEED_START  # meshes for published figures come from the published seeds
 
 

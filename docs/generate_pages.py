@@ -44,7 +44,7 @@ def task_classes() -> dict[str, type]:
 
 
 def page_name(task_id: str) -> str:
-    """``TactoFind/Localize-v0`` -> ``localize-v0`` (the page ``docs/tasks/localize-v0.md``)."""
+    """``TactoFind/Localize-v1`` -> ``localize-v1`` (the page ``docs/tasks/localize-v1.md``)."""
     return task_id.removeprefix(PREFIX).lower()
 
 

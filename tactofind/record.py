@@ -1,6 +1,6 @@
 """`tactofind record`: episodes of a policy on a task, written as a Minari dataset (``[data]``).
 
-    tactofind record --task TactoFind/Localize-v0 --policy scripted --episodes 10
+    tactofind record --task TactoFind/Localize-v1 --policy scripted --episodes 10
     python -c "import minari; print(minari.load_dataset('tactofind/localize/scripted-v0'))"
 
 Each episode's ``infos`` hold only ``action_masks`` (per observation, the valid actions; all
@@ -121,7 +121,7 @@ def code_permalink() -> str:
 
 
 def default_dataset_id(task_id: str, policy: str) -> str:
-    """``TactoFind/Localize-v0``, scripted -> ``tactofind/localize/scripted-v0``."""
+    """``TactoFind/Localize-v1``, scripted -> ``tactofind/localize/scripted-v0``."""
     task = task_id.split("/", 1)[-1].rsplit("-v", 1)[0].lower()
     return f"tactofind/{task}/{policy}-v0"
 
@@ -172,8 +172,8 @@ def _keyword(text: str) -> tuple[str, object]:
 def add_subcommand(subparsers) -> None:
     parser = subparsers.add_parser("record", help="record episodes as a Minari dataset",
                                    description=__doc__.splitlines()[0])
-    parser.add_argument("--task", default="TactoFind/Localize-v0",
-                        help="the registered task id (default TactoFind/Localize-v0)")
+    parser.add_argument("--task", default="TactoFind/Localize-v1",
+                        help="the registered task id (default TactoFind/Localize-v1)")
     parser.add_argument("--policy", default="scripted", choices=POLICIES,
                         help="the scripted method, the shipped learned agent or random valid "
                              "actions (default scripted)")

@@ -1,7 +1,7 @@
 """ActionLayout: the one map between a task's flat ``Discrete`` index and its macro actions.
 
 A task's primitive action space is a sequence of named segments, each a grid of indices with
-named axes, for example Identify-v0 with N candidates::
+named axes, for example Identify-v1 with N candidates::
 
     ActionLayout([("tap", {"candidate": N, "level": 20}),
                   ("relocalize", {"candidate": N}), ("declare", {"candidate": N})])

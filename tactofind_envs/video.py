@@ -8,7 +8,7 @@ actions a second). :class:`SubstepVideo` records what happens inside them: the w
 frame every ``speedup / fps`` simulated seconds. A substep observer turns off the world's
 free-air fast-forward (every substep is stepped), so recorded episodes run slower.
 
-    env = SubstepVideo(gym.make("TactoFind/Localize-v0", render_mode="rgb_array"), "videos")
+    env = SubstepVideo(gym.make("TactoFind/Localize-v1", render_mode="rgb_array"), "videos")
 """
 
 from __future__ import annotations

@@ -17,20 +17,20 @@ VARIANTS = ("tactofind", "particle_filter", "no_relocalization", "geometric", "h
 
 def scripted_policy(env, variant: str = "tactofind"):
     """The paper's policy (``"tactofind"``) or a baseline for ``env``'s task (primitive control;
-    Grasp-v0 also joint control).
+    Grasp-v1 also joint control).
 
-    - ``particle_filter``: Localize-v0 only, Murali et al. (2018)-style probing.
+    - ``particle_filter``: Localize-v1 only, Murali et al. (2018)-style probing.
     - ``no_relocalization``: tapping without moving the hand to follow the object.
     - ``geometric``: identification by the non-learned radial-histogram matcher.
-    - ``high_grasp``: Grasp-v0 and Retrieve-v0 with a higher grasp (level 3; in Retrieve 40 %
+    - ``high_grasp``: Grasp-v1 and Retrieve-v1 with a higher grasp (level 3; in Retrieve 40 %
       of the tapped height) instead of the low cage (tactofind_policies.grasping).
-    - ``k_by_groups``: Localize-v0 and Retrieve-v0 with K hidden, answered as the number of
+    - ``k_by_groups``: Localize-v1 and Retrieve-v1 with K hidden, answered as the number of
       groups of occupied cells instead of splitting groups by area
       (tactofind_policies.localization).
     - ``k_by_spread``: the same envs, K answered from the map's shape (the k whose K-means
       clusters are compact enough; ``estimate_num_objects(rule="spread")``).
 
-    Grasp-v0 in ``control="joint"`` gets the same caging grasp as setpoint deltas
+    Grasp-v1 in ``control="joint"`` gets the same caging grasp as setpoint deltas
     (``tactofind_policies.joint_grasp.JointCagingGraspPolicy``).
 
     The paper's noisy-contact ablation is the env's ``sensor_noise`` keyword under the
@@ -55,7 +55,7 @@ def scripted_policy(env, variant: str = "tactofind"):
 
             return JointCagingGraspPolicy(HIGH_GRASP_LEVEL if variant == "high_grasp"
                                           else DEFAULT_GRASP_LEVEL)
-        raise ValueError("scripted policies drive control='primitive' envs (Grasp-v0 also "
+        raise ValueError("scripted policies drive control='primitive' envs (Grasp-v1 also "
                          "control='joint': tactofind_policies.joint_grasp)")
     matcher = RadialHistogramMatcher() if variant == "geometric" else None
     relocalize = variant != "no_relocalization"

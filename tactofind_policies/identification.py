@@ -43,8 +43,8 @@ class TappingIdentifyPolicy(ScriptedPolicy):
     candidate whose touch sequence embeds closest (cosine) to the target's.
 
     ``layout`` is the env's ActionLayout (segments ``tap``, ``relocalize`` and, for
-    Identify-v0, ``declare``). ``choose(obs)`` names the best candidate without acting on it
-    (Retrieve-v0 grasps it instead of declaring it).
+    Identify-v1, ``declare``). ``choose(obs)`` names the best candidate without acting on it
+    (Retrieve-v1 grasps it instead of declaring it).
     """
 
     def __init__(self, layout: ActionLayout, num_candidates: int, matcher=None,

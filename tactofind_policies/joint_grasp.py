@@ -1,6 +1,6 @@
-"""The caging grasp in joint control: Grasp-v0's scripted grasp as 13 setpoint deltas per step.
+"""The caging grasp in joint control: Grasp-v1's scripted grasp as 13 setpoint deltas per step.
 
-Grasp-v0 in primitive control runs the whole cage (go to the center, close each finger until
+Grasp-v1 in primitive control runs the whole cage (go to the center, close each finger until
 it touches, squeeze, lift) as one action. In joint control an agent sends 50 ms setpoint
 deltas (mount x, y, z, yaw, nine finger joints), so the scripted method needs a form that acts
 step by step. ``JointCagingGraspPolicy`` is that form, and the teacher the learned joint-control
@@ -52,7 +52,7 @@ OPEN = np.tile(C.OPEN_FINGER_POSE, C.NUM_FINGERS)
 
 
 class JointCagingGraspPolicy(ScriptedPolicy):
-    """Grasp-v0, ``control="joint"``: the caging grasp as setpoint deltas (module docstring)."""
+    """Grasp-v1, ``control="joint"``: the caging grasp as setpoint deltas (module docstring)."""
 
     def __init__(self, level: int = DEFAULT_GRASP_LEVEL):
         super().__init__()

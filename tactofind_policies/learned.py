@@ -9,7 +9,7 @@ policies it reads observations only, never the simulator's state. A MaskablePPO 
 the action mask its caller passes (``predict(..., action_masks=env.action_masks())``, as
 sb3-contrib's evaluation and ``tactofind retrieve`` do; the env computes it from the task's
 memory: probed cells, clusters, whether a candidate's last tap touched), else the mask the
-observation implies (Localize-v0's probed cells). The Retrieve-v0 agent needs the env's mask:
+observation implies (Localize-v1's probed cells). The Retrieve-v1 agent needs the env's mask:
 without it, it picks actions that are no-ops and runs into the time limit.
 """
 
@@ -37,7 +37,7 @@ def shipped_agents() -> list[str]:
 
 
 def observation_mask(obs: dict, n_actions: int) -> np.ndarray | None:
-    """The action mask an observation implies, where it implies one: Localize-v0's unprobed
+    """The action mask an observation implies, where it implies one: Localize-v1's unprobed
     cells and its done action (``probed`` then one more action). None otherwise (every action
     is valid; invalid macro actions are cheap no-ops)."""
     probed = obs.get("probed")
@@ -50,7 +50,7 @@ def observation_mask(obs: dict, n_actions: int) -> np.ndarray | None:
 
 def save_for_inference(source: str | Path, path: Path, algo: str) -> Path:
     """``source``'s model saved to ``path`` with a fresh optimizer: the shipped agents act,
-    and Adam's moments would double a zip (a 256 x 256 Retrieve-v0 agent: 10.3 MB, 3.4 MB
+    and Adam's moments would double a zip (a 256 x 256 Retrieve-v1 agent: 10.3 MB, 3.4 MB
     without). Training on from a shipped agent restarts Adam's statistics."""
     from tactofind_policies.rl.harness import algorithm
 
@@ -99,18 +99,19 @@ class LearnedPolicy:
     """A trained SB3 model with the scripted policies' ``predict()`` (see the module).
 
     The observation gets the features the agent was trained with (``rl.features``: the touch
-    similarity of Identify-v0 / Retrieve-v0 candidates). A MaskablePPO agent takes
+    similarity of Identify-v1 / Retrieve-v1 candidates). A MaskablePPO agent takes
     ``action_masks`` when the caller passes them (SB3-contrib's ``evaluate_policy`` passes the
     env's ``action_masks()``: the robot's own bookkeeping of probed cells and taps), else the
     mask the observation implies (``observation_mask``).
 
-    An agent trained with candidate-level actions (``actions="candidate"``, Identify-v0) acts
+    An agent trained with candidate-level actions (``actions="candidate"``, Identify-v1) acts
     on the plain env through ``CandidateActionMapper``: its choice becomes a tap at the next
     level, and the relocalization after a touching tap is answered without the model. That
     bookkeeping is per env, so ``predict`` then takes one observation at a time, and a new
     episode is told by ``episode_start`` or by an observation with no taps yet."""
 
     def __init__(self, model, info: dict):
+        from tactofind_envs.registration import task_id
         from tactofind_policies.rl.features import FEATURES, SimilarityFeatures
 
         self.model = model
@@ -118,8 +119,10 @@ class LearnedPolicy:
         # An agent trained before a key was added to its task acts on the keys it knows.
         self.known_keys = getattr(getattr(model, "observation_space", None), "spaces", None)
         self.masked = type(model).__name__ == "MaskablePPO"
-        uses_features = (info.get("control", "primitive") == "primitive"
-                         and info.get("task") in FEATURES)
+        # A shipped agent's record keeps the id it was trained on (-v0): its task's current id.
+        task = info.get("task")
+        uses_features = (info.get("control", "primitive") == "primitive" and task is not None
+                         and task_id(task).split("/")[-1] in FEATURES)
         self.features = (SimilarityFeatures(info.get("similarity", "histogram"))
                          if uses_features else None)
         self.mapper = None

@@ -1,4 +1,4 @@
-"""The full TactoFind pipeline on Retrieve-v0: probe, cluster, tap and identify, grasp."""
+"""The full TactoFind pipeline on Retrieve-v1: probe, cluster, tap and identify, grasp."""
 
 from __future__ import annotations
 

@@ -36,13 +36,13 @@ def add_subcommand(subparsers) -> None:
 
 
 def make_policy(kind: str, env):
-    """The scripted pipeline, or the shipped Retrieve-v0 agent after checking that it was
+    """The scripted pipeline, or the shipped Retrieve-v1 agent after checking that it was
     trained for this bin (its observation has one slot set per candidate)."""
     from tactofind_policies import learned_policy, scripted_policy
 
     if kind == "scripted":
         return scripted_policy(env)
-    policy = learned_policy("TactoFind/Retrieve-v0")
+    policy = learned_policy("TactoFind/Retrieve-v1")
     trained = policy.model.observation_space["candidate_mask"].shape
     if env.observation_space["candidate_mask"].shape != trained:
         raise SystemExit(f"--policy learned: the shipped agent was trained with env kwargs "
@@ -150,7 +150,7 @@ def run(args) -> int:
     from tactofind_policies.retrieve_plots import plot_occupancy, plot_taps
 
     args.out.mkdir(parents=True, exist_ok=True)
-    env = gym.make("TactoFind/Retrieve-v0", num_objects=args.num_objects, object_split=args.split,
+    env = gym.make("TactoFind/Retrieve-v1", num_objects=args.num_objects, object_split=args.split,
                    object_set=args.object_set,
                    render_mode="rgb_array" if args.video else None, width=640, height=480)
     if args.video:

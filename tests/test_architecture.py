@@ -455,7 +455,7 @@ def test_every_task_exposes_its_layout(task_id):
 
 
 def test_config_is_a_read_only_mapping_of_the_world():
-    env = gym.make("TactoFind/Localize-v0", friction=0.3, num_objects=2, **FAST)
+    env = gym.make("TactoFind/Localize-v1", friction=0.3, num_objects=2, **FAST)
     config = env.unwrapped.config
     assert config["friction"] == 0.3 and config["num_objects"] == 2 and config["control"] == "primitive"
     with pytest.raises(TypeError):
@@ -464,7 +464,7 @@ def test_config_is_a_read_only_mapping_of_the_world():
 
 
 def test_joint_time_limit_truncates_with_metrics():
-    env = gym.make("TactoFind/Localize-v0", control="joint", num_objects=1, **FAST)
+    env = gym.make("TactoFind/Localize-v1", control="joint", num_objects=1, **FAST)
     env.reset(seed=0)
     zero = np.zeros(env.action_space.shape, np.float32)
     steps, truncated = 0, False
@@ -479,7 +479,7 @@ def test_joint_time_limit_truncates_with_metrics():
 
 
 def test_primitive_time_limit_truncates():
-    env = gym.make("TactoFind/Grasp-v0", **FAST)
+    env = gym.make("TactoFind/Grasp-v1", **FAST)
     env.reset(seed=0)
     shift = env.unwrapped.action_layout.encode("shift", 0)
     ends = [env.step(shift)[2:4] for _ in range(20)]

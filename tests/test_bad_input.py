@@ -125,3 +125,24 @@ def test_physics_blowup_truncates(task_id, control, blowup):
     with pytest.raises(gym.error.ResetNeeded):
         env.step(action)
     env.close()
+
+
+@pytest.mark.parametrize("task_id", tactofind_envs.TASK_IDS)
+def test_a_retired_version_names_the_current_id(task_id):
+    # -v0 is the world before the changes each task's Version History lists since it: not
+    # registered, so Gymnasium refuses it with DeprecatedEnv, naming the -v1 id
+    assert task_id.endswith("-v1") and task_id in gym.registry
+    old = task_id.replace("-v1", "-v0")
+    assert old not in gym.registry
+    with pytest.warns(DeprecationWarning), \
+            pytest.raises(gym.error.DeprecatedEnv, match=f"Please use `{task_id}` instead"):
+        gym.make(old)
+
+
+def test_task_names_and_ids_across_versions():
+    from tactofind_envs.registration import task_id, task_name
+
+    assert task_id("Localize") == task_id("Localize-v0") == "TactoFind/Localize-v1"
+    assert task_name("TactoFind/Identify-v0") == task_name("Identify-v1") == "Identify"
+    with pytest.raises(ValueError, match="Sort-v0.*Localize, Identify, Grasp, Retrieve"):
+        task_name("TactoFind/Sort-v0")

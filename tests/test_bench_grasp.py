@@ -19,7 +19,7 @@ CYLINDER = PrimitiveAsset("grasp_cylinder", "cylinder", (0.04, 0.06), density=40
 
 
 def _grasp(asset, level: int, **kwargs) -> dict:
-    env = gym.make("TactoFind/Grasp-v0", object_set=[asset], candidate_center_noise=0.0, **kwargs)
+    env = gym.make("TactoFind/Grasp-v1", object_set=[asset], candidate_center_noise=0.0, **kwargs)
     env.reset(seed=0)
     *_, info = env.step(env.unwrapped.action_layout.encode("grasp", level))
     info["mu"] = pair_friction(env.unwrapped.config)
@@ -69,7 +69,7 @@ def test_pair_friction_follows_the_object_unless_the_tips_are_set():
 
 def test_twin_reports_a_surface_tilt_of_the_same_sign():
     """The kinematic twin's grasp fills ``surface_tilt`` from its own contact normals."""
-    env = gym.make("TactoFind/Retrieve-v0", num_objects=1, object_set=[BALL], fidelity="kinematic")
+    env = gym.make("TactoFind/Retrieve-v1", num_objects=1, object_set=[BALL], fidelity="kinematic")
     env.reset(seed=0)
     world = env.unwrapped.world
     center = world.object_positions()[0, :2]
@@ -93,11 +93,11 @@ def test_a_firm_squeeze_holds_a_heavy_cylinder_the_adaptive_squeeze_drops(squeez
 
 
 def test_grasp_squeeze_is_validated_and_in_the_config():
-    assert gym.make("TactoFind/Grasp-v0", grasp_squeeze=0.36).unwrapped.config["grasp_squeeze"] == 0.36
-    assert gym.make("TactoFind/Grasp-v0").unwrapped.config["grasp_squeeze"] is None
+    assert gym.make("TactoFind/Grasp-v1", grasp_squeeze=0.36).unwrapped.config["grasp_squeeze"] == 0.36
+    assert gym.make("TactoFind/Grasp-v1").unwrapped.config["grasp_squeeze"] is None
     for bad in (0.9, 0.0, "firm"):
         with pytest.raises(ValueError, match="grasp_squeeze"):
-            gym.make("TactoFind/Grasp-v0", grasp_squeeze=bad)
+            gym.make("TactoFind/Grasp-v1", grasp_squeeze=bad)
 
 
 def test_false_contacts_stop_closing_fingers_unless_debounced():
@@ -107,7 +107,7 @@ def test_false_contacts_stop_closing_fingers_unless_debounced():
     from tactofind.bench.runner import scripted_episode
 
     def caged(**kwargs):
-        return sum(bool(scripted_episode("TactoFind/Grasp-v0", "tactofind", seed,
+        return sum(bool(scripted_episode("TactoFind/Grasp-v1", "tactofind", seed,
                                          object_split="val", **kwargs)[0]["caged"])
                    for seed in range(600_000, 600_006))
 

@@ -8,7 +8,7 @@ import importlib
 def test_step_rates_time_every_integrator_from_the_same_state():
     bench = importlib.reload(importlib.import_module("tactofind.bench.integrators"))
     bench.STEPS_PER_BLOCK = 50
-    rates = bench.step_rates("TactoFind/Localize-v0", "paper", {"object_set": "primitives"}, 1)
+    rates = bench.step_rates("TactoFind/Localize-v1", "paper", {"object_set": "primitives"}, 1)
     assert set(rates) == {"implicitfast", "implicit"} and min(rates.values()) > 0
 
 

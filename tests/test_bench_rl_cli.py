@@ -13,7 +13,7 @@ from tactofind.bench.rl import MIN_VERDICT_EPISODES, verdict
 from tactofind.bench.stats import wilson
 from tactofind.cli import build_parser, main
 
-TINY = ["bench", "rl", "--task", "Localize-v0", "--algo", "maskable_ppo", "--steps", "16",
+TINY = ["bench", "rl", "--task", "Localize-v1", "--algo", "maskable_ppo", "--steps", "16",
         "--seeds", "1", "--eval-episodes", "1", "--n-envs", "1", "--curve-points", "0",
         "--object-set", "primitives", "--max-episode-steps", "3", "--num-objects", "1",
         "--log-dir", ""]

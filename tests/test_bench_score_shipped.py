@@ -35,7 +35,7 @@ def test_the_twin_scores_learned_and_scripted_in_the_kinematic_world():
 
 
 def test_rescoring_the_joint_grasp_agent_reproduces_its_training_runs_episodes():
-    """The shipped joint-control Grasp-v0 agent is the final model of the run published in
+    """The shipped joint-control Grasp-v1 agent is the final model of the run published in
     rl_grasp_joint_ppo_warm_start.json; in the world it was trained in its first two
     evaluation episodes come back the same. That world: every body awake (island sleeping came
     later), joint control reading contacts at every substep with no delay (before readings at

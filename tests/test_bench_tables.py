@@ -164,6 +164,26 @@ def test_rendering_keeps_the_machine_the_records_were_measured_on(tmp_path):
     assert [line for line in lines if line.startswith("- machine:")] == [
         "- machine: lab (x86_64, Z80, Linux, 64 CPUs)"]
     assert any(line.startswith("| ours, 1 object |") for line in lines)
+    # the committed records were run on Localize-v0: rendered as -v0 records, not refused
+    # as another configuration of the (now -v1) table
+    assert "- task: `TactoFind/Localize-v0`" in lines
+
+
+def test_records_of_a_retired_task_version_render_as_themselves(tmp_path):
+    from tactofind.bench.records import RecordStore
+    from tactofind.bench.runner import recorded_config, table_config
+
+    current = table_config(localization, {})
+    assert current["env"] == "TactoFind/Localize-v1"
+    old = {**current, "env": "TactoFind/Localize-v0"}
+    store = RecordStore(tmp_path / "localization.json", localization.NAME, old)
+    store.add("k", {"row": "ours, 1 object", "seed": 1_000_000})
+    store.save()
+    path = [tmp_path / "localization.json"]
+    assert recorded_config(localization, path, current) == old
+    # another configuration (not only the version) is not taken for it
+    other = {**current, "object_split": "val"}
+    assert recorded_config(localization, path, other) == other
 
 
 # -- failed scenes (issue 40, item 4) ----------------------------------------------------------

@@ -47,7 +47,7 @@ def _family_rule_accuracy(draws) -> float:
 
 @pytest.fixture(scope="module")
 def identify_draws():
-    return _family_and_target("Identify-v0", "kinematic", RESETS)
+    return _family_and_target("Identify-v1", "kinematic", RESETS)
 
 
 def test_family_rule_does_no_better_than_chance(identify_draws):
@@ -79,6 +79,6 @@ def test_target_index_is_uniform(identify_draws):
 
 def test_physics_world_draws_the_same_order_as_the_twin():
     """Both backends draw objects with the one scene draw, so the twin's test covers physics."""
-    physics, _ = _family_and_target("Identify-v0", "physics", 3)
-    twin, _ = _family_and_target("Identify-v0", "kinematic", 3)
+    physics, _ = _family_and_target("Identify-v1", "physics", 3)
+    twin, _ = _family_and_target("Identify-v1", "kinematic", 3)
     assert [names for *_, names in physics] == [names for *_, names in twin]

@@ -72,7 +72,7 @@ def test_specs_and_step_types(control):
 
 
 def test_termination_has_zero_discount():
-    task = "TactoFind/Localize-v0"
+    task = "TactoFind/Localize-v1"
     env = tf_dm_env.load(task, seed=0, **FAST)
     env.reset()
     done = env.action_spec().num_values - 1  # Localize's "done" action ends the episode

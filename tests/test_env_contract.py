@@ -155,7 +155,7 @@ def _constant_entries(task_id, control, steps, seed=0):
     rng = np.random.default_rng(seed)
     low = {k: v.copy() for k, v in obs.items()}
     high = {k: v.copy() for k, v in obs.items()}
-    if control == "primitive" and task_id.endswith("Retrieve-v0"):
+    if control == "primitive" and task_id.endswith("Retrieve-v1"):
         # Candidate memory fills only after the whole map is probed and clustered: drive the
         # scripted pipeline into its tapping phase first, then go on at random.
         from tactofind_policies import scripted_policy
@@ -247,7 +247,7 @@ def test_retrieve_last_primitive_tells_a_tap_from_the_relocalization_after_it():
     from tactofind_envs.tasks.retrieve import PRIMITIVES
     from tactofind_policies import scripted_policy
 
-    env = _make("TactoFind/Retrieve-v0", "primitive", fidelity="kinematic")
+    env = _make("TactoFind/Retrieve-v1", "primitive", fidelity="kinematic")
     layout = env.unwrapped.action_layout
     obs, _ = env.reset(seed=3)
     assert not obs["last_primitive"].any()
@@ -268,7 +268,7 @@ def test_retrieve_last_primitive_tells_a_tap_from_the_relocalization_after_it():
     env.reset(seed=3)
     obs, *_ = env.step(layout.encode("tap", 0, 0))  # before any cluster: invalid, a no-op
     assert not obs["last_primitive"].any()
-    joint = _make("TactoFind/Retrieve-v0", "joint")
+    joint = _make("TactoFind/Retrieve-v1", "joint")
     assert "last_primitive" not in joint.observation_space.spaces
     env.close()
     joint.close()

@@ -31,7 +31,7 @@ class Block:
 sys.meta_path.insert(0, Block())
 import gymnasium as gym
 import tactofind_envs
-for task in ("Localize-v0", "Identify-v0", "Grasp-v0", "Retrieve-v0"):
+for task in ("Localize-v1", "Identify-v1", "Grasp-v1", "Retrieve-v1"):
     for control in ("primitive", "joint"):
         env = gym.make(f"TactoFind/{task}", control=control)
         env.reset(seed=0)

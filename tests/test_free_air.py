@@ -21,7 +21,7 @@ AT_CONTACT = 1e-9  # m: the issue's bound on the hand state at first contact
 def _probes(fast_forward: bool, seed: int, cells=CELLS, **keywords):
     """Probe ``cells`` in a fresh scene: per probe (contacts, tips at contact, qpos after,
     clock after), and the substeps the world jumped."""
-    env = gym.make("TactoFind/Localize-v0", fast_forward=fast_forward, **keywords)
+    env = gym.make("TactoFind/Localize-v1", fast_forward=fast_forward, **keywords)
     env.reset(seed=seed)
     world = env.unwrapped.world
     results = []
@@ -85,7 +85,7 @@ def test_a_false_contact_mid_jump_stops_the_move_at_the_same_substep():
 def test_a_whole_episode_keeps_every_probe_result():
     traces = []
     for fast_forward in (False, True):
-        env = gym.make("TactoFind/Localize-v0", object_set="primitives", num_objects=1,
+        env = gym.make("TactoFind/Localize-v1", object_set="primitives", num_objects=1,
                        fast_forward=fast_forward)
         policy = scripted_policy(env)
         obs, _ = env.reset(seed=3)
@@ -104,7 +104,7 @@ def test_a_whole_episode_keeps_every_probe_result():
 
 
 def _world_at_rest(**keywords):
-    env = gym.make("TactoFind/Localize-v0", **keywords)
+    env = gym.make("TactoFind/Localize-v1", **keywords)
     env.reset(seed=7)
     return env, env.unwrapped.world
 
@@ -149,7 +149,7 @@ def test_no_jump_with_an_object_awake_or_a_transient():
 def test_nothing_jumps_when_off_or_watched():
     _, jumped, _ = _probes(False, 11, CELLS[:2])
     assert jumped == 0
-    env = gym.make("TactoFind/Localize-v0", num_objects=1, object_set="primitives")
+    env = gym.make("TactoFind/Localize-v1", num_objects=1, object_set="primitives")
     frames = []
     env.unwrapped.world.substep_callback = lambda: frames.append(1)  # a video recorder
     env.reset(seed=11)
@@ -162,11 +162,11 @@ def test_nothing_jumps_when_off_or_watched():
 
 
 def test_fast_forward_is_a_world_setting_on_by_default():
-    env = gym.make("TactoFind/Localize-v0", object_set="primitives")
+    env = gym.make("TactoFind/Localize-v1", object_set="primitives")
     assert env.unwrapped.config["fast_forward"] is True
     env.close()
     with pytest.raises(ValueError, match="fast_forward"):
-        gym.make("TactoFind/Localize-v0", object_set="primitives", fast_forward="yes")
+        gym.make("TactoFind/Localize-v1", object_set="primitives", fast_forward="yes")
 
 
 def test_a_move_that_ends_on_a_jump_leaves_kinematics_as_stepping_does():
@@ -177,7 +177,7 @@ def test_a_move_that_ends_on_a_jump_leaves_kinematics_as_stepping_does():
     for seed in range(6):
         after = []
         for fast_forward in (False, True):
-            env = gym.make("TactoFind/Localize-v0", scenario="ideal", false_contact_rate=0.002,
+            env = gym.make("TactoFind/Localize-v1", scenario="ideal", false_contact_rate=0.002,
                            num_objects=1, object_set="primitives", fast_forward=fast_forward)
             env.reset(seed=seed)
             world = env.unwrapped.world

@@ -64,6 +64,10 @@ and so did every scripted episode (no scripted policy reads the joints) and ever
 ``twin/`` golden. The same change took each observed contact's area from the reading that
 reported the contact (not the latest reading): no golden's figures moved.
 
+The keys name the tasks as recorded, by their ``-v0`` ids; since the ids became ``-v1`` (a new
+version for the changes each task's Version History lists since ``-v0``, every one of them
+recorded here already) an episode makes the task's current id, and every golden reproduced.
+
 Actions must match exactly; rewards and info values to 1e-9 (sums may reorder).
 """
 

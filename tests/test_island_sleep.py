@@ -12,7 +12,7 @@ from tactofind_envs import constants as C
 
 
 def _world(island_sleep: bool, seed: int = 3):
-    env = gym.make("TactoFind/Localize-v0", num_objects=3, island_sleep=island_sleep).unwrapped
+    env = gym.make("TactoFind/Localize-v1", num_objects=3, island_sleep=island_sleep).unwrapped
     env.reset(seed=seed)
     return env, env.world
 
@@ -76,9 +76,9 @@ def test_a_probe_on_an_object_ends_as_with_every_body_awake(seed):
 def test_static_objects_sit_where_they_are_placed_with_sleeping_on():
     # Static objects are bodies welded to the world, placed by rewriting model.body_pos; with
     # island sleeping enabled MuJoCo would never recompute their poses (their geoms stayed
-    # where the model was compiled, and Identify-v0 tapped empty space), so a static world
+    # where the model was compiled, and Identify-v1 tapped empty space), so a static world
     # runs with sleeping off whatever island_sleep says.
-    env = gym.make("TactoFind/Identify-v0", static_objects=True, object_split="val")
+    env = gym.make("TactoFind/Identify-v1", static_objects=True, object_split="val")
     assert env.unwrapped.config["island_sleep"] is True
     env.reset(seed=3001)
     world = env.unwrapped.world

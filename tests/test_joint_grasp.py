@@ -14,7 +14,7 @@ from tactofind_policies.joint_grasp import JointCagingGraspPolicy
 
 
 def _joint_env():
-    return gym.make("TactoFind/Grasp-v0", control="joint")
+    return gym.make("TactoFind/Grasp-v1", control="joint")
 
 
 def test_the_joint_grasp_lifts_and_holds_a_development_box():
@@ -57,7 +57,7 @@ def test_joint_grasp_warm_start_clones_the_mean_action_and_leaves_the_spread_to_
     from tactofind_policies.rl.harness import RLConfig, make_agent, make_vec
     from tactofind_policies.rl.warm_start import agreement, behaviour_clone, teacher_data
 
-    cfg = RLConfig(task="Grasp-v0", algo="ppo", control="joint", steps=64, seeds=(0,),
+    cfg = RLConfig(task="Grasp-v1", algo="ppo", control="joint", steps=64, seeds=(0,),
                    eval_episodes=1, n_envs=1, curve_points=0, warm_start=2, log_dir=None,
                    progress=False, hyperparams={"policy_kwargs": {"log_std_init": -2.0}})
     vec = make_vec(cfg)
@@ -76,8 +76,8 @@ def test_joint_grasp_warm_start_clones_the_mean_action_and_leaves_the_spread_to_
 def test_warm_start_needs_a_teacher():
     from tactofind_policies.rl.harness import RLConfig
 
-    assert RLConfig(task="Grasp-v0", algo="ppo", control="joint", warm_start=3).has_teacher
+    assert RLConfig(task="Grasp-v1", algo="ppo", control="joint", warm_start=3).has_teacher
     with pytest.raises(ValueError, match="warm_start=3"):
-        RLConfig(task="Grasp-v0", algo="sac", control="joint", warm_start=3)
+        RLConfig(task="Grasp-v1", algo="sac", control="joint", warm_start=3)
     with pytest.raises(ValueError, match="warm_start=3"):
-        RLConfig(task="Localize-v0", algo="maskable_ppo", warm_start=3)
+        RLConfig(task="Localize-v1", algo="maskable_ppo", warm_start=3)

@@ -105,7 +105,7 @@ def test_converged_and_at_least_as_good_as_scikit_learn_on_occupancy_maps():
 def test_localize_progress_reward_telescopes_to_the_answer(scenario):
     """The progress reward's K-means is the answer's: with K known, the episode's progress
     rewards sum to progress_weight x (cap - final error); the end info scores that answer."""
-    env = gym.make("TactoFind/Localize-v0", fidelity="kinematic", scenario=scenario)
+    env = gym.make("TactoFind/Localize-v1", fidelity="kinematic", scenario=scenario)
     base = env.unwrapped
     rng = np.random.default_rng(0)
     for seed in range(3):

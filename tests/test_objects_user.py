@@ -66,7 +66,7 @@ def test_user_folder_end_to_end(user_folder, cache):
 
     import tactofind_envs  # noqa: F401
 
-    env = gym.make("TactoFind/Localize-v0", object_set=str(user_folder), num_objects=2)
+    env = gym.make("TactoFind/Localize-v1", object_set=str(user_folder), num_objects=2)
     env.reset(seed=0)
     env.step(env.action_space.sample())
     env.close()

@@ -26,7 +26,7 @@ def zero_area_share(task: str, scenario: str, false_contact_rate: float) -> tupl
 
     zero = total = 0
     for seed in SEEDS:
-        env = gym.make(f"TactoFind/{task}-v0", scenario=scenario,
+        env = gym.make(f"TactoFind/{task}-v1", scenario=scenario,
                        false_contact_rate=false_contact_rate)
         try:
             policy = scripted_policy(env)
@@ -63,7 +63,7 @@ def test_false_contacts_report_zero_area_as_rarely_as_real_ones(task, scenario):
 def test_the_area_is_the_contact_readings_own():
     from tactofind_envs.world.sensing import Reading
 
-    env = gym.make("TactoFind/Localize-v0", false_contact_rate=0.05)
+    env = gym.make("TactoFind/Localize-v1", false_contact_rate=0.05)
     try:
         env.reset(seed=500)
         sensing = env.unwrapped.world.bin_scene.sensing

@@ -38,7 +38,7 @@ EPISODES = """
 import gymnasium as gym
 import tactofind_envs
 from tactofind_policies import scripted_policy
-for task in ("Localize-v0", "Identify-v0", "Grasp-v0", "Retrieve-v0"):
+for task in ("Localize-v1", "Identify-v1", "Grasp-v1", "Retrieve-v1"):
     env = gym.make(f"TactoFind/{task}")
     policy = scripted_policy(env)
     obs, _ = env.reset(seed=0)

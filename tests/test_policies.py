@@ -36,7 +36,7 @@ class ObservationsOnly(gym.Wrapper):
 
 def test_grid_probe_localizes_one_object():
     """With exact, instant touch (ideal) the probes find the cylinder without pushing it."""
-    env = gym.make("TactoFind/Localize-v0", num_objects=1, object_set=[CYLINDER], scenario="ideal")
+    env = gym.make("TactoFind/Localize-v1", num_objects=1, object_set=[CYLINDER], scenario="ideal")
     info, steps = run_episode(env, scripted_policy(env), seed=0)
     assert steps == env.unwrapped.grid.num_cells + 1
     assert info["is_success"] and info["center_error"] < 0.03
@@ -48,7 +48,7 @@ def test_grid_probe_in_the_paper_world_moves_the_object():
     cylinder in place in the ideal world push it (here the servos knock it over)."""
     moved = {}
     for scenario in ("ideal", "paper"):
-        env = gym.make("TactoFind/Localize-v0", num_objects=1, object_set=[CYLINDER],
+        env = gym.make("TactoFind/Localize-v1", num_objects=1, object_set=[CYLINDER],
                        scenario=scenario)
         info, _ = run_episode(env, scripted_policy(env), seed=0)
         moved[scenario] = info["displacement"]
@@ -56,7 +56,7 @@ def test_grid_probe_in_the_paper_world_moves_the_object():
 
 
 def test_caging_grasp_lifts_a_cylinder_through_evaluate_policy():
-    env = gym.make("TactoFind/Grasp-v0", object_set=[CYLINDER])
+    env = gym.make("TactoFind/Grasp-v1", object_set=[CYLINDER])
     policy = scripted_policy(env)
     successes = []
     for seed in range(3):
@@ -70,7 +70,7 @@ def test_caging_grasp_lifts_a_cylinder_through_evaluate_policy():
 def test_the_scripted_grasp_cages_low_and_high_grasp_keeps_the_old_height():
     from tactofind_policies.grasping import DEFAULT_GRASP_LEVEL, HIGH_GRASP_LEVEL
 
-    env = gym.make("TactoFind/Grasp-v0")
+    env = gym.make("TactoFind/Grasp-v1")
     layout = env.unwrapped.action_layout
     obs, _ = env.reset(seed=0)
     assert scripted_policy(env).predict(obs)[0] == layout.encode("grasp", DEFAULT_GRASP_LEVEL) \
@@ -81,7 +81,7 @@ def test_the_scripted_grasp_cages_low_and_high_grasp_keeps_the_old_height():
 def test_a_low_cage_lifts_a_box_the_high_grasp_drops():
     """Development scene 600,001 (a box in the paper's world): caged at 4.5 cm the tips slip
     and the box stays down; caged at 1.5 cm it is lifted and held."""
-    env = gym.make("TactoFind/Grasp-v0")
+    env = gym.make("TactoFind/Grasp-v1")
     lifted = {}
     for variant in ("tactofind", "high_grasp"):
         info, _ = run_episode(env, scripted_policy(env, variant), 600_001)
@@ -105,7 +105,7 @@ def _actions(env, policy, seed):
 
 
 def test_tapping_identifies_primitives_from_observations_only():
-    env = gym.make("TactoFind/Identify-v0", object_set="primitives")
+    env = gym.make("TactoFind/Identify-v1", object_set="primitives")
     policy = TappingIdentifyPolicy(env.unwrapped.action_layout, 5, matcher=RadialHistogramMatcher())
     hidden, terminated, _ = _actions(ObservationsOnly(env), policy, seed=1)
     assert terminated  # it declared a candidate, with no info and no simulator to read
@@ -116,7 +116,7 @@ def test_tapping_identifies_primitives_from_observations_only():
 
 
 def test_no_relocalization_variant_never_relocalizes():
-    env = gym.make("TactoFind/Identify-v0", object_set="primitives", num_objects=3)
+    env = gym.make("TactoFind/Identify-v1", object_set="primitives", num_objects=3)
     policy = scripted_policy(env, "no_relocalization")
     layout = env.unwrapped.action_layout
     obs, _ = env.reset(seed=1)
@@ -132,19 +132,19 @@ def test_no_relocalization_variant_never_relocalizes():
 
 
 def test_scripted_policy_rejects_unknown_variant_and_joint_control_beyond_grasp():
-    env = gym.make("TactoFind/Grasp-v0", object_set="primitives")
+    env = gym.make("TactoFind/Grasp-v1", object_set="primitives")
     with pytest.raises(ValueError, match="variant"):
         scripted_policy(env, "nonsense")
-    joint = gym.make("TactoFind/Identify-v0", object_set="primitives", control="joint")
+    joint = gym.make("TactoFind/Identify-v1", object_set="primitives", control="joint")
     with pytest.raises(ValueError, match="primitive"):
         scripted_policy(joint)
-    grasp = gym.make("TactoFind/Grasp-v0", object_set="primitives", control="joint")
+    grasp = gym.make("TactoFind/Grasp-v1", object_set="primitives", control="joint")
     with pytest.raises(ValueError, match="primitive"):
         scripted_policy(grasp, "geometric")  # not a grasp variant
 
 
 def test_particle_filter_estimates_inside_the_bin():
-    env = gym.make("TactoFind/Localize-v0", num_objects=1, object_set=default_primitives()[:2])
+    env = gym.make("TactoFind/Localize-v1", num_objects=1, object_set=default_primitives()[:2])
     policy = scripted_policy(env, "particle_filter")
     info, steps = run_episode(env, policy, seed=0)
     estimate = policy.estimate()
@@ -174,7 +174,7 @@ def test_retrieve_cli_learned_policy_runs_the_shipped_agent_or_names_what_is_mis
 
     args = ["retrieve", "--seed", "1", "--out", str(tmp_path), "--policy", "learned"]
     if "retrieve_primitive" not in shipped_agents():
-        with pytest.raises(FileNotFoundError, match="Retrieve-v0"):
+        with pytest.raises(FileNotFoundError, match="Retrieve-v1"):
             main(args)
         return
     assert main(args) == 0
@@ -205,7 +205,7 @@ def test_clutter_localization_answers_more_than_one_object_for_a_touching_group(
     """Twin clutter scenes (6 touching objects, K hidden): the map is one group of cells, and
     the scripted answer is no longer 1 object (counting groups, the k_by_groups rule, answered 1:
     0 % success)."""
-    env = gym.make("TactoFind/Localize-v0", scenario="clutter", fidelity="kinematic")
+    env = gym.make("TactoFind/Localize-v1", scenario="clutter", fidelity="kinematic")
     layout = env.unwrapped.action_layout
     answers = []
     for seed in (700_000, 700_001):
@@ -221,7 +221,7 @@ def test_k_by_groups_keeps_release_0_2s_count():
 
     merged = _map((0, 0, 3, 7), (3, 0, 1, 2))
     assert estimate_num_objects(merged, rule="groups") == 1
-    env = gym.make("TactoFind/Localize-v0", scenario="clutter", fidelity="kinematic")
+    env = gym.make("TactoFind/Localize-v1", scenario="clutter", fidelity="kinematic")
     actions, _, info = _actions(env, scripted_policy(env, "k_by_groups"), 700_000)
     assert info["estimated_num_objects"] == 1 and not info["is_success"]
 
@@ -242,11 +242,11 @@ def test_k_by_spread_reads_the_maps_shape_not_its_area():
 
 
 def test_retrieval_answers_k_by_the_variants_rule():
-    """Retrieve-v0 with K hidden: the cluster action names the K of the variant's rule (on
+    """Retrieve-v1 with K hidden: the cluster action names the K of the variant's rule (on
     this seed's map the three rules answer 6, 5 and 1)."""
     from tactofind_policies.localization import estimate_num_objects
 
-    env = gym.make("TactoFind/Retrieve-v0", scenario="clutter", fidelity="kinematic")
+    env = gym.make("TactoFind/Retrieve-v1", scenario="clutter", fidelity="kinematic")
     layout = env.unwrapped.action_layout
     answers = []
     for variant, rule in (("tactofind", "area"), ("k_by_spread", "spread"), ("k_by_groups", "groups")):
@@ -263,7 +263,7 @@ def test_k_rule_rejects_unknown_rules():
 
     with pytest.raises(ValueError, match="rule='size'.*area.*groups.*spread"):
         estimate_num_objects(_map(), rule="size")
-    env = gym.make("TactoFind/Localize-v0", scenario="clutter", fidelity="kinematic")
+    env = gym.make("TactoFind/Localize-v1", scenario="clutter", fidelity="kinematic")
     with pytest.raises(ValueError, match="k_rule='size'"):
         GridProbePolicy(env.unwrapped.action_layout, k_rule="size")
 
@@ -272,7 +272,7 @@ def test_k_by_spread_variant_answers_its_rule_on_a_clutter_episode():
     """On this seed's twin map the area rule answers 6 objects and the spread rule 5."""
     from tactofind_policies.localization import estimate_num_objects
 
-    env = gym.make("TactoFind/Localize-v0", scenario="clutter", fidelity="kinematic")
+    env = gym.make("TactoFind/Localize-v1", scenario="clutter", fidelity="kinematic")
     layout = env.unwrapped.action_layout
     actions, terminated, info = _actions(env, scripted_policy(env, "k_by_spread"), 700_005)
     name, index = layout.decode(actions[-1])

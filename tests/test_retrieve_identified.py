@@ -1,4 +1,4 @@
-"""Retrieve-v0's ``identified``: the grasped candidate is the target (the candidates' one-to-one
+"""Retrieve-v1's ``identified``: the grasped candidate is the target (the candidates' one-to-one
 matching to the objects), not merely a candidate near it (``grasped_near_target``)."""
 
 from __future__ import annotations
@@ -21,7 +21,7 @@ def test_two_candidates_near_the_target_stand_for_different_objects():
 
 
 def test_identified_follows_the_matching_and_the_distance_test_is_kept():
-    env = gym.make("TactoFind/Retrieve-v0", fidelity="kinematic")
+    env = gym.make("TactoFind/Retrieve-v1", fidelity="kinematic")
     base = env.unwrapped
     seen = set()
     try:

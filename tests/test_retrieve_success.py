@@ -10,7 +10,7 @@ import tactofind_envs  # noqa: F401  (registers the ids)
 from tactofind_envs.components.grasp_check import held_object
 from tactofind_envs.world.base import GraspResult
 
-ENV_ID = "TactoFind/Retrieve-v0"
+ENV_ID = "TactoFind/Retrieve-v1"
 
 
 def test_held_object_prefers_the_target_over_a_lower_index():

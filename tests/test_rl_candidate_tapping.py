@@ -1,4 +1,4 @@
-"""Candidate-level actions for Identify-v0 agents: the paper's level rule replayed from the
+"""Candidate-level actions for Identify-v1 agents: the paper's level rule replayed from the
 observation, the same taps as the scripted policy, masks, and a trained agent acting on the
 plain env through LearnedPolicy."""
 
@@ -24,7 +24,7 @@ N = 3
 
 
 def _identify():
-    return gym.make("TactoFind/Identify-v0", object_set="primitives", num_objects=N,
+    return gym.make("TactoFind/Identify-v1", object_set="primitives", num_objects=N,
                     fidelity="kinematic")
 
 
@@ -88,13 +88,13 @@ def test_the_wrapper_passes_the_env_checkers():
 
 
 def test_candidate_actions_are_for_identify_only():
-    with pytest.raises(ValueError, match="Identify-v0 only"):
-        wrap_actions(gym.make("TactoFind/Localize-v0", object_set="primitives"), "Localize-v0",
+    with pytest.raises(ValueError, match="Identify-v1 only"):
+        wrap_actions(gym.make("TactoFind/Localize-v1", object_set="primitives"), "Localize-v1",
                      "candidate")
     with pytest.raises(ValueError, match="actions='bogus'"):
-        wrap_actions(_identify(), "Identify-v0", "bogus")
-    with pytest.raises(ValueError, match="actions='candidate' is for Identify-v0"):
-        RLConfig(task="Localize-v0", algo="maskable_ppo", actions="candidate")
+        wrap_actions(_identify(), "Identify-v1", "bogus")
+    with pytest.raises(ValueError, match="actions='candidate' is for Identify-v1"):
+        RLConfig(task="Localize-v1", algo="maskable_ppo", actions="candidate")
     with pytest.raises(ValueError, match="not in 0..5"):
         env = _wrapped()
         env.reset(seed=0)
@@ -102,13 +102,13 @@ def test_candidate_actions_are_for_identify_only():
 
 
 def test_a_candidate_agent_acts_the_same_on_the_plain_env(tmp_path, monkeypatch):
-    """A shipped agent with candidate actions, predict()ing on a plain Identify-v0, makes the
+    """A shipped agent with candidate actions, predict()ing on a plain Identify-v1, makes the
     env actions the wrapper would make for the same model: the same episode."""
     import tactofind_policies.learned as learned
     from tactofind_policies.rl.harness import train_and_evaluate
 
     monkeypatch.setattr(learned, "AGENTS_DIR", tmp_path / "agents")
-    cfg = RLConfig(task="Identify-v0", algo="maskable_ppo", steps=64, seeds=(0,),
+    cfg = RLConfig(task="Identify-v1", algo="maskable_ppo", steps=64, seeds=(0,),
                    eval_episodes=1, n_envs=1, curve_points=0, object_set="primitives",
                    env_kwargs={"num_objects": N}, fidelity="kinematic",
                    eval_fidelity="kinematic", log_dir=str(tmp_path), actions="candidate",
@@ -116,7 +116,7 @@ def test_a_candidate_agent_acts_the_same_on_the_plain_env(tmp_path, monkeypatch)
     results = train_and_evaluate(cfg)
     path = learned.ship_agent(results, measured_at="abc1234")
     assert json.loads(path.with_suffix(".json").read_text())["actions"] == "candidate"
-    policy = learned.learned_policy("TactoFind/Identify-v0")
+    policy = learned.learned_policy("TactoFind/Identify-v1")
     model = policy.model
     wrapped = CandidateTapping(TouchSimilarity(_identify(), matcher=RadialHistogramMatcher()))
     plain = _identify()
@@ -152,7 +152,7 @@ class _TapAllModel:
 def test_learned_policy_maps_candidate_choices_to_the_wrappers_env_actions():
     from tactofind_policies.learned import LearnedPolicy
 
-    policy = LearnedPolicy(_TapAllModel(), {"task": "Identify-v0", "control": "primitive",
+    policy = LearnedPolicy(_TapAllModel(), {"task": "Identify-v1", "control": "primitive",
                                             "actions": "candidate", "similarity": "histogram"})
     plain = _identify()
     wrapped = _wrapped()
@@ -175,7 +175,7 @@ def test_learned_policy_maps_candidate_choices_to_the_wrappers_env_actions():
 
 
 def test_bench_rl_refuses_bad_env_kwargs_by_name():
-    base = [sys.executable, "-m", "tactofind.cli", "bench", "rl", "--task", "Identify-v0",
+    base = [sys.executable, "-m", "tactofind.cli", "bench", "rl", "--task", "Identify-v1",
             "--object-set", "primitives", "--steps", "8"]
     bad_json = subprocess.run(base + ["--env-kwargs", "{time_cost"], capture_output=True, text=True)
     assert bad_json.returncode == 2 and "--env-kwargs is not valid JSON" in bad_json.stderr

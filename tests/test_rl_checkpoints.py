@@ -12,7 +12,7 @@ from tactofind_policies.rl.harness import RLConfig, train_seed
 
 
 def _cfg(tmp_path, steps, **kw):
-    return RLConfig(task="Localize-v0", algo="maskable_ppo", steps=steps, seeds=(0,),
+    return RLConfig(task="Localize-v1", algo="maskable_ppo", steps=steps, seeds=(0,),
                     eval_episodes=1, n_envs=1, curve_points=0, object_set="primitives",
                     env_kwargs={"num_objects": 1, "grid_size": 0.1}, fidelity="kinematic",
                     eval_fidelity="kinematic", log_dir=str(tmp_path), checkpoint_every=64,
@@ -52,8 +52,8 @@ def test_a_shipped_agent_loads_behind_predict_with_its_training_record(tmp_path,
     info = json.loads(path.with_suffix(".json").read_text())
     assert info["trained_at"] == "abc1234" and info["steps"] == 64
     assert info["evaluation"]["seeds"] == [1_000_000, 1_000_000]
-    policy = learned.learned_policy("TactoFind/Localize-v0")
-    env = gym.make("TactoFind/Localize-v0", object_set="primitives", num_objects=1, grid_size=0.1,
+    policy = learned.learned_policy("TactoFind/Localize-v1")
+    env = gym.make("TactoFind/Localize-v1", object_set="primitives", num_objects=1, grid_size=0.1,
                    fidelity="kinematic")
     obs, _ = env.reset(seed=1_000_000)
     action, _ = policy.predict(obs, action_masks=env.unwrapped.action_masks())

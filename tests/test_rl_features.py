@@ -14,7 +14,7 @@ from tactofind_policies.rl.features import KEY, TouchSimilarity
 
 
 def _identify(**kw):
-    return gym.make("TactoFind/Identify-v0", object_set="primitives", num_objects=3,
+    return gym.make("TactoFind/Identify-v1", object_set="primitives", num_objects=3,
                     fidelity="kinematic", **kw)
 
 
@@ -52,11 +52,11 @@ def test_similarity_is_highest_for_the_target_after_tapping_every_candidate():
 
 def test_similarity_needs_candidates():
     with pytest.raises(ValueError, match="candidate_mask"):
-        TouchSimilarity(gym.make("TactoFind/Localize-v0", object_set="primitives"))
+        TouchSimilarity(gym.make("TactoFind/Localize-v1", object_set="primitives"))
 
 
 def test_joint_grasp_shaping_rewards_reaching_down_to_the_object():
-    env = gym.make("TactoFind/Grasp-v0", control="joint", object_set="primitives")
+    env = gym.make("TactoFind/Grasp-v1", control="joint", object_set="primitives")
     env.reset(seed=2)
     down = np.zeros(env.action_space.shape, np.float32)
     down[2] = -1.0  # mount z setpoint down

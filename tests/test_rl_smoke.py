@@ -19,7 +19,7 @@ from tactofind_policies.rl import RLConfig, plot_learning_curve, train_and_evalu
 from tactofind_policies.rl.harness import summarize
 
 # Episode caps: short where resets are cheap, long where the reset taps the target (~0.3 s).
-HORIZON = {"Localize-v0": 40, "Identify-v0": 400, "Grasp-v0": 40, "Retrieve-v0": 400}
+HORIZON = {"Localize-v1": 40, "Identify-v1": 400, "Grasp-v1": 40, "Retrieve-v1": 400}
 
 
 @pytest.mark.parametrize("task", list(HORIZON))
@@ -40,7 +40,7 @@ def test_ppo_trains_and_evaluates(task):
 
 
 def test_bench_harness_masked_ppo_same_seeds(tmp_path):
-    cfg = RLConfig(task="Localize-v0", algo="maskable_ppo", control="primitive", steps=32,
+    cfg = RLConfig(task="Localize-v1", algo="maskable_ppo", control="primitive", steps=32,
                    seeds=(0,), eval_episodes=2, n_envs=2, curve_points=1, curve_episodes=2,
                    object_set="primitives", max_episode_steps=4, log_dir=None, progress=False,
                    env_kwargs={"num_objects": 1},
@@ -68,7 +68,7 @@ def test_bad_config_names_the_parameter():
 def test_cli_parses_bench_rl():
     from tactofind.cli import build_parser
 
-    args = build_parser().parse_args(["bench", "rl", "--task", "Grasp-v0", "--algo", "sac",
+    args = build_parser().parse_args(["bench", "rl", "--task", "Grasp-v1", "--algo", "sac",
                                       "--control", "joint", "--steps", "100", "--seeds", "2"])
     assert callable(args.func) and args.algo == "sac" and args.seeds == 2 and args.n_envs == 2
     assert (args.backend, args.address, args.workers) == ("local", None, 1)
@@ -84,7 +84,7 @@ def test_training_seeds_as_job_units_match_the_serial_run(backend):
 
     if backend == "ray":
         pytest.importorskip("ray")
-    cfg = RLConfig(task="Localize-v0", algo="maskable_ppo", control="primitive", steps=32,
+    cfg = RLConfig(task="Localize-v1", algo="maskable_ppo", control="primitive", steps=32,
                    seeds=(0, 1), eval_episodes=2, n_envs=1, curve_points=0,
                    object_set="primitives", max_episode_steps=4, log_dir=None, progress=False,
                    env_kwargs={"num_objects": 1},
@@ -99,7 +99,7 @@ def test_training_seeds_as_job_units_match_the_serial_run(backend):
 def test_bench_rl_command_writes_its_report(tmp_path):
     from tactofind.cli import main
 
-    code = main(["bench", "rl", "--task", "Localize-v0", "--algo", "maskable_ppo", "--steps", "16",
+    code = main(["bench", "rl", "--task", "Localize-v1", "--algo", "maskable_ppo", "--steps", "16",
                  "--seeds", "1", "--eval-episodes", "1", "--n-envs", "1", "--curve-points", "0",
                  "--object-set", "primitives", "--max-episode-steps", "3", "--num-objects", "1",
                  "--out", str(tmp_path), "--log-dir", "", "--no-progress"])
@@ -110,9 +110,9 @@ def test_bench_rl_command_writes_its_report(tmp_path):
 
 
 def test_joint_grasp_harness_warm_starts_and_reports_the_joint_teacher(tmp_path):
-    """Grasp-v0 in joint control: cloned from the setpoint-delta grasp, kept during RL, and
+    """Grasp-v1 in joint control: cloned from the setpoint-delta grasp, kept during RL, and
     the report scores that teacher on the same seeds beside the primitive grasp."""
-    cfg = RLConfig(task="Grasp-v0", algo="ppo", control="joint", steps=64, seeds=(0,),
+    cfg = RLConfig(task="Grasp-v1", algo="ppo", control="joint", steps=64, seeds=(0,),
                    eval_episodes=1, n_envs=1, curve_points=0, object_set="primitives",
                    max_episode_steps=40, log_dir=None, progress=False, warm_start=1,
                    keep_clone=1.0, hyperparams={"n_steps": 32, "batch_size": 32, "n_epochs": 1})
@@ -125,11 +125,11 @@ def test_joint_grasp_harness_warm_starts_and_reports_the_joint_teacher(tmp_path)
 def test_evaluation_envs_draw_novel_objects_by_default():
     from tactofind_policies.rl.harness import env_factory
 
-    cfg = RLConfig(task="Localize-v0", n_envs=1, vec_env="dummy", log_dir=None, progress=False)
+    cfg = RLConfig(task="Localize-v1", n_envs=1, vec_env="dummy", log_dir=None, progress=False)
     splits = {}
     for name, factory in (("train", env_factory(cfg)),
                           ("eval", env_factory(cfg, evaluation=True)),
-                          ("eval test", env_factory(RLConfig(task="Localize-v0",
+                          ("eval test", env_factory(RLConfig(task="Localize-v1",
                                                              eval_object_split="test"),
                                                     evaluation=True))):
         env = factory()
@@ -137,4 +137,4 @@ def test_evaluation_envs_draw_novel_objects_by_default():
         env.close()
     assert splits == {"train": "train", "eval": "val", "eval test": "test"}
     with pytest.raises(ValueError, match="eval_object_split"):
-        RLConfig(task="Localize-v0", eval_object_split="novel")
+        RLConfig(task="Localize-v1", eval_object_split="novel")

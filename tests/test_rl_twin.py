@@ -16,7 +16,7 @@ from tactofind_policies.rl.harness import RLConfig, evaluate_scripted, train_and
 
 
 def test_two_thousand_kinematic_steps_train_and_evaluate_under_physics():
-    cfg = RLConfig(task="Localize-v0", algo="maskable_ppo", steps=2048, seeds=(0,),
+    cfg = RLConfig(task="Localize-v1", algo="maskable_ppo", steps=2048, seeds=(0,),
                    eval_episodes=1, n_envs=1, curve_points=0, object_set="primitives",
                    env_kwargs={"num_objects": 1, "grid_size": 0.1}, fidelity="kinematic",
                    eval_fidelity="physics", log_dir=None, progress=False)
@@ -30,7 +30,7 @@ def test_two_thousand_kinematic_steps_train_and_evaluate_under_physics():
 def test_the_scripted_level_is_measured_in_the_learned_agents_evaluation_world(world):
     """The scripted policy is scored where the learned agents are (``eval_fidelity``): only
     physics moves objects."""
-    cfg = RLConfig(task="Localize-v0", algo="maskable_ppo", steps=2048, eval_episodes=1,
+    cfg = RLConfig(task="Localize-v1", algo="maskable_ppo", steps=2048, eval_episodes=1,
                    n_envs=1, object_set="primitives", env_kwargs={"num_objects": 1},
                    eval_fidelity=world, log_dir=None, progress=False)
     (episode,) = evaluate_scripted(cfg)
@@ -39,7 +39,7 @@ def test_the_scripted_level_is_measured_in_the_learned_agents_evaluation_world(w
 
 def test_bad_fidelity_is_named():
     with pytest.raises(ValueError, match="eval_fidelity"):
-        RLConfig(task="Localize-v0", eval_fidelity="fast")
+        RLConfig(task="Localize-v1", eval_fidelity="fast")
 
 
 def test_observation_mask_forbids_probed_cells():
@@ -49,14 +49,14 @@ def test_observation_mask_forbids_probed_cells():
 
 
 def test_missing_agent_is_named():
-    with pytest.raises(FileNotFoundError, match="Retrieve-v0.*shipped: .*grasp_joint"):
-        learned_policy("TactoFind/Retrieve-v0", control="joint")
+    with pytest.raises(FileNotFoundError, match="Retrieve-v1.*shipped: .*grasp_joint"):
+        learned_policy("TactoFind/Retrieve-v1", control="joint")
 
 
 @pytest.mark.parametrize("name", shipped_agents())
 def test_shipped_agents_load_act_and_fit_the_action_space(name):
     task, control = name.split("_")
-    task_id = f"TactoFind/{task.capitalize()}-v0"
+    task_id = f"TactoFind/{task.capitalize()}-v1"
     policy = learned_policy(task_id, control)
     kwargs = dict(policy.info.get("env_kwargs", {}))
     env = gym.make(task_id, control=control, **kwargs)
@@ -71,8 +71,8 @@ def test_shipped_agents_load_act_and_fit_the_action_space(name):
 
 
 def test_an_agent_acts_on_the_keys_it_was_trained_with_and_ignores_newer_ones():
-    policy = learned_policy("TactoFind/Localize-v0")
-    env = gym.make("TactoFind/Localize-v0", **policy.info.get("env_kwargs", {}))
+    policy = learned_policy("TactoFind/Localize-v1")
+    env = gym.make("TactoFind/Localize-v1", **policy.info.get("env_kwargs", {}))
     obs, _ = env.reset(seed=1_000_000)
     env.close()
     action, _ = policy.predict(obs, deterministic=True)
@@ -87,7 +87,7 @@ def test_an_agent_saved_for_inference_acts_the_same_without_its_optimizer_moment
     from tactofind_policies.learned import agent_path, save_for_inference
 
     source = tmp_path / "with_moments.zip"
-    model = MaskablePPO.load(str(agent_path("TactoFind/Localize-v0")), device="cpu")
+    model = MaskablePPO.load(str(agent_path("TactoFind/Localize-v1")), device="cpu")
     model.policy.optimizer.zero_grad()  # one Adam step, so the moments exist
     sum(p.sum() for p in model.policy.parameters()).backward()
     model.policy.optimizer.step()

@@ -10,7 +10,7 @@ from tactofind_policies.rl.warm_start import behaviour_clone, demonstrations
 
 
 def _cfg(**kw):
-    return RLConfig(task="Identify-v0", algo="maskable_ppo", steps=64, seeds=(0,),
+    return RLConfig(task="Identify-v1", algo="maskable_ppo", steps=64, seeds=(0,),
                     eval_episodes=1, n_envs=1, curve_points=0, object_set="primitives",
                     env_kwargs={"num_objects": 3, "fidelity": "kinematic"}, actions="candidate",
                     log_dir=None, progress=False, **kw)
@@ -52,7 +52,7 @@ def test_cloning_makes_a_fresh_agent_act_like_the_teacher():
 
 def test_warm_start_needs_candidate_actions_and_maskable_ppo():
     with pytest.raises(ValueError, match="warm_start=5"):
-        RLConfig(task="Identify-v0", algo="maskable_ppo", warm_start=5)
+        RLConfig(task="Identify-v1", algo="maskable_ppo", warm_start=5)
     with pytest.raises(ValueError, match="warm_start=-1"):
         _cfg(warm_start=-1)
     assert "warm_start" in _cfg(warm_start=3).identity()
@@ -107,7 +107,7 @@ def test_sample_weights_give_the_decisions_as_much_weight_as_all_other_samples()
 
 
 def _retrieve_cfg(**kw):
-    return RLConfig(task="Retrieve-v0", algo="maskable_ppo", steps=64, seeds=(0,),
+    return RLConfig(task="Retrieve-v1", algo="maskable_ppo", steps=64, seeds=(0,),
                     eval_episodes=1, n_envs=1, curve_points=0, object_set="primitives",
                     env_kwargs={"fidelity": "kinematic"}, log_dir=None, progress=False, **kw)
 
@@ -132,5 +132,5 @@ def test_retrieve_teacher_is_the_scripted_pipeline_and_its_decisions_are_cluster
 
 def test_retrieve_warm_start_needs_the_envs_own_actions_and_maskable_ppo():
     with pytest.raises(ValueError, match="warm_start=3"):
-        RLConfig(task="Retrieve-v0", algo="ppo", warm_start=3)
-    assert RLConfig(task="Retrieve-v0", algo="maskable_ppo").has_teacher
+        RLConfig(task="Retrieve-v1", algo="ppo", warm_start=3)
+    assert RLConfig(task="Retrieve-v1", algo="maskable_ppo").has_teacher

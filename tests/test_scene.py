@@ -215,7 +215,7 @@ def test_hard_scenario_light_objects_present_without_diverging():
 
     import tactofind_envs  # noqa: F401
 
-    env = gym.make("TactoFind/Retrieve-v0", scenario="hard", object_split="val").unwrapped
+    env = gym.make("TactoFind/Retrieve-v1", scenario="hard", object_split="val").unwrapped
     assert env.config["integrator"] == "implicit"
     env.reset(seed=1_000_002)
     world = env.world

@@ -155,7 +155,7 @@ def test_deflection_guard_leaves_a_free_descent_and_a_tip_touch_alone():
 
 def test_deflection_guard_is_validated():
     with pytest.raises(ValueError, match="deflection_guard"):
-        gym.make("TactoFind/Localize-v0", deflection_guard=-0.1, **FAST)
+        gym.make("TactoFind/Localize-v1", deflection_guard=-0.1, **FAST)
 
 
 def _sensing(**world):
@@ -316,14 +316,14 @@ def _object_contact_frictions(env, steps: int = 6) -> tuple[list, list]:
 
 
 def test_friction_reaches_every_object_contact_fingertips_included():
-    env = gym.make("TactoFind/Localize-v0", num_objects=2, friction=0.1, **FAST)
+    env = gym.make("TactoFind/Localize-v1", num_objects=2, friction=0.1, **FAST)
     seen, tip_pairs = _object_contact_frictions(env)
     assert seen and tip_pairs
     np.testing.assert_allclose(seen, 0.1)
 
 
 def test_tip_friction_makes_grippier_tips():
-    env = gym.make("TactoFind/Localize-v0", num_objects=2, friction=0.1, tip_friction=1.0, **FAST)
+    env = gym.make("TactoFind/Localize-v1", num_objects=2, friction=0.1, tip_friction=1.0, **FAST)
     _, tip_pairs = _object_contact_frictions(env)
     assert tip_pairs
     np.testing.assert_allclose(tip_pairs, 1.0)
@@ -340,7 +340,7 @@ def _closest_pair_gap(env) -> float:
 
 
 def test_clustered_scenes_have_touching_objects():
-    env = gym.make("TactoFind/Localize-v0", num_objects=3, min_gap=0.0, clustered=True, **FAST)
+    env = gym.make("TactoFind/Localize-v1", num_objects=3, min_gap=0.0, clustered=True, **FAST)
     gaps = []
     for seed in range(6):
         env.reset(seed=seed)
@@ -349,15 +349,15 @@ def test_clustered_scenes_have_touching_objects():
 
 
 def test_default_scenes_keep_objects_apart():
-    env = gym.make("TactoFind/Localize-v0", num_objects=3, **FAST)
+    env = gym.make("TactoFind/Localize-v1", num_objects=3, **FAST)
     for seed in range(4):
         env.reset(seed=seed)
         assert _closest_pair_gap(env) > 0.005
 
 
 def test_hidden_k_removes_it_from_observations_and_the_answer_names_it():
-    shown = gym.make("TactoFind/Localize-v0", **FAST)
-    hidden = gym.make("TactoFind/Localize-v0", known_num_objects=False, **FAST)
+    shown = gym.make("TactoFind/Localize-v1", **FAST)
+    hidden = gym.make("TactoFind/Localize-v1", known_num_objects=False, **FAST)
     assert "num_objects" in shown.observation_space.spaces
     assert "num_objects" not in hidden.observation_space.spaces
     assert hidden.unwrapped.action_layout.shapes["done"] == (8,)
@@ -366,11 +366,11 @@ def test_hidden_k_removes_it_from_observations_and_the_answer_names_it():
 
 
 def test_config_shows_the_scenario_and_explicit_keywords_override_it():
-    env = gym.make("TactoFind/Localize-v0", scenario="hard", num_objects=3, **FAST)
+    env = gym.make("TactoFind/Localize-v1", scenario="hard", num_objects=3, **FAST)
     config = env.unwrapped.config
     assert config["scenario"] == "hard" and config["num_objects"] == 3
     assert config["contact_miss_rate"] == 0.05 and config["clustered"] is True
-    ideal = gym.make("TactoFind/Localize-v0", scenario="ideal", **FAST).unwrapped.config
+    ideal = gym.make("TactoFind/Localize-v1", scenario="ideal", **FAST).unwrapped.config
     assert ideal["contact_latency"] == 0.0 and ideal["force_guard"] == 2.0
 
 
@@ -385,16 +385,16 @@ def test_config_shows_the_scenario_and_explicit_keywords_override_it():
 ])
 def test_bad_world_keywords_name_the_parameter(kwargs, words):
     with pytest.raises(ValueError) as info:
-        gym.make("TactoFind/Localize-v0", **FAST, **kwargs)
+        gym.make("TactoFind/Localize-v1", **FAST, **kwargs)
     for word in words:
         assert word in str(info.value)
 
 
 FAST_TASKS = {  # small, quick configurations of each task
-    "TactoFind/Localize-v0": dict(grid_size=0.1),
-    "TactoFind/Identify-v0": dict(num_objects=2),
-    "TactoFind/Grasp-v0": dict(),
-    "TactoFind/Retrieve-v0": dict(grid_size=0.1, num_objects=2),
+    "TactoFind/Localize-v1": dict(grid_size=0.1),
+    "TactoFind/Identify-v1": dict(num_objects=2),
+    "TactoFind/Grasp-v1": dict(),
+    "TactoFind/Retrieve-v1": dict(grid_size=0.1, num_objects=2),
 }
 
 

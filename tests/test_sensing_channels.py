@@ -21,7 +21,7 @@ def _no_area_without_contact(obs) -> bool:
 
 @pytest.mark.parametrize("scenario", sorted(SCENARIOS))
 def test_primitive_readings_report_area_only_with_contact(scenario):
-    env = gym.make("TactoFind/Identify-v0", scenario=scenario, **FAST)
+    env = gym.make("TactoFind/Identify-v1", scenario=scenario, **FAST)
     policy = scripted_policy(env)
     obs, _ = env.reset(seed=3)
     touched = 0
@@ -38,7 +38,7 @@ def test_primitive_readings_report_area_only_with_contact(scenario):
 
 @pytest.mark.parametrize("scenario", sorted(SCENARIOS))
 def test_joint_readings_report_area_only_with_contact(scenario):
-    env = gym.make("TactoFind/Grasp-v0", control="joint", scenario=scenario, **FAST)
+    env = gym.make("TactoFind/Grasp-v1", control="joint", scenario=scenario, **FAST)
     obs, _ = env.reset(seed=0)
     down = np.zeros(env.action_space.shape, np.float32)
     down[2] = -1.0  # the mount straight down onto the candidate
@@ -56,7 +56,7 @@ def test_joint_readings_report_area_only_with_contact(scenario):
 def test_false_contacts_report_an_area_and_stop_probes():
     """Every reading a false contact: each probe stops at once, and every tip it reports
     carries an area, as a real touch's does."""
-    env = gym.make("TactoFind/Localize-v0", false_contact_rate=1.0, **FAST)
+    env = gym.make("TactoFind/Localize-v1", false_contact_rate=1.0, **FAST)
     obs, _ = env.reset(seed=0)
     for action in (0, 7, 40):
         obs, _, _, _, _ = env.step(action)

@@ -85,8 +85,8 @@ def test_an_old_scenario_name_gives_the_same_world_under_its_new_name(alias):
     name = SCENARIO_ALIASES[alias]
     assert WorldSettings.from_keywords(alias, {}, {}) == WorldSettings.from_keywords(name, {}, {})
     assert WorldSettings(scenario=alias).scenario == name
-    old = gym.make("TactoFind/Localize-v0", scenario=alias, object_set="primitives")
-    new = gym.make("TactoFind/Localize-v0", scenario=name, object_set="primitives")
+    old = gym.make("TactoFind/Localize-v1", scenario=alias, object_set="primitives")
+    new = gym.make("TactoFind/Localize-v1", scenario=name, object_set="primitives")
     try:
         assert dict(old.unwrapped.config) == dict(new.unwrapped.config)
         assert old.unwrapped.config["scenario"] == name  # the canonical name is reported

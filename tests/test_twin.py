@@ -20,7 +20,7 @@ from tactofind_policies import scripted_policy
 
 OPEN = np.array(C.OPEN_FINGER_POSE, float)
 
-TWIN_TASKS = ("TactoFind/Localize-v0", "TactoFind/Identify-v0", "TactoFind/Retrieve-v0")
+TWIN_TASKS = ("TactoFind/Localize-v1", "TactoFind/Identify-v1", "TactoFind/Retrieve-v1")
 BOX = PrimitiveAsset("twin_box", "box", (0.04, 0.03, 0.035))
 CYLINDER = PrimitiveAsset("twin_cylinder", "cylinder", (0.045, 0.05))
 BALL = PrimitiveAsset("twin_ball", "sphere", (0.05,))
@@ -33,7 +33,7 @@ def _make(task, fidelity, **kwargs):
 
 def _single(asset) -> gym.Env:
     """A kinematic Localize env whose bin holds ``asset`` alone, reset."""
-    env = _make("TactoFind/Localize-v0", "kinematic", object_set=[asset], num_objects=1)
+    env = _make("TactoFind/Localize-v1", "kinematic", object_set=[asset], num_objects=1)
     env.reset(seed=5)
     return env
 
@@ -51,7 +51,7 @@ def test_same_spaces_and_scenes(task):
         assert [o.name for o in wp.objects] == [o.name for o in wk.objects]
         # Localize: bit for bit; Identify/Retrieve re-settle the bin after the target's
         # presentation in physics (the twin writes the settled poses back): within 1 mm
-        tol = 1e-9 if task.endswith("Localize-v0") else 1e-3
+        tol = 1e-9 if task.endswith("Localize-v1") else 1e-3
         np.testing.assert_allclose(wk.object_positions(), wp.object_positions(), atol=tol)
         assert set(obs_p) == set(obs_k)
         # the servos of physics sag a few mrad under gravity; the twin writes exact joints
@@ -79,8 +79,8 @@ def test_occupancy_agrees_with_physics(seed):
     tip a tall object, which the twin cannot follow: benchmarks/results/twin.md measures that.
     """
     world = {"scenario": "ideal"}
-    occ_p, _ = _occupancy(_make("TactoFind/Localize-v0", "physics", **world), seed)
-    occ_k, info = _occupancy(_make("TactoFind/Localize-v0", "kinematic", **world), seed)
+    occ_p, _ = _occupancy(_make("TactoFind/Localize-v1", "physics", **world), seed)
+    occ_k, info = _occupancy(_make("TactoFind/Localize-v1", "kinematic", **world), seed)
     assert occ_k.any()
     assert np.mean(occ_p == occ_k) >= 0.95, (occ_p.reshape(9, 9) * 1 - occ_k.reshape(9, 9) * 1)
     assert info["displacement"] < 1e-9  # nothing moves in the twin
@@ -91,8 +91,8 @@ def test_occupancy_agrees_with_physics_in_the_paper_world_with_a_deflection_guar
     aside (physics) and stop the descent where they meet one (twin): >= 95 % of cells agree
     (seed 11: 97.5 %; 93.8 % without the guard, when physics moves the objects 3.3 cm)."""
     world = {"deflection_guard": 0.04}
-    occ_p, info = _occupancy(_make("TactoFind/Localize-v0", "physics", **world), 11)
-    occ_k, _ = _occupancy(_make("TactoFind/Localize-v0", "kinematic", **world), 11)
+    occ_p, info = _occupancy(_make("TactoFind/Localize-v1", "physics", **world), 11)
+    occ_k, _ = _occupancy(_make("TactoFind/Localize-v1", "kinematic", **world), 11)
     assert occ_k.any() and info["displacement"] < 0.005
     assert np.mean(occ_p == occ_k) >= 0.95, (occ_p.reshape(9, 9) * 1 - occ_k.reshape(9, 9) * 1)
 
@@ -121,7 +121,7 @@ def test_probe_beside_a_tall_box_stops_on_its_servo_only_with_a_guard(deflection
     physics case of tests/test_sensing.py): a deflection guard stops there, without one the
     twin lets the hand down (physics knocks the box aside)."""
     tall = PrimitiveAsset("twin_tall_box", "box", (0.02, 0.02, 0.05))
-    env = _make("TactoFind/Localize-v0", "kinematic", object_set=[tall], num_objects=1,
+    env = _make("TactoFind/Localize-v1", "kinematic", object_set=[tall], num_objects=1,
                 deflection_guard=deflection_guard)
     env.reset(seed=5)
     world = env.unwrapped.world
@@ -198,9 +198,9 @@ def test_grasp_rule_follows_the_surface_tilt():
 
 def test_refuses_joint_control_and_grasp_task():
     with pytest.raises(ValueError, match="kinematic"):
-        gym.make("TactoFind/Grasp-v0", fidelity="kinematic", object_set="primitives")
+        gym.make("TactoFind/Grasp-v1", fidelity="kinematic", object_set="primitives")
     with pytest.raises(ValueError, match="kinematic"):
-        gym.make("TactoFind/Localize-v0", fidelity="kinematic", control="joint",
+        gym.make("TactoFind/Localize-v1", fidelity="kinematic", control="joint",
                  object_set="primitives")
     env = _single(BOX)
     with pytest.raises(RuntimeError, match="primitive macro actions only"):
@@ -208,7 +208,7 @@ def test_refuses_joint_control_and_grasp_task():
 
 
 def test_never_steps_physics_in_macro_actions(monkeypatch):
-    env = _make("TactoFind/Identify-v0", "kinematic")
+    env = _make("TactoFind/Identify-v1", "kinematic")
     env.reset(seed=3)
 
     def forbidden(*args, **kwargs):
@@ -223,7 +223,7 @@ def test_never_steps_physics_in_macro_actions(monkeypatch):
 
 
 def test_check_env_kinematic_localize():
-    env = _make("TactoFind/Localize-v0", "kinematic")
+    env = _make("TactoFind/Localize-v1", "kinematic")
     gym_check_env(env.unwrapped, skip_render_check=True)
     sb3_check_env(env, warn=True)
 
@@ -233,7 +233,7 @@ def test_same_seed_same_trajectory():
     taps, a grasp)."""
     runs = []
     for _ in range(2):
-        env = _make("TactoFind/Retrieve-v0", "kinematic")
+        env = _make("TactoFind/Retrieve-v1", "kinematic")
         obs, _ = env.reset(seed=21)
         policy = scripted_policy(env, variant="geometric")  # no torch encoder: quick
         trace = []
@@ -257,7 +257,7 @@ def test_skipped_ray_calls_give_the_cast_heights(split):
     probe and tap footprint over the bin, walls included, reads the same heights as casting."""
     from tactofind_envs.world.kinematic_geometry import RayCaster
 
-    env = gym.make("TactoFind/Localize-v0", fidelity="kinematic", object_split=split,
+    env = gym.make("TactoFind/Localize-v1", fidelity="kinematic", object_split=split,
                    num_objects=5, scenario="clutter")
     base = env.unwrapped
     skipped = 0

@@ -4,7 +4,7 @@
                            [--budget-minutes M] [--backend local|ray] [--address A]
                            [--workers W] [--out DIR | --publish]
     tactofind bench replay [--only NAME ...] [--records DIR] [--per-row N] [--report PATH]
-    tactofind bench rl --task Localize-v0 --algo maskable_ppo --control primitive --steps 4096 \
+    tactofind bench rl --task Localize-v1 --algo maskable_ppo --control primitive --steps 4096 \
         --seeds 3 --eval-episodes 20 --object-set primitives [--backend ray] [--out DIR | --publish]
 
 ``tables`` writes ``DIR/NAME.md`` and the per-scene records ``DIR/NAME.json`` for each NAME

@@ -1,4 +1,4 @@
-"""The grasping phase alone: the scripted caging grasp on Grasp-v0, and why it fails.
+"""The grasping phase alone: the scripted caging grasp on Grasp-v1, and why it fails.
 
 The paper reports no table for its grasp; Table IV folds it into the full retrieval. This table
 isolates it: one `val` object per scene, the hand above its center plus the localizer's error
@@ -33,7 +33,7 @@ from tactofind.bench.threads import single_threaded
 from tactofind_envs.world.settings import tip_object_friction
 
 NAME = "grasp"
-CONFIG = {"env": "TactoFind/Grasp-v0", "object_split": "val"}
+CONFIG = {"env": "TactoFind/Grasp-v1", "object_split": "val"}
 ROWS = {  # name -> (policy variant, env keywords)
     "ours (level 0)": ("tactofind", {}),
     "high grasp (level 3)": ("high_grasp", {}),
@@ -102,7 +102,7 @@ def render(records: list[dict], units_: list[dict]) -> list[str]:
         return lambda got: pct([failure_cause(r) == cause for r in got])
 
     lines = [
-        f"# The grasping phase alone, Grasp-v0, `{CONFIG['object_split']}` objects", "",
+        f"# The grasping phase alone, Grasp, `{CONFIG['object_split']}` objects", "",
         "One object per scene, the hand above its center plus the localizer's error "
         "(`candidate_center_noise`), one scripted caging grasp; success: lifted 10 cm and held "
         "1 s. The paper has no table for it (Table IV, the full retrieval, includes it). "

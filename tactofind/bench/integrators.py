@@ -4,9 +4,9 @@
 
 1. Speed: raw ``mj_step`` rate of a task's compiled scene under each integrator, from the same
    state (after a seeded reset), blocks interleaved and medians reported, so a busy CPU hits
-   both alike. Scenes: Localize-v0 under ``paper`` (3 objects) and Retrieve-v0 under ``hard``
+   both alike. Scenes: Localize-v1 under ``paper`` (3 objects) and Retrieve-v1 under ``hard``
    (6 light objects).
-2. Stability: resets of Retrieve-v0 under ``hard`` on the seeds whose full-retrieval (Table IV)
+2. Stability: resets of Retrieve-v1 under ``hard`` on the seeds whose full-retrieval (Table IV)
    scenes diverged under implicitfast (``benchmarks/results/retrieval.md``, 11 of 200 at 5686fdc), under each
    integrator: how many raise ``PhysicsError``.
 """
@@ -29,7 +29,7 @@ from tactofind_envs.world.bin_scene import INTEGRATORS
 from tactofind_envs.world.controllers import PhysicsError
 
 RESULTS = RESULTS_DIR / "integrators.md"
-SCENES = (("TactoFind/Localize-v0", "paper", {}), ("TactoFind/Retrieve-v0", "hard",
+SCENES = (("TactoFind/Localize-v1", "paper", {}), ("TactoFind/Retrieve-v1", "hard",
                                                   {"object_split": "val"}))
 # Full-retrieval table seeds of the hard row that raised PhysicsError under implicitfast (at 5686fdc).
 # Found by resetting every seed of that table (1,000,000..199) under implicitfast with every body
@@ -61,8 +61,8 @@ def step_rates(task: str, scenario: str, kwargs: dict, blocks: int) -> dict[str,
 
 
 def diverged(integrator: str) -> list[int]:
-    """The DIVERGED_SEEDS whose hard-scenario Retrieve-v0 reset raises PhysicsError."""
-    env = gym.make("TactoFind/Retrieve-v0", scenario="hard", object_split="val",
+    """The DIVERGED_SEEDS whose hard-scenario Retrieve-v1 reset raises PhysicsError."""
+    env = gym.make("TactoFind/Retrieve-v1", scenario="hard", object_split="val",
                    integrator=integrator)
     failed = []
     for seed in DIVERGED_SEEDS:
@@ -92,7 +92,7 @@ def main() -> None:
     lines += ["", f"Medians of {args.blocks} interleaved blocks of {STEPS_PER_BLOCK} steps, each "
               "from the state after `reset(seed=0)`.", "",
               "## 2. Hard-scenario resets that diverge", "",
-              f"Retrieve-v0, `scenario=\"hard\"`, `val` objects, on the {len(DIVERGED_SEEDS)} "
+              f"Retrieve-v1, `scenario=\"hard\"`, `val` objects, on the {len(DIVERGED_SEEDS)} "
               "full-retrieval table seeds whose scenes raised `PhysicsError` under implicitfast: "
               + ", ".join(f"{s:,}" for s in DIVERGED_SEEDS) + ".", "",
               "| integrator | resets raising PhysicsError |", "|---|---|"]

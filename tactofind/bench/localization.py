@@ -1,7 +1,7 @@
 """Tables I and VI of the paper: localization success, center error and displacement.
 
 Rows: grid probing + K-means (ours) and the particle-filter baseline with 1 and 3 objects
-(Table I), and ours at friction 0.5 / 0.25 / 0.1 (Table VI), on Localize-v0 with objects of the
+(Table I), and ours at friction 0.5 / 0.25 / 0.1 (Table VI), on Localize-v1 with objects of the
 novel ``test`` split. Every row runs the same seeds.
 """
 
@@ -14,7 +14,7 @@ from tactofind.bench.runner import scripted_episode, select_rows
 from tactofind.bench.stats import INTERVALS, PAPER_SETUP, fmt_mean_se, row_lines, table_head, table_row
 
 NAME = "localization"
-CONFIG = {"env": "TactoFind/Localize-v0", "object_split": "test"}
+CONFIG = {"env": "TactoFind/Localize-v1", "object_split": "test"}
 PAPER = {  # Tables I and VI of the paper (simulation): success, error, displacement
     "ours, 1 object": "99.2 ± 0.2 % | 3.2 ± 0.1 cm | 1.8 ± 0.1 cm",
     "particle filter, 1 object": "94.6 ± 0.6 % | 4.5 ± 0.3 cm | 1.5 ± 0.1 cm",
@@ -96,7 +96,7 @@ def object_errors(predicted: np.ndarray, truth: np.ndarray) -> list[float]:
 
 
 def render(records: list[dict], units_: list[dict]) -> list[str]:
-    lines = ["# Localization (paper Tables I and VI), Localize-v0, novel `test` objects", "",
+    lines = ["# Localization (paper Tables I and VI), Localize, novel `test` objects", "",
              "The default scenario (`assumed-real`) unless the row names another.", "",
              "| method | success | success 3 cm | center error | displacement | max displacement "
              "| tipped / scene | probes | scenes | wall s/scene | paper (success, error, displacement) |",

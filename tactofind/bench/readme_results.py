@@ -27,6 +27,7 @@ from tactofind.bench.provenance import REPO
 from tactofind.bench.records import scene_count, scored
 from tactofind.bench.stats import fmt_mean_se, table_head
 from tactofind_envs.atomic import atomic_write
+from tactofind_envs.registration import task_name
 
 START, END = "<!-- results:start -->", "<!-- results:end -->"
 # (label, table, rows, metrics as (record key, scale, digits, unit), paper's figure); a table is
@@ -192,15 +193,15 @@ def table_lines(results: Path, only: tuple[int, ...] | None = None,
 
 
 RL_BUDGET = 100_000  # smaller runs are smoke runs of the harness, not results
-RL_EFFORT = {"Localize-v0": "probes", "Identify-v0": "taps", "Retrieve-v0": "probes",
-             "Grasp-v0": "lift"}
+# by task name: a record keeps the id it was run with (Localize-v0, Localize-v1, ...)
+RL_EFFORT = {"Localize": "probes", "Identify": "taps", "Retrieve": "probes", "Grasp": "lift"}
 
 
 ENCODER_WEIGHTS = "tactofind_policies/encoder/weights/encoder.pt"
 # The commit after which scenes keep their drawn object order: before it, Identify-v0's
 # candidate index told an agent where the target's family sat (CHANGELOG, "Fixed").
 ORDER_FIX = "06ad4fb"
-ORDER_LEAK_TASKS = ("Identify-v0",)
+ORDER_LEAK_TASKS = ("Identify",)
 TIME_COST_CHANGE = "6913b7a"  # time_cost's default went from 0.005 to 0.001
 
 
@@ -231,7 +232,7 @@ def rl_lines(results: Path, links_to: str = "benchmarks/results/") -> list[str]:
         cfg = data["config"]
         if cfg["steps"] < RL_BUDGET:
             continue
-        effort = RL_EFFORT[cfg["task"]]
+        effort = RL_EFFORT[task_name(cfg["task"])]
         scale, unit = (100, "cm") if effort == "lift" else (1, "")
         learned = [e for eps in data["learned"].values() for e in eps]
         cells = []
@@ -261,7 +262,8 @@ def rl_lines(results: Path, links_to: str = "benchmarks/results/") -> list[str]:
             training += (f"; **stale**: its agents observed the touch encoder replaced at {since} "
                          "(the shipped agents are re-scored in "
                          f"[shipped_agents.md]({links_to}shipped_agents.md))")
-        if cfg["task"] in ORDER_LEAK_TASKS and match and measured_before(match.group(1), ORDER_FIX):
+        if (task_name(cfg["task"]) in ORDER_LEAK_TASKS and match
+                and measured_before(match.group(1), ORDER_FIX)):
             training += (f"; **measured before the order fix** ({ORDER_FIX}): its agents could "
                          "read the target's family from the candidate index")
         if cfg["object_set"] is None:

@@ -93,6 +93,19 @@ def plain(value):
     return value
 
 
+def without_task_versions(value):
+    """``value`` (a records file's config) with every TactoFind task id's version dropped
+    (``TactoFind/Localize-v0`` -> ``TactoFind/Localize``): two configs equal under it describe
+    the same table of two versions of its task."""
+    if isinstance(value, dict):
+        return {k: without_task_versions(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [without_task_versions(v) for v in value]
+    if isinstance(value, str) and value.startswith("TactoFind/") and "-v" in value:
+        return value.rsplit("-v", 1)[0]
+    return value
+
+
 class RecordStore:
     """``NAME.json`` (``{"table", "config", "records": {key: record}}``) plus its journal
     ``NAME.json.partial`` (one JSON line appended per finished unit)."""

@@ -1,4 +1,4 @@
-"""Table IV of the paper (simulation): the full scripted retrieval on Retrieve-v0.
+"""Table IV of the paper (simulation): the full scripted retrieval on Retrieve-v1.
 
 Scenes of 3 novel objects (``val`` split). Per scene, from the episode's final ``info``: overall
 success (the target lifted 10 cm and held 1 s), localization success and center error after
@@ -17,7 +17,7 @@ from tactofind.bench.stats import INTERVALS, PAPER_SETUP, family_table, fmt_mean
 from tactofind.bench.threads import single_threaded
 
 NAME = "retrieval"
-CONFIG = {"env": "TactoFind/Retrieve-v0", "object_split": "val"}
+CONFIG = {"env": "TactoFind/Retrieve-v1", "object_split": "val"}
 ROWS = {  # name -> (policy variant, env keywords)
     "ours": ("tactofind", {}),
     "high grasp (40 % of the tapped height)": ("high_grasp", {}),
@@ -72,7 +72,7 @@ def render(records: list[dict], units_: list[dict]) -> list[str]:
 
     cm = lambda values: fmt_mean_se(values, 100, 1, "cm")  # noqa: E731
     lines = [
-        f"# Full retrieval (paper Table IV, simulation), Retrieve-v0, `{CONFIG['object_split']}` "
+        f"# Full retrieval (paper Table IV, simulation), Retrieve, `{CONFIG['object_split']}` "
         "objects", "",
         "Columns are rows of the benchmark: `ours` is the paper's world (3 objects) and the "
         "scripted method; `high grasp (40 % of the tapped height)` the same world with the "
@@ -97,7 +97,7 @@ def render(records: list[dict], units_: list[dict]) -> list[str]:
         line("objects tipped per episode", "tipped", lambda v: fmt_mean_se(v, 1, 2)),
         line("wall time per retrieval", "wall", lambda v: fmt_mean_se(v, 1, 1, "s")),
         f"| episodes | {' | '.join(scene_count(by_row[row]) for row in rows)} | |", "",
-        INTERVALS.replace("scenes", "episodes") + " The metrics are Retrieve-v0's final `info`.",
+        INTERVALS.replace("scenes", "episodes") + " The metrics are the task's final `info`.",
         "", PAPER_SETUP,
     ]
     if MAIN_ROW in by_row:

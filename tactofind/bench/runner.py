@@ -22,7 +22,14 @@ from pathlib import Path
 
 from tactofind.bench.provenance import commit as checked_out_commit
 from tactofind.bench.provenance import measured_at_summary, provenance, with_measured_at
-from tactofind.bench.records import RecordStore, physics_error_lines, scored, unit_key
+from tactofind.bench.records import (
+    RecordStore,
+    physics_error_lines,
+    plain,
+    scored,
+    unit_key,
+    without_task_versions,
+)
 from tactofind_envs.atomic import atomic_write
 from tactofind_policies.base import run_episode  # the one episode loop
 
@@ -99,9 +106,32 @@ def table_config(table, options: dict) -> dict:
             **{k: v for k, v in options.items() if k not in UNIT_SELECTORS}}
 
 
+def recorded_config(table, paths: list[Path], config: dict) -> dict:
+    """The configuration to render ``paths``' records with: ``config``, unless they hold no
+    record of it and were run with an earlier version of the table's task ids, the rest the
+    same (records of ``TactoFind/Localize-v0`` are rendered as what they are, ``-v0``
+    records). Records of any other configuration are refused by ``render_table``."""
+    versionless = without_task_versions(plain(config))
+    earlier = None
+    for path in paths:
+        store = RecordStore(path, table.NAME, config)
+        if store.records:
+            return config
+        earlier = earlier or next((c for c in store.other_configs
+                                   if without_task_versions(c) == versionless), None)
+    return earlier if earlier is not None else config
+
+
+def task_line(config: dict) -> list[str]:
+    """The provenance line naming the task ids a table's records were run with."""
+    ids = [config["env"]] if "env" in config else list(config.get("envs", ()))
+    return [f"- task: {', '.join(f'`{i}`' for i in ids)}"] if ids else []
+
+
 def _write_markdown(table, out: Path, records: list[dict], units: list[dict], seeds: str,
-                    wall: float, workers: str, measured_at: str, rendered: bool = False) -> Path:
-    lines = table.render(scored(records), units) + ["", *provenance(
+                    wall: float, workers: str, measured_at: str, rendered: bool = False,
+                    config: dict | None = None) -> Path:
+    lines = table.render(scored(records), units) + ["", *task_line(config or {}), *provenance(
         seeds, wall, workers, getattr(table, "EXTRA_PACKAGES", ())), *physics_error_lines(records)]
     lines = with_measured_at(lines, measured_at)
     path = out / f"{table.NAME}.md"
@@ -119,10 +149,10 @@ def render_table(table, out: str | Path, sources: tuple = (), measured_at: str |
     for the table there and in ``sources`` (other output folders of runs of the same table),
     whatever their row and seed counts: for runs that were stopped, or split over processes."""
     out = Path(out)
-    config = table_config(table, options)
-    store = RecordStore(out / f"{table.NAME}.json", table.NAME, config)
-    stores = [store] + [RecordStore(Path(folder) / f"{table.NAME}.json", table.NAME, config)
-                        for folder in sources]
+    paths = [out / f"{table.NAME}.json"] + [Path(f) / f"{table.NAME}.json" for f in sources]
+    config = recorded_config(table, paths, table_config(table, options))
+    stores = [RecordStore(path, table.NAME, config) for path in paths]
+    store = stores[0]
     for other in stores:
         if other.other_configs:  # rendering would silently drop them from out's table
             raise ValueError(
@@ -141,7 +171,8 @@ def render_table(table, out: str | Path, sources: tuple = (), measured_at: str |
     wall = sum(r.get("wall", 0.0) for r in records)
     return _write_markdown(table, out, records, [], seeds, wall,
                            "rendered from the records of earlier runs (wall time: their sum)",
-                           measured_at or measured_at_summary(records), rendered=True)
+                           measured_at or measured_at_summary(records), rendered=True,
+                           config=store.config)
 
 
 def run_table(table, scenes: int, seed_start: int, pool, out: str | Path, progress: bool = True,
@@ -186,6 +217,6 @@ def run_table(table, scenes: int, seed_start: int, pool, out: str | Path, progre
                                  "records" if resumed else "")
     # Resumed records may come from an earlier commit.
     md = _write_markdown(table, out, records, units, seeds, wall, workers,
-                         measured_at_summary(records) if resumed else "")
+                         measured_at_summary(records) if resumed else "", config=store.config)
     return {"markdown": md, "json": store.path, "records": records, "ran": len(done) - resumed,
             "wall": wall}

@@ -2,7 +2,7 @@
 
 A shipped agent (``tactofind_policies/agents/<task>_<control>.zip``) was evaluated when it was
 trained; its ``.json`` keeps that evaluation. Its observations can change afterwards without
-retraining: the Identify-v0 and Retrieve-v0 agents observe each candidate's similarity to the
+retraining: the Identify-v1 and Retrieve-v1 agents observe each candidate's similarity to the
 target by the shipped touch encoder (``tactofind_policies.rl.features``), so new encoder weights
 change what they see. This script evaluates each agent again, and the scripted policy beside
 it, on the seeds of its published evaluation under physics, with the harness's own evaluation
@@ -45,9 +45,13 @@ def agent_config(meta: dict, episodes: int, fidelity: str = "physics"):
     in one in-process env in the world ``fidelity``."""
     from dataclasses import fields
 
+    from tactofind_envs.registration import task_id
     from tactofind_policies.rl.harness import RLConfig
 
     trained = {f.name: meta[f.name] for f in fields(RLConfig) if f.name in meta}  # ship()'s keys
+    # scored in the world that ships: the current id of the task it was trained on (its
+    # record keeps that id, e.g. Localize-v0)
+    trained["task"] = task_id(trained["task"])
     return RLConfig(**{**trained, "eval_fidelity": fidelity}, seeds=(meta["training_seed"],),
                     eval_episodes=episodes, n_envs=1, vec_env="dummy",
                     eval_seed_base=meta["evaluation"]["seeds"][0], log_dir=None, progress=False)
@@ -143,7 +147,7 @@ def render(results: list[dict], fidelity: str = "physics") -> list[str]:
             "seeds of the agent's published evaluation (physics, deterministic actions), beside "
             "the evaluation its `.json` published when it was trained. A change means the "
             "agent's inputs or the world changed since it was trained (for example the touch "
-            "encoder whose similarity Identify-v0 and Retrieve-v0 agents observe).")
+            "encoder whose similarity Identify-v1 and Retrieve-v1 agents observe).")
     else:
         title, intro = "# Shipped learned agents in the kinematic twin", (
             "Each shipped primitive-control agent and the scripted policy, evaluated at this "

@@ -1,6 +1,6 @@
 """How much of the scripted identification's accuracy survives fewer taps (a learned agent's goal).
 
-A learned Identify-v0 agent's goal is the scripted accuracy with at most 60 % of the
+A learned Identify-v1 agent's goal is the scripted accuracy with at most 60 % of the
 scripted taps. This measures what stopping early costs when the answer is the scripted one
 (the candidate most similar to the target by the shipped touch encoder, ``candidate_similarity``
 of ``tactofind_policies.rl.features``), with the taps an agent in candidate actions can choose
@@ -39,7 +39,7 @@ def make_env(fidelity: str):
     from tactofind_policies.rl.harness import make_env as make
 
     kwargs = {} if fidelity == "physics" else {"fidelity": fidelity}
-    return make("TactoFind/Identify-v0", "primitive", similarity="encoder",
+    return make("TactoFind/Identify-v1", "primitive", similarity="encoder",
                 actions="candidate", **kwargs)
 
 
@@ -109,7 +109,7 @@ def main(argv=None) -> int:
     runs = {order: [episode(env, s, order) for s in seeds] for order in ("in order", "round robin")}
     full = [len(answers) - 1 for answers, _ in runs["in order"]]
     lines = [
-        "# Identify-v0: the scripted answer after fewer taps",
+        "# Identify-v1: the scripted answer after fewer taps",
         "",
         *"\n\n".join(__doc__.split("\n\n")[1:4]).splitlines(),
         "",

@@ -1,7 +1,7 @@
 """Agreement of the kinematic twin with physics, scene by scene, under each scenario.
 
 For every scene (seed) and scenario (a row) the scripted policy
-(``tactofind_policies.scripted_policy``) runs Localize-v0, Identify-v0 and Retrieve-v0 once in
+(``tactofind_policies.scripted_policy``) runs Localize-v1, Identify-v1 and Retrieve-v1 once in
 each fidelity (``tactofind_envs.world.FIDELITIES``) on the same seed, so the same scene.
 Compared per scene:
 
@@ -32,7 +32,7 @@ from tactofind_envs.world import FIDELITIES
 from tactofind_envs.world.scenarios import SCENARIO_ALIASES, SCENARIOS
 
 NAME = "twin"
-TASKS = ("TactoFind/Localize-v0", "TactoFind/Identify-v0", "TactoFind/Retrieve-v0")
+TASKS = ("TactoFind/Localize-v1", "TactoFind/Identify-v1", "TactoFind/Retrieve-v1")
 CONFIG = {"envs": TASKS, "fidelities": FIDELITIES}
 # a row per scenario; "paper", the default scenario's old name, names the rows recorded under it
 ROWS = (*SCENARIO_ALIASES, *SCENARIOS)

@@ -1,8 +1,8 @@
 """Task components: the memory a task keeps between macro actions.
 
 Each has ``space()`` (its observation keys as a dict of flat Boxes), ``observation()`` and
-``reset()``; tasks compose them over a World. The occupancy map is Localize-v0's memory, the tap
-memory Identify-v0's, the grasp check Grasp-v0's; Retrieve-v0 uses all three in sequence.
+``reset()``; tasks compose them over a World. The occupancy map is Localize-v1's memory, the tap
+memory Identify-v1's, the grasp check Grasp-v1's; Retrieve-v1 uses all three in sequence.
 """
 
 from tactofind_envs.components.grasp_check import GraspCheck

@@ -1,4 +1,4 @@
-"""The grasp check (Grasp-v0's memory): rest heights, lift progress and the 1 s hold.
+"""The grasp check (Grasp-v1's memory): rest heights, lift progress and the 1 s hold.
 
 Success is the paper's: an object's center rises at least SUCCESS_LIFT (10 cm) above its
 resting height and stays there for HOLD_SECONDS (1 s). Heights are ground truth: they score
@@ -17,7 +17,7 @@ from tactofind_envs.world.grasping import SUCCESS_LIFT, HoldTimer
 class GraspCheck:
     """Lift of each object above its rest height, and which object has been held long enough.
 
-    With ``observe_center`` the check also keeps the grasp's center estimate (Grasp-v0's
+    With ``observe_center`` the check also keeps the grasp's center estimate (Grasp-v1's
     ``center`` observation and shift actions).
     """
 

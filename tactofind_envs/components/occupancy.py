@@ -1,4 +1,4 @@
-"""The probing grid over the bin floor and the occupancy map it fills (Localize-v0's memory).
+"""The probing grid over the bin floor and the occupancy map it fills (Localize-v1's memory).
 
 The paper's square grid of side delta (5 cm) and its binary occupancy map H[i, j]: a probe
 that stops on a fingertip touch above the table band marks its cell occupied. K-means on the

@@ -1,4 +1,4 @@
-"""Tap memory (Identify-v0's): contact points per candidate, the target's, and the tap rule.
+"""Tap memory (Identify-v1's): contact points per candidate, the target's, and the tap rule.
 
 Points live in a fixed slot per (level, finger), so a buffer of MAX_LEVELS * 3 points says by
 its layout which tap and which finger produced each point. After a tap that touched, the center

@@ -1,4 +1,4 @@
-"""TactoFind/Identify-v0: name the target among N candidates by tapping them."""
+"""TactoFind/Identify-v1: name the target among N candidates by tapping them."""
 
 from __future__ import annotations
 
@@ -108,18 +108,31 @@ class IdentifyEnv(TactoFindEnv):
     - v0: initial release. Observation key ``candidate_centres`` renamed
       ``candidate_centers`` (one spelling, ``center``, in every public name); joint control's
       600-step limit now truncates (it terminated before; same answer and metrics).
-    - v0 (unreleased): scenario "paper" by default (TactoFindEnv, "Scenarios"; now named
-      "assumed-real": the paper's protocol with our assumptions);
+    - v1: ``TactoFind/Identify-v1``, with every change the v1 entries list since ``-v0``;
+      ``-v0`` is retired (``gym.make`` of it raises Gymnasium's ``DeprecatedEnv``, naming
+      ``-v1``).
+    - v1: scenario "assumed-real" by default (TactoFindEnv, "Scenarios": the paper's protocol
+      in our world with our assumptions; first named "paper", still accepted as an alias);
       observation key ``candidate_taps`` added (an agent could not tell an untouched level
       from an untapped one).
-    - v0 (unreleased): a scene's objects are in the order drawn, not the pool's
+    - v1: a scene's objects are in the order drawn from the seed, not the pool's
       (family-grouped) order, which told an agent where the target's family sat; the same
       seed now places the objects differently.
-    - v0 (unreleased): every touch reading is the sensing model's, taken once per camera frame
-      (30 Hz) and delivered a latency later, in both control modes; guarded moves run slower
-      (capped for a frame's wait) and no longer time out at those speeds; the time reward's
-      default ``time_cost`` is 0.001 per simulated second (was 0.005, which made the scripted
-      method's return negative in Localize-v0 and Retrieve-v0 at those speeds).
+    - v1: every touch reading is the sensing model's, taken once per camera frame (30 Hz) and
+      delivered ``contact_latency`` (30 ms) after it, in both control modes; guarded moves run
+      slower (their speeds capped for a frame's wait and the delay) and no longer time out at
+      those speeds; the time reward's default ``time_cost`` is 0.001 per simulated second (was
+      0.005, which made the scripted method's return negative in Localize-v0 and Retrieve-v0
+      at those speeds).
+    - v1: free-air fast-forward (world setting ``fast_forward``, default on): in primitive
+      control the hand crosses empty air in a closed-form jump instead of stepping every
+      substep, agreeing with stepping to about 1e-11 m at each contact; pushes on objects can
+      amplify that difference, so an episode may part from the stepped one
+      (``fast_forward=False`` steps every substep).
+    - v1: each observed contact's ``contact_area`` is that of the reading that reported the
+      contact (it was the latest reading's: a false contact, gone a frame later, showed zero
+      area); world setting ``joint_encoder_noise`` (4.4e-4 rad by default, 0 in ``ideal``) on
+      the ten revolute joints of the ``joints`` observation.
     """
 
     supports_kinematic = True

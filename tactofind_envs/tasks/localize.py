@@ -1,4 +1,4 @@
-"""TactoFind/Localize-v0: find the centers of K movable objects by probing a grid."""
+"""TactoFind/Localize-v1: find the centers of K movable objects by probing a grid."""
 
 from __future__ import annotations
 
@@ -91,22 +91,38 @@ class LocalizeEnv(TactoFindEnv):
     ## Version History
     - v0: initial release. Joint control's 400-step limit now truncates (it terminated
       before the World refactor; same step count and metrics).
-    - v0 (unreleased): scenario "paper" by default (TactoFindEnv, "Scenarios"; now named
-      "assumed-real": the paper's protocol with our assumptions).
-    - v0 (unreleased): the answer's and the progress reward's K-means is
+    - v1: ``TactoFind/Localize-v1``, with every change the v1 entries list since ``-v0``;
+      ``-v0`` is retired (``gym.make`` of it raises Gymnasium's ``DeprecatedEnv``, naming
+      ``-v1``).
+    - v1: scenario "assumed-real" by default (TactoFindEnv, "Scenarios": the paper's protocol
+      in our world with our assumptions; first named "paper", still accepted as an alias).
+    - v1: the answer's and the progress reward's K-means is
       ``metrics.fast_kmeans_centers`` instead of scikit-learn's ``KMeans(n_init=4)`` (~15x
       cheaper a call). On the final maps of development scenes (1,200 of the twin: six table
       rows, seeds 0-199; 12 of physics) success is the same on every scene and the mean
       center error moves by at most 0.04 cm, none of it significant; the progress rewards
       and, on some maps, the centers (now sorted by x, then y) differ from before.
-    - v0 (unreleased): a scene's objects are in the order drawn, not the pool's
+    - v1: a scene's objects are in the order drawn from the seed, not the pool's
       (family-grouped) order, which told an agent where the target's family sat; the same
       seed now places the objects differently.
-    - v0 (unreleased): every touch reading is the sensing model's, taken once per camera frame
-      (30 Hz) and delivered a latency later, in both control modes; guarded moves run slower
-      (capped for a frame's wait) and no longer time out at those speeds; the time reward's
-      default ``time_cost`` is 0.001 per simulated second (was 0.005, which made the scripted
-      method's return negative in Localize-v0 and Retrieve-v0 at those speeds).
+    - v1: every touch reading is the sensing model's, taken once per camera frame (30 Hz) and
+      delivered ``contact_latency`` (30 ms) after it, in both control modes; guarded moves run
+      slower (their speeds capped for a frame's wait and the delay) and no longer time out at
+      those speeds; the time reward's default ``time_cost`` is 0.001 per simulated second (was
+      0.005, which made the scripted method's return negative in Localize-v0 and Retrieve-v0
+      at those speeds).
+    - v1: free-air fast-forward (world setting ``fast_forward``, default on): in primitive
+      control the hand crosses empty air in a closed-form jump instead of stepping every
+      substep, agreeing with stepping to about 1e-11 m at each contact; pushes on objects can
+      amplify that difference, so an episode may part from the stepped one
+      (``fast_forward=False`` steps every substep).
+    - v1: each observed contact's ``contact_area`` is that of the reading that reported the
+      contact (it was the latest reading's: a false contact, gone a frame later, showed zero
+      area); world setting ``joint_encoder_noise`` (4.4e-4 rad by default, 0 in ``ideal``) on
+      the ten revolute joints of the ``joints`` observation.
+    - v1: with K hidden (``known_num_objects=False``) the progress shaping no longer clusters
+      into the true K: its loss is the mean distance from each object to the nearest occupied
+      cell.
     """
 
     supports_kinematic = True

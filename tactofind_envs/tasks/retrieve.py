@@ -1,4 +1,4 @@
-"""TactoFind/Retrieve-v0: the whole job, from an unknown bin to the target lifted."""
+"""TactoFind/Retrieve-v1: the whole job, from an unknown bin to the target lifted."""
 
 from __future__ import annotations
 
@@ -25,9 +25,9 @@ class RetrieveEnv(TactoFindEnv):
 
     ## Description
     The paper's whole pipeline. The target is tapped first at a known pose (as in
-    Identify-v0), then every object stands at a random pose in the bin and nothing about the
-    bin is given: the agent probes the grid (Localize-v0's occupancy map), clusters it into K
-    candidates, taps them (Identify-v0's tap memory) and grasps one (Grasp-v0's check).
+    Identify-v1), then every object stands at a random pose in the bin and nothing about the
+    bin is given: the agent probes the grid (Localize-v1's occupancy map), clusters it into K
+    candidates, taps them (Identify-v1's tap memory) and grasps one (Grasp-v1's check).
     Success: the target rises 10 cm and is held 1 s, whatever its index among the objects.
     An object lifted together with the target does not undo it (the paper's real-world test
     "deems ... grasping to be successful if the robot is able to lift the chosen object");
@@ -55,7 +55,7 @@ class RetrieveEnv(TactoFindEnv):
 
     ## Observation Space
     ``Dict`` of flat ``Box``: the robot keys (tip_pos, contact, contact_area, joints), the map
-    keys of Localize-v0 (probed, occupied, contact_height), the tap keys of Identify-v0
+    keys of Localize-v1 (probed, occupied, contact_height), the tap keys of Identify-v1
     (target_points, target_mask, candidate_points, candidate_mask, candidate_centers,
     candidate_taps), ``clustered`` (1), in primitive control ``last_primitive`` (5: one-hot of
     the last action carried out, in the order probe, cluster, tap, relocalize, grasp; zeros
@@ -71,7 +71,7 @@ class RetrieveEnv(TactoFindEnv):
 
     ## Starting State
     K objects at random stable poses in the bin, the target's touch sequence recorded (as in
-    Identify-v0); nothing probed, no candidates.
+    Identify-v1); nothing probed, no candidates.
 
     ## Episode End
     ``terminated`` after a grasp action (primitive) or when any object has been held 10 cm up
@@ -90,7 +90,7 @@ class RetrieveEnv(TactoFindEnv):
     lifted, -1 if none), ``others_lifted`` (objects other than the target lifted and held with
     it, or instead of it), ``target_index``,
     ``successful_taps``, ``probes``, after a primitive grasp ``surface_tilt`` (deg, as in
-    Grasp-v0), and the bin's motion: ``displacement``, ``max_displacement`` (m), ``tipped``.
+    Grasp-v1), and the bin's motion: ``displacement``, ``max_displacement`` (m), ``tipped``.
 
     ## Arguments
     Those of the base env (``num_objects`` default 3) and ``grid_size`` (m, default 0.05),
@@ -100,23 +100,40 @@ class RetrieveEnv(TactoFindEnv):
     - v0: initial release. ``candidate_centres`` renamed ``candidate_centers``; info gains
       ``identified`` and ``localized_and_identified``; joint control's 1200-step limit now
       truncates (it terminated before).
-    - v0 (unreleased): scenario "paper" by default (TactoFindEnv, "Scenarios"; now named
-      "assumed-real": the paper's protocol with our assumptions);
-      observation key ``candidate_taps`` (Identify-v0's) added; then ``last_primitive``
+    - v1: ``TactoFind/Retrieve-v1``, with every change the v1 entries list since ``-v0``;
+      ``-v0`` is retired (``gym.make`` of it raises Gymnasium's ``DeprecatedEnv``, naming
+      ``-v1``).
+    - v1: scenario "assumed-real" by default (TactoFindEnv, "Scenarios": the paper's protocol
+      in our world with our assumptions; first named "paper", still accepted as an alias);
+      observation key ``candidate_taps`` (Identify's) added; then ``last_primitive``
       (a memoryless agent could not tell whether its last tap or a relocalization came last);
       then info ``surface_tilt`` after a primitive grasp.
-    - v0 (unreleased): a scene's objects are in the order drawn, not the pool's
+    - v1: a scene's objects are in the order drawn from the seed, not the pool's
       (family-grouped) order, which told an agent where the target's family sat; the same
       seed now places the objects differently.
-    - v0 (unreleased): info ``identified`` means the chosen candidate is the target (by the
+    - v1: info ``identified`` means the chosen candidate is the target (by the
       candidates' one-to-one matching to the objects), no longer that its center lay within
       7.5 cm of the target: two candidates can both lie that close to it, and only one stands
       for it. The distance test is kept as ``grasped_near_target``.
-    - v0 (unreleased): every touch reading is the sensing model's, taken once per camera frame
-      (30 Hz) and delivered a latency later, in both control modes; guarded moves run slower
-      (capped for a frame's wait) and no longer time out at those speeds; the time reward's
-      default ``time_cost`` is 0.001 per simulated second (was 0.005, which made the scripted
-      method's return negative in Localize-v0 and Retrieve-v0 at those speeds).
+    - v1: every touch reading is the sensing model's, taken once per camera frame (30 Hz) and
+      delivered ``contact_latency`` (30 ms) after it, in both control modes; guarded moves run
+      slower (their speeds capped for a frame's wait and the delay) and no longer time out at
+      those speeds; the time reward's default ``time_cost`` is 0.001 per simulated second (was
+      0.005, which made the scripted method's return negative in Localize-v0 and Retrieve-v0
+      at those speeds).
+    - v1: free-air fast-forward (world setting ``fast_forward``, default on): in primitive
+      control the hand crosses empty air in a closed-form jump instead of stepping every
+      substep, agreeing with stepping to about 1e-11 m at each contact; pushes on objects can
+      amplify that difference, so an episode may part from the stepped one
+      (``fast_forward=False`` steps every substep).
+    - v1: each observed contact's ``contact_area`` is that of the reading that reported the
+      contact (it was the latest reading's: a false contact, gone a frame later, showed zero
+      area); world setting ``joint_encoder_noise`` (4.4e-4 rad by default, 0 in ``ideal``) on
+      the ten revolute joints of the ``joints`` observation.
+    - v1: success is the target lifted and held, whatever its index (it was the lowest index
+      lifted, so the target lifted together with a lower-indexed neighbour failed); objects
+      lifted with the target do not undo it (info ``others_lifted`` counts them); joint
+      control holds each object's lift on its own timer.
     """
 
     supports_kinematic = True

@@ -34,7 +34,7 @@ DEFAULT_SCENARIO = "assumed-real"
 SCENARIO_ALIASES = {"paper": DEFAULT_SCENARIO}
 
 # m, mean 3-object center error of scripted localization under the default scenario, measured
-# on development seeds 100..111 (train split): 1.6 cm. Identify-v0 and Grasp-v0 start from it.
+# on development seeds 100..111 (train split): 1.6 cm. Identify-v1 and Grasp-v1 start from it.
 MEASURED_LOCALIZATION_ERROR = 0.016
 
 _CLUTTER = {"num_objects": 6, "min_gap": 0.0, "clustered": True, "poses": "any",

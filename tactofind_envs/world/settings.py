@@ -161,7 +161,7 @@ class WorldSettings:
     num_objects: int = setting(3, "objects in the bin (the task's default; a ValueError when "
                                "they cannot fit)", kind="count", high=MAX_NUM_OBJECTS,
         source=PAPER, basis="\"We evaluated this for scenes with 3 objects.\" (Baselines and "
-        "Evaluation Metrics; Identify-v0's 5: \"identifying the correct object out of 5 unique "
+        "Evaluation Metrics; Identify-v1's 5: \"identifying the correct object out of 5 unique "
         "object instances that are randomly placed in the bin\")")
     object_split: str = setting("train", "split of the committed object set (val, test: novel)",
                                 kind="choice", choices=SPLITS,

@@ -39,7 +39,7 @@ from .dataset import (
 DEFAULT_TAPPING = {"friction": 0.5, "static_objects": False, "sensor_noise": 0.0,
                    "relocalize": True, "num_objects": 1}
 # num_objects > 1: the tapped object shares the bin with num_objects - 1 distractors drawn
-# from the same split by the rollout's seed (``tap_among``), as in Identify-v0's bins.
+# from the same split by the rollout's seed (``tap_among``), as in Identify-v1's bins.
 DISTRACTOR_DRAWS = 20  # draws of other distractors when the drawn ones do not fit around it
 
 # Per-process state of the default pool, set by _init_worker (fork inherits injected callables).

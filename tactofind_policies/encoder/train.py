@@ -56,7 +56,7 @@ def resolve_split(data, split: str) -> TouchDataset | None:
     """``data/split`` if it exists, else ``data`` itself for the train split, else None.
     Several roots (a list) pool their sequences object by object: tapping alone and among
     distractors, say, so a positive pair can span both conditions, as a query tapped alone
-    and its candidate tapped in the bin do in Identify-v0. Each pooled sequence's ``source`` is
+    and its candidate tapped in the bin do in Identify-v1. Each pooled sequence's ``source`` is
     its root's index in ``data``."""
     if isinstance(data, (list, tuple)):
         found = [(i, resolve_split(root, split)) for i, root in enumerate(data)]
@@ -84,7 +84,7 @@ class PairSampler:
 
     ``pairs="any"`` draws the two poses from all of an object's sequences. ``"across"`` draws
     them from two different pooled roots (sequence ``source``) where the object has more than
-    one, so every positive pair spans two tapping conditions, as Identify-v0's query (tapped
+    one, so every positive pair spans two tapping conditions, as Identify-v1's query (tapped
     alone) and its candidate (tapped among neighbours) do.
     """
 

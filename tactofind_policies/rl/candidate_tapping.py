@@ -1,7 +1,7 @@
-"""Candidate-level actions for Identify-v0: the agent picks *which* candidate to tap next and
+"""Candidate-level actions for Identify-v1: the agent picks *which* candidate to tap next and
 *when* to name one; the paper's tapping rule picks the level.
 
-Identify-v0's primitive space has ``N * 20 + 2N`` actions (a tap per candidate and level,
+Identify-v1's primitive space has ``N * 20 + 2N`` actions (a tap per candidate and level,
 relocalize, declare). Most taps are useless (levels above an object, the same level twice), so
 an agent exploring uniformly spends its episodes on them, and declaring early wins. The scripted
 policy's skill is in two decisions only: the order of the candidates and the moment to stop.
@@ -15,7 +15,7 @@ policy's skill is in two decisions only: the order of the candidates and the mom
 ``action_masks()`` marks taps of a candidate whose tapping is finished invalid. The next level
 is a function of the observation (``next_levels``: taps made per level and which touched), so
 ``tactofind_policies.learned`` maps a trained agent's choice back to env actions on a plain
-Identify-v0 (``CandidateActionMapper``) and the same evaluation code scores it.
+Identify-v1 (``CandidateActionMapper``) and the same evaluation code scores it.
 """
 
 from __future__ import annotations
@@ -88,7 +88,7 @@ class CandidateActionMapper:
 
 
 class CandidateTapping(gym.Wrapper, gym.utils.RecordConstructorArgs):
-    """Identify-v0 with candidate-level actions (see the module); one agent step is a tap and,
+    """Identify-v1 with candidate-level actions (see the module); one agent step is a tap and,
     when it touched, the relocalization after it (rewards summed)."""
 
     def __init__(self, env: gym.Env):
@@ -97,7 +97,7 @@ class CandidateTapping(gym.Wrapper, gym.utils.RecordConstructorArgs):
         base = env.unwrapped
         layout = getattr(base, "action_layout", None)
         if layout is None or "declare" not in layout.names:
-            raise ValueError("CandidateTapping needs Identify-v0 in primitive control "
+            raise ValueError("CandidateTapping needs Identify-v1 in primitive control "
                              f"(an action layout with 'declare'); got {env.spec.id if env.spec else env}")
         self.n = int(base.num_objects)
         self.mapper = CandidateActionMapper(layout, self.n)
@@ -125,11 +125,11 @@ class CandidateTapping(gym.Wrapper, gym.utils.RecordConstructorArgs):
 
 
 def wrap_actions(env: gym.Env, task: str, actions: str) -> gym.Env:
-    """``actions="candidate"`` wraps Identify-v0 in CandidateTapping; "env" leaves it."""
+    """``actions="candidate"`` wraps Identify-v1 in CandidateTapping; "env" leaves it."""
     if actions not in ACTIONS:
         raise ValueError(f"actions={actions!r} is not one of {ACTIONS}")
     if actions == "env":
         return env
-    if task.split("/")[-1] != "Identify-v0":
-        raise ValueError(f"actions='candidate' is for Identify-v0 only, not {task!r}")
+    if task.split("/")[-1] != "Identify-v1":
+        raise ValueError(f"actions='candidate' is for Identify-v1 only, not {task!r}")
     return CandidateTapping(env)

@@ -1,6 +1,6 @@
 """Touch similarity as an observation feature, so an agent can decide which candidate is the target.
 
-Identify-v0 and Retrieve-v0 observe raw contact points in the world frame: the target's taken at
+Identify-v1 and Retrieve-v1 observe raw contact points in the world frame: the target's taken at
 the bin center, each candidate's wherever it stands. Comparing them is what the paper's touch
 encoder does, and an MLP policy cannot learn that comparison from reward alone. The
 ``TouchSimilarity`` wrapper adds ``candidate_similarity`` (N): the cosine between each
@@ -96,14 +96,14 @@ def similarity_space(observation_space: spaces.Dict) -> spaces.Dict:
 
 
 class TouchSimilarity(gym.ObservationWrapper, gym.utils.RecordConstructorArgs):
-    """Adds ``candidate_similarity`` to Identify-v0 / Retrieve-v0 observations (see the module)."""
+    """Adds ``candidate_similarity`` to Identify-v1 / Retrieve-v1 observations (see the module)."""
 
     def __init__(self, env: gym.Env, matcher="histogram"):
         gym.utils.RecordConstructorArgs.__init__(self, matcher=matcher)
         gym.ObservationWrapper.__init__(self, env)
         if "candidate_mask" not in env.observation_space.spaces:
             raise ValueError(f"TouchSimilarity needs an observation with 'candidate_mask' "
-                             f"(Identify-v0, Retrieve-v0); got keys {list(env.observation_space)}")
+                             f"(Identify-v1, Retrieve-v1); got keys {list(env.observation_space)}")
         self.features = SimilarityFeatures(matcher)
         self.observation_space = similarity_space(env.observation_space)
 
@@ -114,7 +114,7 @@ class TouchSimilarity(gym.ObservationWrapper, gym.utils.RecordConstructorArgs):
         return self.env.unwrapped.action_masks()
 
 
-FEATURES = {"Identify-v0": TouchSimilarity, "Retrieve-v0": TouchSimilarity}
+FEATURES = {"Identify-v1": TouchSimilarity, "Retrieve-v1": TouchSimilarity}
 
 
 def wrap_features(env: gym.Env, task: str, matcher: str = "histogram") -> gym.Env:

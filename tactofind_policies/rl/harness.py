@@ -28,16 +28,16 @@ from tactofind_policies.rl.teachers import runs_with_a_teacher, teacher_of
 
 ALGOS = ("ppo", "maskable_ppo", "sac")
 CONTROLS = ("primitive", "joint")
-TASKS = ("Localize-v0", "Identify-v0", "Grasp-v0", "Retrieve-v0")
+TASKS = ("Localize-v1", "Identify-v1", "Grasp-v1", "Retrieve-v1")
 VEC_ENVS = ("subproc", "dummy")
 FORKSERVER_PRELOAD = ("stable_baselines3.common.vec_env", "tactofind_envs.tasks.retrieve",
                       "tactofind_policies.rl.harness")
 # The metrics each task reports in its final info (SI units), as table columns.
 METRICS = {
-    "Localize-v0": ("center_error", "displacement", "probes"),
-    "Identify-v0": ("successful_taps", "taps", "displacement"),
-    "Grasp-v0": ("lift", "displacement"),
-    "Retrieve-v0": ("center_error", "successful_taps", "probes", "displacement"),
+    "Localize-v1": ("center_error", "displacement", "probes"),
+    "Identify-v1": ("successful_taps", "taps", "displacement"),
+    "Grasp-v1": ("lift", "displacement"),
+    "Retrieve-v1": ("center_error", "successful_taps", "probes", "displacement"),
 }
 
 
@@ -57,7 +57,7 @@ def _actions():
 class RLConfig:
     """One benchmark run: an algorithm on a task, trained with ``len(seeds)`` seeds."""
 
-    task: str = option("Localize-v0", help="the task",
+    task: str = option("Localize-v1", help="the task",
                        choices=TASKS + tuple(f"TactoFind/{t}" for t in TASKS))
     algo: str = option("ppo", help="the SB3 algorithm", choices=ALGOS)
     control: str = option("primitive", help="the action space", choices=CONTROLS)
@@ -100,7 +100,7 @@ class RLConfig:
                              help="matcher of the candidate_similarity feature (Identify, "
                                   "Retrieve; rl.features)")
     actions: str = option("env", choices=_actions,
-                          help="candidate: Identify-v0 agents choose which candidate to tap "
+                          help="candidate: Identify-v1 agents choose which candidate to tap "
                                "and when to declare, the paper's rule picks the level "
                                "(rl.candidate_tapping)")
     warm_start: int = option(0, metavar="EPISODES",
@@ -142,8 +142,8 @@ class RLConfig:
             raise ValueError(f"similarity={self.similarity!r} is not one of {_matchers()}")
         if self.actions not in _actions():
             raise ValueError(f"actions={self.actions!r} is not one of {_actions()}")
-        if self.actions == "candidate" and (self.task != "Identify-v0" or self.control != "primitive"):
-            raise ValueError("actions='candidate' is for Identify-v0 in primitive control, "
+        if self.actions == "candidate" and (self.task != "Identify-v1" or self.control != "primitive"):
+            raise ValueError("actions='candidate' is for Identify-v1 in primitive control, "
                              f"not {self.task} in {self.control} control")
         if self.warm_start < 0 or (self.warm_start and not self.has_teacher):
             raise ValueError(f"warm_start={self.warm_start}: demonstration episodes (>= 0) "
@@ -417,7 +417,7 @@ def evaluate_scripted(cfg: RLConfig) -> list[dict]:
 
 
 def evaluate_joint_teacher(cfg: RLConfig) -> list[dict]:
-    """Joint-control Grasp-v0: the scripted grasp as setpoint deltas (the warm start's
+    """Joint-control Grasp-v1: the scripted grasp as setpoint deltas (the warm start's
     teacher, tactofind_policies.joint_grasp) on the evaluation seeds of the learned agents."""
     from tactofind_policies.joint_grasp import JointCagingGraspPolicy
 
@@ -454,7 +454,7 @@ def train_and_evaluate(cfg: RLConfig, map_fn=None) -> dict:
         results["learned"][seed] = done[seed]["learned"]
         results["models"][seed] = done[seed].get("model")
     results["scripted"] = evaluate_scripted(cfg)
-    if cfg.task == "Grasp-v0" and cfg.control == "joint":
+    if cfg.task == "Grasp-v1" and cfg.control == "joint":
         results["scripted_joint"] = evaluate_joint_teacher(cfg)
     results["metrics"] = METRICS[cfg.task]
     results["wall"] = time.perf_counter() - start

@@ -29,11 +29,11 @@ class Teacher(NamedTuple):
 
 
 TEACHERS = (
-    Teacher("candidate", "Identify-v0", "primitive", "maskable_ppo", "candidate",
+    Teacher("candidate", "Identify-v1", "primitive", "maskable_ppo", "candidate",
             "candidate tapping (rl.warm_start.teacher_action)"),
-    Teacher("pipeline", "Retrieve-v0", "primitive", "maskable_ppo", "env",
+    Teacher("pipeline", "Retrieve-v1", "primitive", "maskable_ppo", "env",
             "the scripted pipeline (tactofind_policies.retrieval.RetrievePolicy)"),
-    Teacher("joint_grasp", "Grasp-v0", "joint", "ppo", "env",
+    Teacher("joint_grasp", "Grasp-v1", "joint", "ppo", "env",
             "the caging grasp as setpoint deltas (tactofind_policies.joint_grasp)"),
 )
 

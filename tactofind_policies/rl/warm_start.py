@@ -1,7 +1,7 @@
 """Warm start: behaviour cloning of the scripted method before reinforcement learning.
 
-Agents trained from scratch settle early on these tasks (a fresh Identify-v0 agent declares at
-random; Retrieve-v0 learns to grasp without tapping), so a run may start from demonstrations.
+Agents trained from scratch settle early on these tasks (a fresh Identify-v1 agent declares at
+random; Retrieve-v1 learns to grasp without tapping), so a run may start from demonstrations.
 ``teacher_data(cfg, episodes)`` runs the run's scripted teacher (``teacher_for``) on scenes
 seeded ``WARM_START_SEED_BASE + i`` (development seeds, below the published ones);
 ``minari_demonstrations(dataset, gamma)`` reads the same from a Minari dataset (``tactofind
@@ -93,7 +93,7 @@ class JointGraspTeacher:
         return False
 
 
-RETRIEVE_DECISIONS = ("cluster", "grasp")  # Retrieve-v0's actions weighted like declares
+RETRIEVE_DECISIONS = ("cluster", "grasp")  # Retrieve-v1's actions weighted like declares
 
 
 def teacher_for(cfg, env):

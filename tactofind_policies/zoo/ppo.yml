@@ -1,10 +1,10 @@
 # RL Zoo (rl_zoo3) hyperparameters: PPO on every TactoFind task in primitive control
 # (Discrete macro actions; invalid ones are cheap no-ops). Those of tactofind bench rl
 # (tactofind_policies.rl.harness). Train with, e.g.:
-#   python -m rl_zoo3.train --algo ppo --env TactoFind/Localize-v0 \
+#   python -m rl_zoo3.train --algo ppo --env TactoFind/Localize-v1 \
 #     --gym-packages tactofind_envs --conf-file tactofind_policies/zoo/ppo.yml
 
-TactoFind/Localize-v0:
+TactoFind/Localize-v1:
   policy: MultiInputPolicy
   n_timesteps: !!float 2e5
   n_envs: 4
@@ -18,7 +18,7 @@ TactoFind/Localize-v0:
   env_kwargs:
     control: primitive
 
-TactoFind/Identify-v0:
+TactoFind/Identify-v1:
   policy: MultiInputPolicy
   n_timesteps: !!float 2e5
   n_envs: 4
@@ -32,7 +32,7 @@ TactoFind/Identify-v0:
   env_kwargs:
     control: primitive
 
-TactoFind/Grasp-v0:
+TactoFind/Grasp-v1:
   policy: MultiInputPolicy
   n_timesteps: !!float 2e5
   n_envs: 4
@@ -46,7 +46,7 @@ TactoFind/Grasp-v0:
   env_kwargs:
     control: primitive
 
-TactoFind/Retrieve-v0:
+TactoFind/Retrieve-v1:
   policy: MultiInputPolicy
   n_timesteps: !!float 2e5
   n_envs: 4

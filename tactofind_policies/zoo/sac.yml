@@ -1,9 +1,9 @@
 # RL Zoo (rl_zoo3) hyperparameters: SAC on every TactoFind task in joint control
 # (Box(-1, 1) setpoint deltas). Those of tactofind bench rl (tactofind_policies.rl.harness).
-#   python -m rl_zoo3.train --algo sac --env TactoFind/Grasp-v0 \
+#   python -m rl_zoo3.train --algo sac --env TactoFind/Grasp-v1 \
 #     --gym-packages tactofind_envs --conf-file tactofind_policies/zoo/sac.yml
 
-TactoFind/Localize-v0:
+TactoFind/Localize-v1:
   policy: MultiInputPolicy
   n_timesteps: !!float 1e6
   learning_rate: !!float 3e-4
@@ -17,7 +17,7 @@ TactoFind/Localize-v0:
   env_kwargs:
     control: joint
 
-TactoFind/Identify-v0:
+TactoFind/Identify-v1:
   policy: MultiInputPolicy
   n_timesteps: !!float 1e6
   learning_rate: !!float 3e-4
@@ -31,7 +31,7 @@ TactoFind/Identify-v0:
   env_kwargs:
     control: joint
 
-TactoFind/Grasp-v0:
+TactoFind/Grasp-v1:
   policy: MultiInputPolicy
   n_timesteps: !!float 1e6
   learning_rate: !!float 3e-4
@@ -45,7 +45,7 @@ TactoFind/Grasp-v0:
   env_kwargs:
     control: joint
 
-TactoFind/Retrieve-v0:
+TactoFind/Retrieve-v1:
   policy: MultiInputPolicy
   n_timesteps: !!float 1e6
   learning_rate: !!float 3e-4

@@ -30,9 +30,13 @@ import gymnasium as gym
 import numpy as np
 
 import tactofind_envs  # noqa: F401  (registers the ids)
+from tactofind_envs.registration import task_id
 
 GOLDEN_FILE = Path(__file__).with_name("episodes.json")
 SEEDS = (0, 1, 2)
+# The tasks as the keys name them: recorded as -v0 ids, kept so; an episode makes the task's
+# current id (``task_id``: TactoFind/Localize-v1), and a change that claims "behaviour
+# unchanged" across the -v1 rename reproduces them all.
 TASKS = ("Localize-v0", "Identify-v0", "Grasp-v0", "Retrieve-v0")
 TWIN_TASKS = ("Localize-v0", "Identify-v0", "Retrieve-v0")
 JOINT_STEPS = 30
@@ -90,7 +94,7 @@ def plain(value):
 def scripted_episode(task: str, seed: int, world: GoldenWorld = IDEAL) -> dict:
     from tactofind_policies import scripted_policy
 
-    env = gym.make(f"TactoFind/{task}", **world.keywords)
+    env = gym.make(task_id(task), **world.keywords)
     policy = scripted_policy(env, world.policy_variant)
     obs, _ = env.reset(seed=seed)
     actions, rewards = [], []
@@ -107,7 +111,7 @@ def scripted_episode(task: str, seed: int, world: GoldenWorld = IDEAL) -> dict:
 
 
 def joint_episode(task: str, seed: int, world: GoldenWorld = IDEAL) -> dict:
-    env = gym.make(f"TactoFind/{task}", control="joint", **world.keywords)
+    env = gym.make(task_id(task), control="joint", **world.keywords)
     obs, _ = env.reset(seed=seed)
     rng = np.random.default_rng(seed)
     rewards = []
