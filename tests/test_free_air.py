@@ -194,3 +194,19 @@ def test_a_move_that_ends_on_a_jump_leaves_kinematics_as_stepping_does():
         np.testing.assert_allclose(at_j, at, rtol=0, atol=AT_CONTACT)
         assert clock_j == pytest.approx(clock, abs=1e-9)
     assert ended_on_a_jump > 0  # the case this test is about happened
+
+
+def test_untouched_frames_take_the_sensing_models_short_path_to_the_same_readings(monkeypatch):
+    """A jump's frames carry no force: with nothing to draw the sensing model skips its
+    classifier, and every reading, clock and stop is as through the full path."""
+    runs = []
+    for short in (True, False):
+        monkeypatch.setattr(free_air.JumpReadout, "untouched", short)
+        results, jumped, _ = _probes(True, 12, CELLS[:3], contact_debounce=2)
+        runs.append((results, jumped))
+    (short, jumped_short), (full, jumped_full) = runs
+    assert jumped_short == jumped_full > 0
+    for (contact, tips, state, clock), (contact_f, tips_f, state_f, clock_f) in zip(
+            short, full, strict=True):
+        assert np.array_equal(contact, contact_f) and clock == clock_f
+        assert np.array_equal(tips, tips_f) and np.array_equal(state, state_f)
