@@ -40,14 +40,17 @@ def test_rescoring_the_joint_grasp_agent_reproduces_its_training_runs_episodes()
     evaluation episodes come back the same. That world: every body awake (island sleeping came
     later), joint control reading contacts at every substep with no delay (before readings at
     the camera rate, joint control skipped the sensing model), the time reward of then
-    (``time_cost`` 0.005), on the objects it was evaluated on then (`train`; RL evaluates on
-    `val` since)."""
+    (``time_cost`` 0.005), exact joint readings (``joint_encoder_noise`` came later), on the
+    objects it was evaluated on then (`train`; RL evaluates on `val` since). One change has no
+    setting to undo it: since -v1 an observed contact's area is that of the reading that
+    reported the contact (fbd17e8), which the agent observes; its episodes keep their lengths
+    and outcomes, and their returns move by at most 0.3 % (measured: 0.24 % on the second)."""
     published = json.loads((RESULTS / "rl_grasp_joint_ppo_warm_start.json").read_text())
     meta = json.loads((AGENTS_DIR / "grasp_joint.json").read_text())
     assert published["config"]["steps"] == meta["steps"]
     assert published["config"]["keep_clone"] == meta["keep_clone"]
     then_world = {"island_sleep": False, "sensor_rate": None, "contact_latency": 0.0,
-                  "time_cost": 0.005}
+                  "time_cost": 0.005, "joint_encoder_noise": 0.0}
     result = shipped.score("grasp_joint", episodes=2, world=then_world, object_split="train")
     assert result["eval_object_split"] == "train"
     now = result["episodes"]["learned"]
@@ -55,7 +58,7 @@ def test_rescoring_the_joint_grasp_agent_reproduces_its_training_runs_episodes()
     assert [e["seed"] for e in now] == [e["seed"] for e in then]
     assert [(e["length"], e["is_success"]) for e in now] == \
         [(e["length"], e["is_success"]) for e in then]
-    assert [e["return"] for e in now] == pytest.approx([e["return"] for e in then], rel=1e-5)
+    assert [e["return"] for e in now] == pytest.approx([e["return"] for e in then], rel=3e-3)
     assert len(result["episodes"]["scripted"]) == 2
 
 

@@ -63,7 +63,10 @@ class LocalizeEnv(TactoFindEnv):
     ``reward_progress``: ``progress_weight`` (10) x decrease of the center error of the current
     K-means answer (capped at 0.25 m; a potential difference, so it telescopes to the final
     error). With K hidden the shaping has no K to cluster with (the true K is not used): its
-    loss is the mean distance from each object to the nearest occupied cell; ``reward_time``: -``time_cost`` (0.001) per simulated second; ``reward_invalid``:
+    loss is the mean distance from each object to the nearest occupied cell until the answer,
+    whose center error (with the K it names) is the last potential, so the sum still
+    telescopes to the answer's error; ``reward_time``: -``time_cost`` (0.001) per simulated
+    second; ``reward_invalid``:
     -``invalid_action_cost`` (0.01) for a repeated probe; ``reward_success``:
     ``success_reward`` (1) at the end when localization succeeds. Each term is in ``info``.
 
@@ -122,7 +125,7 @@ class LocalizeEnv(TactoFindEnv):
       the ten revolute joints of the ``joints`` observation.
     - v1: with K hidden (``known_num_objects=False``) the progress shaping no longer clusters
       into the true K: its loss is the mean distance from each object to the nearest occupied
-      cell.
+      cell, and the answer's center error at the end (the sum telescopes to it).
     """
 
     supports_kinematic = True
@@ -209,12 +212,17 @@ class LocalizeEnv(TactoFindEnv):
         else:
             self._contact, self._area = self.world.joint_step(action), None
             changed = self.map.mark_contacts(self._contact, self.world.tip_positions())
-        loss = self._center_loss() if changed else self._loss
+        end = self._end_metrics() if done else None
+        if done and not self.settings.known_num_objects:
+            # the answer names K: its error is the last potential (the sum telescopes to it)
+            loss = min(float(end["center_error"]), LOSS_CAP)
+        else:
+            loss = self._center_loss() if changed else self._loss
         info["reward_progress"] = self.progress_weight * (self._loss - loss)
         self._loss = loss
         info["probes"] = int(self.map.probed.sum())
         info["sim_time"] = float(self.world.data.time)
-        return info, (self._end_metrics() if done else None)
+        return info, end
 
     def _end_metrics(self) -> dict:
         predicted = self.predicted_centers()
