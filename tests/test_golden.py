@@ -68,6 +68,15 @@ The keys name the tasks as recorded, by their ``-v0`` ids; since the ids became 
 version for the changes each task's Version History lists since ``-v0``, every one of them
 recorded here already) an episode makes the task's current id, and every golden reproduced.
 
+The scripted Localize-v0 and Retrieve-v0 episodes of ``ideal`` and ``paper/`` (12) were
+re-recorded when a guarded descent went straight down from the mount's setpoint instead of
+from where the servo had the mount (which was up to the 1 mm arrival tolerance off the cell,
+so the probe line drifted sideways): ten keep every action (center errors moved: ``ideal`` by
+at most 1 mm, ``paper/`` Localize-v0 seed 1 from 1.7 to 3.7 cm after a push), ``paper/``
+Retrieve-v0 seeds 1 and 2 part later on (same outcomes). Every Identify-v0 and Grasp-v0,
+joint and twin golden reproduced. The free-air fast-forward before it (golden worlds replay
+``fast_forward=False``) reproduced every golden bit for bit.
+
 Actions must match exactly; rewards and info values to 1e-9 (sums may reorder).
 """
 

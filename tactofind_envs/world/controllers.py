@@ -452,12 +452,13 @@ class Controller:
         return done
 
     def descend(self, speed: float = PROBE_SPEED, floor: float = 0.0) -> ContactResult:
-        """Guarded descent: straight down until any fingertip touches, or the tips are
+        """Guarded descent: straight down from the mount's setpoint (the line it was sent
+        to, not where the servo has it now) until any fingertip touches, or the tips are
         ``TABLE_MARGIN`` above ``floor`` (the table top), whichever comes first."""
         lowest_tip = self.hand.tip_positions(self.data)[:, 2].min() - C.TIP_RADIUS
-        mount = self.hand.mount_position(self.data)
-        z_stop = mount[2] - (lowest_tip - floor - TABLE_MARGIN)
-        return self.move_mount((mount[0], mount[1], z_stop), speed=speed, guard=True)
+        z_stop = self.hand.mount_position(self.data)[2] - (lowest_tip - floor - TABLE_MARGIN)
+        x, y = self.mount_setpoint[:2]
+        return self.move_mount((x, y, z_stop), speed=speed, guard=True)
 
     # -- fingers ----------------------------------------------------------------------------
     def move_fingers(self, pose, speed: float = FINGER_SPEED, timeout: float = 2.0) -> None:
