@@ -136,6 +136,39 @@ def run(keyword: str, value, scenes: int, path: Path, seed_start: int = SEED_STA
             out.flush()
 
 
+def reset_signature(task: str, keywords: dict, seed: int) -> dict:
+    """What a reset leaves (the sensing clock and every observation entry): Identify's and
+    Retrieve's resets already probe and tap (the target's presentation), so two values can
+    part before the first step."""
+    import gymnasium as gym
+
+    import tactofind_envs  # noqa: F401
+
+    env = gym.make(task, **keywords)
+    obs, _ = env.reset(seed=seed)
+    world = env.unwrapped.world
+    signature = {"clock": int(world.sensing.clock),
+                 "obs": {k: np.asarray(v, float).round(9).tolist() for k, v in obs.items()}}
+    env.close()
+    return signature
+
+
+def compare_resets(keyword: str, values: tuple[str, str], path: Path) -> None:
+    """For every paired scene whose traces differ, whether the two values' resets already
+    differ (one JSON line per scene)."""
+    spec = {row: (task, keywords) for row, task, keywords, _ in ROWS}
+    done = _done(path) if path.exists() else set()
+    with path.open("a") as out:
+        for row, seed in differing(keyword, values):
+            if (row, seed) in done:
+                continue
+            task, keywords = spec[row]
+            a, b = (reset_signature(task, {**keywords, keyword: _value(v)}, seed) for v in values)
+            out.write(json.dumps({"row": row, "seed": seed, "reset_differs": a != b,
+                                  "clocks": [a["clock"], b["clock"]]}) + "\n")
+            out.flush()
+
+
 def differing(keyword: str, values: tuple[str, str]) -> list:
     """(row, seed) of the paired scenes whose traces differ."""
     off, on = (_records(RESULTS / f"agreement_{keyword}_{v}.jsonl") for v in values)
@@ -176,10 +209,14 @@ def _parting(a: dict, b: dict) -> dict | None:
             "pushed_before": moved[k - 1] if 0 < k <= len(moved) else 0.0}
 
 
-def _cause(parting: dict, baseline: dict, nudged: dict | None) -> str:
-    """A differing scene's cause, from its records: whether stepping itself parts under a
-    nudge the size of a jump's rounding (the scene is chaotic at that scale), and how far
-    the objects had been pushed before the traces parted."""
+def _cause(parting: dict, baseline: dict, nudged: dict | None, reset: dict | None) -> str:
+    """A differing scene's cause, from its records: whether the resets already differ (the
+    target's presentation taps), whether stepping itself parts under a nudge the size of a
+    jump's rounding (the scene is chaotic at that scale), and how far the objects had been
+    pushed before the traces parted."""
+    if reset is not None and reset["reset_differs"]:
+        return ("parted in the reset (the target's presentation taps; the reset's clocks "
+                f"{reset['clocks'][0]} and {reset['clocks'][1]} substeps)")
     pushed = parting["pushed_before"]
     before = (f"an object pushed {pushed * 100:.1f} cm before" if pushed >= 1e-4
               else "no object moved before")
@@ -195,6 +232,8 @@ def summarise(keyword: str, values: tuple[str, str], out: Path, made_at: str = "
     from tactofind.bench.provenance import provenance
 
     off, on = (_records(RESULTS / f"agreement_{keyword}_{v}.jsonl") for v in values)
+    resets_path = RESULTS / f"agreement_{keyword}_resets.jsonl"
+    resets = _records(resets_path) if resets_path.exists() else {}
     control_path = RESULTS / f"agreement_{keyword}_{values[0]}_nudged.jsonl"
     control = _records(control_path) if control_path.exists() else {}
     nudges = {r.get("nudge") for r in control.values()}
@@ -241,16 +280,22 @@ def summarise(keyword: str, values: tuple[str, str], out: Path, made_at: str = "
     lines += ["", "Agreement passes on every row." if passed_all else
               f"Agreement **fails** on: {', '.join(failed)}."]
     if partings:
-        pushed = sum(p[2]["pushed_before"] >= 1e-4 for p in partings)
-        checked = [p for p in partings if (p[0], p[1]) in control]
+        in_reset = [p for p in partings if resets.get((p[0], p[1]), {}).get("reset_differs")]
+        after = [p for p in partings if p not in in_reset]
+        pushed = sum(p[2]["pushed_before"] >= 1e-4 for p in after)
+        checked = [p for p in after if (p[0], p[1]) in control]
         chaotic = sum(_parting(p[3], control[(p[0], p[1])]) is not None for p in checked)
         lines += ["", "## Scenes whose results differ", "",
-                  f"{len(partings)} scenes; in {pushed} of them an object had been pushed before "
-                  f"the traces parted. Control: {len(checked)} of them replayed with "
-                  f"`{keyword}={values[0]}` and the mount nudged {nudge_text} after reset (what "
+                  f"{len(partings)} scenes. {len(in_reset)} of them part in the reset already "
+                  "(Identify's and Retrieve's resets present the target and tap it, pushing "
+                  f"it; resets compared for {len(resets)} scenes). Of the {len(after)} that "
+                  f"part after the reset, in {pushed} an object had been pushed before the "
+                  f"traces parted. Control: {len(checked)} of these replayed with "
+                  f"`{keyword}={values[0]}` and the hand nudged {nudge_text} up after reset (what "
                   f"a jump's rounding moves it); {chaotic} of those part from the baseline too, "
-                  "so there the scene itself, not the jump, decides: contact amplifies a "
-                  "difference of that size.", "",
+                  "so there stepping itself parts at that scale: contact amplifies a "
+                  "difference of that size. The rest part at the jump's own difference, which "
+                  "one nudge does not reproduce.", "",
                   f"| row | seed | first differing step | {values[0]} | {values[1]} | "
                   f"steps | success ({values[0]} → {values[1]}) | cause |",
                   "|---|---|---|---|---|---|---|---|"]
@@ -258,7 +303,7 @@ def summarise(keyword: str, values: tuple[str, str], out: Path, made_at: str = "
             lines.append(f"| {row} | {seed} | {parting['step']} | `{parting['was']}` | "
                          f"`{parting['now']}` | {parting['steps'][0]} → {parting['steps'][1]} | "
                          f"{x['is_success']} → {y['is_success']} | "
-                         f"{_cause(parting, x, control.get((row, seed)))} |")
+                         f"{_cause(parting, x, control.get((row, seed)), resets.get((row, seed)))} |")
     lines += ["", *provenance(f"{seeds[0]}..{seeds[-1]} (development)", 0.0,
                               "1 process per value")]
     out.write_text("\n".join(lines) + "\n")
@@ -278,6 +323,8 @@ def main() -> None:
     parser.add_argument("--nudge", type=float, default=0.0,
                         help="replay only the differing scenes with the mount moved this far "
                              "(m) after reset: the control run")
+    parser.add_argument("--resets", action="store_true",
+                        help="for the scenes that differ, whether the resets already differ")
     parser.add_argument("--made-at", default="",
                         help="for --summarise: the commit the records were made at")
     args = parser.parse_args()
@@ -285,8 +332,12 @@ def main() -> None:
         summarise(args.keyword, tuple(args.values), RESULTS / f"agreement_{args.keyword}.md",
                   args.made_at)
         return
+    if args.resets:
+        compare_resets(args.keyword, tuple(args.values),
+                       RESULTS / f"agreement_{args.keyword}_resets.jsonl")
+        return
     if args.value is None:
-        parser.error("--value is required unless --summarise")
+        parser.error("--value is required unless --summarise or --resets")
     if args.nudge:
         units = differing(args.keyword, tuple(args.values))
         run(args.keyword, _value(args.value), 0,
