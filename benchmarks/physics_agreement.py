@@ -221,7 +221,7 @@ def _cause(parting: dict, baseline: dict, nudged: dict | None, reset: dict | Non
     before = (f"an object pushed {pushed * 100:.1f} cm before" if pushed >= 1e-4
               else "no object moved before")
     if nudged is None:
-        return f"{before}; no control run"
+        return before
     control = _parting(baseline, nudged)
     if control is None:
         return f"{before}; stepping with the nudge keeps the baseline's results"
@@ -285,17 +285,21 @@ def summarise(keyword: str, values: tuple[str, str], out: Path, made_at: str = "
         pushed = sum(p[2]["pushed_before"] >= 1e-4 for p in after)
         checked = [p for p in after if (p[0], p[1]) in control]
         chaotic = sum(_parting(p[3], control[(p[0], p[1])]) is not None for p in checked)
-        lines += ["", "## Scenes whose results differ", "",
-                  f"{len(partings)} scenes. {len(in_reset)} of them part in the reset already "
-                  "(Identify's and Retrieve's resets present the target and tap it, pushing "
-                  f"it; resets compared for {len(resets)} scenes). Of the {len(after)} that "
-                  f"part after the reset, in {pushed} an object had been pushed before the "
-                  f"traces parted. Control: {len(checked)} of these replayed with "
-                  f"`{keyword}={values[0]}` and the hand nudged {nudge_text} up after reset (what "
-                  f"a jump's rounding moves it); {chaotic} of those part from the baseline too, "
-                  "so there stepping itself parts at that scale: contact amplifies a "
-                  "difference of that size. The rest part at the jump's own difference, which "
-                  "one nudge does not reproduce.", "",
+        text = [f"{len(partings)} scenes."]
+        if resets:
+            text.append(f"{len(in_reset)} of them part in the reset already (Identify's and "
+                        "Retrieve's resets present the target and tap it, pushing it; resets "
+                        f"compared for {len(resets)} scenes).")
+        text.append(f"Of the {len(after)} that part after the reset, in {pushed} an object "
+                    "had been pushed before the traces parted.")
+        if checked:
+            text.append(f"Control: {len(checked)} of these replayed with "
+                        f"`{keyword}={values[0]}` and the hand nudged {nudge_text} up after reset "
+                        f"(what a jump's rounding moves it); {chaotic} of those part from the "
+                        "baseline too, so there stepping itself parts at that scale: contact "
+                        "amplifies a difference of that size. The rest part at the jump's own "
+                        "difference, which one nudge does not reproduce.")
+        lines += ["", "## Scenes whose results differ", "", " ".join(text), "",
                   f"| row | seed | first differing step | {values[0]} | {values[1]} | "
                   f"steps | success ({values[0]} → {values[1]}) | cause |",
                   "|---|---|---|---|---|---|---|---|"]
