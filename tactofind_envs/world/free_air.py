@@ -21,8 +21,9 @@ The jump advances the clock, the setpoint ramp and the mount joints as stepping 
 feeds the sensing model every camera frame it would have taken (zero force, zero area, the tip
 positions of that substep), so its misses and false contacts are drawn as before, and a false
 contact that arrives mid-jump stops a guarded move at the same substep. What it does not
-reproduce is floating-point rounding: the jumped state agrees with the stepped one to about
-1e-13 m. ``fast_forward=False`` (a world setting) steps every substep: the reference.
+reproduce is floating-point rounding and the last of the servo transients within the
+tolerances below: the jumped state agrees with the stepped one to a few 1e-11 m.
+``fast_forward=False`` (a world setting) steps every substep: the reference.
 """
 
 from __future__ import annotations
