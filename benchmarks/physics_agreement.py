@@ -157,7 +157,7 @@ def compare_resets(keyword: str, values: tuple[str, str], path: Path) -> None:
     """For every paired scene whose traces differ, whether the two values' resets already
     differ (one JSON line per scene)."""
     spec = {row: (task, keywords) for row, task, keywords, _ in ROWS}
-    done = _done(path) if path.exists() else set()
+    done = _done(path)
     with path.open("a") as out:
         for row, seed in differing(keyword, values):
             if (row, seed) in done:
