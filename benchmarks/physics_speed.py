@@ -28,7 +28,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 RESULTS = ROOT / "benchmarks" / "results" / "physics_speed.md"
 TASKS = ("Localize", "Identify", "Grasp", "Retrieve")  # each tree runs its newest version
-JOINT_STEPS = 300
+JOINT_STEPS = 1000  # per seed: a few hundred steps last a fraction of a second, too short to time
 
 
 class Clock:
@@ -130,22 +130,27 @@ def _raw_substep_seconds(task: str, seed: int, substeps: int = 2000) -> float:
     return seconds
 
 
-def _joint_rate(seed: int) -> float:
+def _joint_rate(seeds: list[int]) -> float:
+    """Joint-control steps per second: seeded random actions, ``JOINT_STEPS`` per seed, resets
+    not timed (as for primitive steps)."""
     import gymnasium as gym
     import numpy as np
 
     env = gym.make(_task_id("Localize"), control="joint")
-    env.reset(seed=seed)
-    rng = np.random.default_rng(seed)
-    start = time.perf_counter()
-    for _ in range(JOINT_STEPS):
-        _, _, terminated, truncated, _ = env.step(
-            rng.uniform(-1, 1, env.action_space.shape).astype(np.float32))
-        if terminated or truncated:
-            env.reset()
-    rate = JOINT_STEPS / (time.perf_counter() - start)
+    steps, seconds = 0, 0.0
+    for seed in seeds:
+        env.reset(seed=seed)
+        rng = np.random.default_rng(seed)
+        actions = rng.uniform(-1, 1, (JOINT_STEPS, *env.action_space.shape)).astype(np.float32)
+        for action in actions:
+            start = time.perf_counter()
+            _, _, terminated, truncated, _ = env.step(action)
+            seconds += time.perf_counter() - start
+            steps += 1
+            if terminated or truncated:
+                env.reset()
     env.close()
-    return rate
+    return steps / seconds
 
 
 def _count_phases(counts: dict) -> None:
@@ -200,7 +205,7 @@ def measure(seeds: list[int], max_steps: int) -> dict:
         out["tasks"][task] = {"id": _task_id(task), "steps": steps, "rate": steps / seconds,
                               "jumped_per_step": jumped / steps,
                               "raw_substep": _raw_substep_seconds(task, seeds[0])}
-    out["joint_rate"] = _joint_rate(seeds[0])
+    out["joint_rate"] = _joint_rate(seeds)
     # Instrumented pass: where the time of a primitive step goes.
     clock = Clock()
     clock.wrap(mujoco, "mj_step", "mujoco", counts_substeps=True)
@@ -283,9 +288,12 @@ def render(results: dict[str, dict], seeds: list[int], max_steps: int, wall: flo
              "same scenes. Since readings at the camera rate (fc4c9f7, the trust issue) guarded "
              "moves are slower (the speed cap covers a frame's wait: probes 2.8 cm/s instead of "
              "4.8), so a step of a tree since then simulates more substeps: the substeps per "
-             "step below. Three seeds of at most 60 steps: two runs of this benchmark differ "
-             "by up to about 15 % per cell on a quiet machine, more on a shared one (the same "
-             "code's joint rate has varied 1.5x between runs here); with `--rounds N` every tree "
+             "step below. Joint control: Localize with seeded random actions, "
+             f"{JOINT_STEPS} steps per seed, resets not timed (runs of this file before "
+             "2026-12-23: 300 steps of one seed, reset included, which varied 1.5x between "
+             "runs). Three seeds of at most 60 steps: two runs of this benchmark differ by up "
+             "to about 15 % per cell on a quiet machine, more on a shared one; with "
+             "`--rounds N` every tree "
              f"runs N times, in turn, and each figure is the median (this run: "
              f"{next(iter(results.values())).get('rounds', 1)}).", "",
              "## Primitive steps per second", "",

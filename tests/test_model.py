@@ -164,3 +164,64 @@ def _is_below(model, body, ancestor):
             return True
         body = model.body_parentid[body]
     return False
+
+
+def _lowest_point(model, data, geom) -> float:
+    """World height of a box's or a flat cylinder's lowest point (m)."""
+    rotation = data.geom_xmat[geom].reshape(3, 3)
+    size = model.geom_size[geom]
+    if model.geom_type[geom] == mujoco.mjtGeom.mjGEOM_CYLINDER:
+        axis_z = abs(rotation[2, 2])
+        return float(data.geom_xpos[geom][2] - size[1] * axis_z
+                     - size[0] * np.sqrt(max(0.0, 1.0 - axis_z ** 2)))
+    assert model.geom_type[geom] == mujoco.mjtGeom.mjGEOM_BOX
+    corners = np.array(np.meshgrid(*[(-s, s) for s in size[:3]])).reshape(3, -1).T
+    return float((data.geom_xpos[geom] + corners @ rotation.T)[:, 2].min())
+
+
+def test_the_palm_cannot_touch_the_world_so_its_pairs_are_excluded(compiled):
+    """xml/scene.xml excludes palm-world pairs from collision detection: that is exact only
+    while the palm's lowest point, at the mount's lowest height, clears every world geom by a
+    margin (the mount's range limit is soft: a press may overrun it by well under 1 cm)."""
+    model = compiled[0].model
+    palm = model.body(C.PALM_BODY).id
+    world_pair = [i for i in range(model.nexclude)
+                  if {model.exclude_signature[i] >> 16, model.exclude_signature[i] & 0xFFFF}
+                  == {0, palm}]
+    assert world_pair, "scene.xml no longer excludes the palm-world pairs"
+    data = mujoco.MjData(model)
+    mount_z = model.joint("dclaw_mount_z")
+    data.qpos[mount_z.qposadr[0]] = mount_z.range[0]
+    mujoco.mj_kinematics(model, data)
+    palm_geoms = [g for g in range(model.ngeom)
+                  if model.geom_bodyid[g] == palm and model.geom_contype[g]]
+    palm_low = min(_lowest_point(model, data, g) for g in palm_geoms)
+    world_tops = [data.geom_xpos[g][2] + (model.geom_size[g][2] if model.geom_type[g]
+                                          == mujoco.mjtGeom.mjGEOM_BOX else 0.0)
+                  for g in range(model.ngeom)
+                  if model.geom_bodyid[g] == 0 and model.geom_contype[g]]
+    assert palm_low > max(world_tops) + 0.01  # measured: 0.08 m against the walls' 0.05 m
+
+
+@pytest.mark.parametrize("fingers", [(0.0, -2.0, -2.0), (0.0, 2.0, 2.0), (1.35, 2.0, 2.0)])
+def test_the_lowest_mount_keeps_the_palm_clear_with_the_exclusion_removed(fingers):
+    """The mount commanded in one step from its home height to its lowest setpoint, the
+    fingers folded every way (the only force pressing the hand down is its own actuator): it
+    overruns its range by under 1 cm (measured: 7 mm, far harsher than a ramped move) and no
+    palm-world contact appears when the excluded pairs are collided again."""
+    model = mujoco.MjModel.from_xml_path(str(paths.scene_xml()))
+    model.exclude_signature[:] = 0  # what the exclusion leaves out, collided again
+    data = mujoco.MjData(model)
+    mujoco.mj_resetDataKeyframe(model, data, 0)
+    palm = model.body(C.PALM_BODY).id
+    mount_z = model.actuator("dclaw_mount_z").id
+    data.ctrl[mount_z] = model.actuator_ctrlrange[mount_z][0]
+    data.ctrl[4:] = np.tile(fingers, 3)
+    lowest = np.inf
+    for _ in range(2000):
+        mujoco.mj_step(model, data)
+        lowest = min(lowest, data.qpos[model.joint("dclaw_mount_z").qposadr[0]])
+        for contact in data.contact[:data.ncon]:
+            bodies = {model.geom_bodyid[contact.geom1], model.geom_bodyid[contact.geom2]}
+            assert not {palm, 0} <= bodies
+    assert lowest > model.joint("dclaw_mount_z").range[0] - 0.01

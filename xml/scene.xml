@@ -51,6 +51,13 @@
     <camera name="top_down" pos="0 0 1.2" xyaxes="1 0 0 0 1 0"/>
   </worldbody>
 
+  <!-- Pairs that provably cannot touch, left out of collision detection: the palm's lowest
+       point is the mount's lowest height (0.08 m, dclaw_mount_z's range), above the bin's
+       walls (0.05 m) and the table, whatever the fingers do (tests/test_model.py). -->
+  <contact>
+    <exclude body1="world" body2="dclaw_palm"/>
+  </contact>
+
   <keyframe>
     <!-- Hand parked high above the bin centre with fingers in the probing pose. -->
     <key name="home" qpos="0 0 0.45 0  0 0.18 0.34  0 0.18 0.34  0 0.18 0.34"

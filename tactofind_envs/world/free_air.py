@@ -77,9 +77,12 @@ class FreeAir:
         collides = (model.geom_contype != 0) | (model.geom_conaffinity != 0)
         hand_geoms = np.flatnonzero(in_hand & collides)
         others = np.flatnonzero(~in_hand & collides)
-        ct, ca = model.geom_contype, model.geom_conaffinity
+        ct, ca, body = model.geom_contype, model.geom_conaffinity, model.geom_bodyid
+        excluded = {int(s) for s in model.exclude_signature}  # body pairs never collided
         pairs = [(h, o) for h in hand_geoms for o in others
-                 if (ct[h] & ca[o]) or (ct[o] & ca[h])]
+                 if ((ct[h] & ca[o]) or (ct[o] & ca[h]))
+                 and (int(body[h]) << 16) + int(body[o]) not in excluded
+                 and (int(body[o]) << 16) + int(body[h]) not in excluded]
         self.pairs = np.array(pairs, int).reshape(-1, 2)
         self._plane = model.geom_type[self.pairs[:, 1]] == mujoco.mjtGeom.mjGEOM_PLANE
         self._rbound = model.geom_rbound[self.pairs].sum(axis=1)
