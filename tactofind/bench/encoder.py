@@ -1,10 +1,10 @@
 """The touch encoder's identification accuracy, trial by trial, under our offline protocol.
 
-A scene is one trial, run in the simulator: five distinct objects of the novel ``val`` split;
+A scene is one trial, run in the simulator: five distinct objects of the novel ``test`` split (the published one);
 the target is tapped alone in the bin at one random pose (the touch "outside the bin") and
 every candidate at another random pose, by the radial-tapping policy from the object's true
 center, with the row's tapping options. Rows with distractors tap each object among other
-``val`` objects, never candidates of the trial; rows naming a scenario tap in that scenario's
+``test`` objects, never candidates of the trial; rows naming a scenario tap in that scenario's
 world. The trial succeeds for an embedder when the target's candidate has the highest cosine
 similarity to the query; the 3-candidate trial keeps the target and the first two other
 candidates. Every embedder (the shipped encoder, the radial-histogram baseline and any
@@ -28,7 +28,7 @@ from tactofind.bench.threads import single_threaded
 
 NAME = "encoder"
 CANDIDATES = 5
-CONFIG = {"object_split": "val", "candidates": CANDIDATES}
+CONFIG = {"object_split": "test", "candidates": CANDIDATES}
 ROWS = {  # tapping options of tactofind_policies.tapping.tap_object ("distractors": a count)
     "ours": {},
     "no relocalization": {"relocalize": False},

@@ -1,7 +1,7 @@
 """The grasping phase alone: the scripted caging grasp on Grasp-v1, and why it fails.
 
 The paper reports no table for its grasp; Table IV folds it into the full retrieval. This table
-isolates it: one `val` object per scene, the hand above its center plus the localizer's error
+isolates it: one novel `test` object per scene, the hand above its center plus the localizer's error
 (``candidate_center_noise``), one caging grasp. Each failure gets a measured cause from the
 episode's final ``info`` (``caged``, ``surface_tilt``, ground truth read for the table only):
 
@@ -33,7 +33,7 @@ from tactofind.bench.threads import single_threaded
 from tactofind_envs.world.settings import tip_object_friction
 
 NAME = "grasp"
-CONFIG = {"env": "TactoFind/Grasp-v1", "object_split": "val"}
+CONFIG = {"env": "TactoFind/Grasp-v1", "object_split": "test"}
 ROWS = {  # name -> (policy variant, env keywords)
     "ours (level 0)": ("tactofind", {}),
     "high grasp (level 3)": ("high_grasp", {}),

@@ -1,7 +1,7 @@
 """Tables II, V and VI of the paper: interaction strategies for identification, in the env
 (moving objects: Table II; static: Table V; friction: Table VI).
 
-Each row runs Identify-v1 episodes (5 candidates from the novel ``val`` split) with a scripted
+Each row runs Identify-v1 episodes (5 candidates from the novel ``test`` split, the published one) with a scripted
 tapping variant and records identification success (the default matcher: the shipped touch
 encoder, else the radial-histogram baseline), successful taps (contact points recorded over all
 five candidates) and the mean object displacement.
@@ -15,7 +15,7 @@ from tactofind.bench.stats import INTERVALS, PAPER_SETUP, family_table, row_line
 
 NAME = "interaction"
 NOISY_SIGMA = 1.0  # N, sensor_noise of the noisy-sensors row
-CONFIG = {"env": "TactoFind/Identify-v1", "object_split": "val", "noisy_sigma": NOISY_SIGMA}
+CONFIG = {"env": "TactoFind/Identify-v1", "object_split": "test", "noisy_sigma": NOISY_SIGMA}
 ROWS = {  # name -> (policy variant, env kwargs)
     "ours (moving objects)": ("tactofind", {}),
     "no relocalization": ("no_relocalization", {}),

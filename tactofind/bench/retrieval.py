@@ -1,6 +1,6 @@
 """Table IV of the paper (simulation): the full scripted retrieval on Retrieve-v1.
 
-Scenes of 3 novel objects (``val`` split). Per scene, from the episode's final ``info``: overall
+Scenes of 3 novel objects (``test`` split, the published one). Per scene, from the episode's final ``info``: overall
 success (the target lifted 10 cm and held 1 s), localization success and center error after
 clustering, ``identified`` (the grasped candidate stands for the target under the candidates'
 one-to-one matching to the objects, ``RetrieveEnv``'s info), the
@@ -17,7 +17,7 @@ from tactofind.bench.stats import INTERVALS, PAPER_SETUP, family_table, fmt_mean
 from tactofind.bench.threads import single_threaded
 
 NAME = "retrieval"
-CONFIG = {"env": "TactoFind/Retrieve-v1", "object_split": "val"}
+CONFIG = {"env": "TactoFind/Retrieve-v1", "object_split": "test"}
 ROWS = {  # name -> (policy variant, env keywords)
     "ours": ("tactofind", {}),
     "high grasp (40 % of the tapped height)": ("high_grasp", {}),

@@ -128,10 +128,19 @@ def task_line(config: dict) -> list[str]:
     return [f"- task: {', '.join(f'`{i}`' for i in ids)}"] if ids else []
 
 
+def split_line(config: dict) -> list[str]:
+    """The provenance line naming the object split a table scored on and that split's role."""
+    from tactofind_envs.objects.catalog import SPLIT_ROLES
+
+    split = config.get("object_split")
+    return [f"- objects: `{split}` split, which {SPLIT_ROLES[split]}"] if split else []
+
+
 def _write_markdown(table, out: Path, records: list[dict], units: list[dict], seeds: str,
                     wall: float, workers: str, measured_at: str, rendered: bool = False,
                     config: dict | None = None) -> Path:
-    lines = table.render(scored(records), units) + ["", *task_line(config or {}), *provenance(
+    lines = table.render(scored(records), units) + ["", *task_line(config or {}),
+                                                    *split_line(config or {}), *provenance(
         seeds, wall, workers, getattr(table, "EXTRA_PACKAGES", ())), *physics_error_lines(records)]
     lines = with_measured_at(lines, measured_at)
     path = out / f"{table.NAME}.md"

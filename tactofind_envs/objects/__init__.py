@@ -13,7 +13,7 @@ set (``tactofind objects build``) and writes import reports (``tactofind objects
 from __future__ import annotations
 
 from tactofind_envs.objects.asset import ObjectAsset, StablePose
-from tactofind_envs.objects.catalog import SPLITS, committed_assets
+from tactofind_envs.objects.catalog import SPLIT_ROLES, SPLITS, committed_assets
 
 
 def load_object_set(split: str = "train", object_set: str | None = None,
@@ -30,4 +30,4 @@ def load_object_set(split: str = "train", object_set: str | None = None,
     return load_user_set(object_set, rescale=rescale, split=split)
 
 
-__all__ = ["ObjectAsset", "StablePose", "SPLITS", "load_object_set"]
+__all__ = ["ObjectAsset", "StablePose", "SPLITS", "SPLIT_ROLES", "load_object_set"]
