@@ -30,7 +30,9 @@ TINY_RL = ["--task", "Localize-v1", "--steps", "64", "--seeds", "1", "--eval-epi
 COMMANDS = [
     ("--help", ["--help"]), ("--version", ["--version"]),
     ("retrieve --help", ["retrieve", "--help"]), ("objects --help", ["objects", "--help"]),
-    ("encoder --help", ["encoder", "--help"]), ("bench --help", ["bench", "--help"]),
+    ("encoder --help", ["encoder", "--help"]),
+    ("encoder train --help", ["encoder", "train", "--help"]), ("bench --help", ["bench", "--help"]),
+    ("bench tables --help", ["bench", "tables", "--help"]),
     ("bench rl --help", ["bench", "rl", "--help"]), ("record --help", ["record", "--help"]),
     ("objects show (val, 48 px tiles)", ["objects", "show", "--split", "val", "--out", "s.png",
                                          "--size", "48"]),

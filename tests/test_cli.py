@@ -34,6 +34,47 @@ def test_help_and_version_import_no_heavy_library(flag):
     assert _heavy_after(code) == ""
 
 
+def _commands(parser, prefix=()):
+    """The path of every (nested) command of ``parser``, each command's module imported."""
+    for action in parser._actions:
+        if isinstance(action, argparse._SubParsersAction):
+            for name, sub in action.choices.items():
+                sub.format_usage()
+                yield (*prefix, name)
+                yield from _commands(sub, (*prefix, name))
+
+
+def _help_of_each(paths) -> str:
+    """Code that asks for the --help of each command path in one interpreter."""
+    return ("from tactofind.cli import main\n"
+            f"for path in {paths!r}:\n"
+            "    try:\n        main([*path, '--help'])\n    except SystemExit:\n        pass")
+
+
+def test_every_subcommands_help_imports_no_heavy_library():
+    """The help of each command builds its flags from light config modules (rl.config,
+    encoder.config): no torch, SB3 or scikit-learn, and MuJoCo only for `objects` (whose
+    module reads the object catalog)."""
+    paths = list(_commands(build_parser()))
+    light = [p for p in paths if p[0] != "objects"]
+    assert ("bench", "rl") in light and ("encoder", "train") in light
+    assert _heavy_after(_help_of_each(light)) == ""
+    objects = [p for p in paths if p[0] == "objects"]
+    assert _heavy_after(_help_of_each(objects)) in ("", "mujoco")
+
+
+def test_light_config_names_agree_with_what_they_name():
+    """encoder.config names the architectures and losses that models and losses define;
+    rl.config the matchers and actions that rl.features and rl.candidate_tapping take."""
+    from tactofind_policies.encoder import config, losses, models
+    from tactofind_policies.rl import candidate_tapping, features, harness
+    from tactofind_policies.rl.config import ACTIONS, MATCHERS, RLConfig
+
+    assert config.ARCH_NAMES == tuple(models.ARCHS) and config.LOSS_NAMES == tuple(losses.LOSSES)
+    assert (features.MATCHERS, candidate_tapping.ACTIONS) == (MATCHERS, ACTIONS)
+    assert harness.RLConfig is RLConfig
+
+
 def test_version_is_the_package_version(capsys):
     with pytest.raises(SystemExit) as exit_:
         main(["--version"])

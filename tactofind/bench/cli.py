@@ -18,7 +18,7 @@ evaluation episodes). ``replay`` re-runs a few recorded scenes of every row of
 ``./bench_results``); only ``--publish`` writes into the checkout's ``benchmarks/results``,
 and it refuses development seeds (below 1,000,000). Each command's flags are generated from
 its config dataclass (``TablesConfig``, ``ReplayConfig``,
-``tactofind_policies.rl.harness.RLConfig``).
+``tactofind_policies.rl.config.RLConfig``).
 """
 
 from __future__ import annotations
@@ -107,8 +107,8 @@ class ReplayConfig:
 
 
 def add_subcommand(subparsers) -> None:
-    from tactofind_envs.objects.catalog import SPLITS
-    from tactofind_policies.rl.harness import RLConfig
+    from tactofind_envs.splits import SPLITS
+    from tactofind_policies.rl.config import RLConfig
 
     bench = subparsers.add_parser("bench", help="benchmarks: the paper's tables, learned vs scripted",
                                   description=__doc__.splitlines()[0])
@@ -235,7 +235,7 @@ def run_replay(args) -> int:
 def rl_config(args):
     """The ``RLConfig`` of a parsed ``bench rl`` call (TypeError or ValueError naming a bad
     flag), with ``--object-split`` and ``--num-objects`` in its env keywords."""
-    from tactofind_policies.rl.harness import RLConfig
+    from tactofind_policies.rl.config import RLConfig
 
     env_kwargs = {}
     if args.object_split:

@@ -13,16 +13,8 @@ from functools import lru_cache
 from pathlib import Path
 
 from tactofind_envs.objects.asset import ObjectAsset
+from tactofind_envs.splits import SPLIT_ROLES, SPLITS  # noqa: F401  (their home)
 
-SPLITS = ("train", "val", "test")
-# One role per split, so that a published figure holds on objects nobody tuned on.
-SPLIT_ROLES = {
-    "train": "trains: the touch encoder and the learned agents learn on it",
-    "val": "selects: encoder checkpoints, the grasp squeeze, agent variants and every other "
-           "tuning comparison score on it",
-    "test": "publishes: every published table scores on it (novel objects, one family held "
-            "out of train and val)",
-}
 CATALOG_VERSION = 1
 
 

@@ -14,42 +14,19 @@ import dataclasses
 import math
 import platform
 import time
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict
 from pathlib import Path
 
 import numpy as np
 import torch
 from tqdm import tqdm
 
+from .config import PAIRS, TrainConfig  # noqa: F401  (re-exported: their home is .config)
 from .dataset import TouchDataset, load_split
 from .evaluate import evaluate
 from .losses import get_loss
 from .models import TouchEncoder, build_model, collate, full_config, sequence_features
 from .weights import _atomic_write, save_weights
-
-
-@dataclass
-class TrainConfig:
-    """Everything that defines a training run (saved in checkpoints and weights' meta)."""
-
-    arch: str = "transformer"
-    loss: str = "infonce"
-    minutes: float = 20.0
-    max_steps: int | None = None
-    batch_objects: int = 48
-    lr: float = 1e-3
-    weight_decay: float = 1e-4
-    warmup_steps: int = 100
-    temperature: float = 0.1
-    margin: float = 0.2
-    max_len: int = 128
-    n_rot: int = 3  # canonical-frame order (see models.py)
-    seed: int = 0
-    threads: int = 2
-    ckpt_seconds: float = 60.0
-    val_seconds: float = 120.0
-    pairs: str = "any"  # "across": a positive pair spans two pooled roots (see PairSampler)
-    model: dict = field(default_factory=dict)
 
 
 def resolve_split(data, split: str) -> TouchDataset | None:
@@ -76,7 +53,6 @@ def resolve_split(data, split: str) -> TouchDataset | None:
     return None
 
 
-PAIRS = ("any", "across")
 
 
 class PairSampler:

@@ -27,8 +27,7 @@ from gymnasium import spaces
 from tactofind_envs import constants as C
 from tactofind_envs.components import TapProgress
 from tactofind_envs.world.tapping import MAX_LEVELS
-
-ACTIONS = ("env", "candidate")  # RLConfig.actions: the env's own space or this module's
+from tactofind_policies.rl.config import ACTIONS  # its home: the light config
 
 
 def next_levels(obs: dict) -> tuple[np.ndarray, np.ndarray]:

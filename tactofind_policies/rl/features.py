@@ -25,10 +25,10 @@ import numpy as np
 from gymnasium import spaces
 
 from tactofind_envs.components.tap_memory import SLOTS
+from tactofind_policies.rl.config import MATCHERS  # their home: the light config
 
 KEY = "candidate_similarity"
 GAP_KEY = "candidate_similarity_gap"  # each similarity minus the largest (0 for the best)
-MATCHERS = ("histogram", "encoder")
 
 
 def make_matcher(name: str):
