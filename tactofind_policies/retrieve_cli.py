@@ -1,12 +1,18 @@
-"""`tactofind retrieve`: the whole TactoFind pipeline on one scene, with plots and a video."""
+"""`tactofind retrieve`: the whole TactoFind pipeline on one scene, with plots and a video.
+
+Its flags are generated from ``RetrieveConfig`` (``tactofind_policies.options``).
+"""
 
 from __future__ import annotations
 
-import argparse
 import time
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+
+from tactofind_envs.splits import SPLITS
+from tactofind_policies.options import add_config_arguments, config_kwargs, option
 
 PHASES = ("localize", "cluster", "identify", "grasp")
 VIDEO_FPS = 25
@@ -14,24 +20,30 @@ VIDEO_SPEEDUP = 8  # the video runs this many times faster than simulated time
 GRASP_HOLD = "10 cm up for 1 s (the success test: tactofind_envs.world.grasping)"
 
 
+@dataclass
+class RetrieveConfig:
+    """``tactofind retrieve``: which scene, which policy, and where the pictures go."""
+
+    num_objects: int = option(3, aliases=("--objects",), help="objects in the bin")
+    seed: int = option(0, help="the scene's seed (the env reset's)")
+    target: str | None = option(None, metavar="NAME",
+                                help="name of the target object (default: the scene draws one)")
+    object_split: str = option("val", choices=SPLITS, aliases=("--split",),
+                               help="the object split the scene draws from (default val)")
+    object_set: str | None = option(None, help="folder of your own meshes (default: the "
+                                               "committed mesh set)")
+    out: str = option("retrieve_out", metavar="DIR",
+                      help="folder for occupancy.png, taps.png and retrieve.mp4")
+    video: bool = option(False, help="also write retrieve.mp4 (slower)")
+    policy: str = option("scripted", choices=("scripted", "learned"),
+                         help="the paper's scripted pipeline or the shipped learned Retrieve "
+                              "agent (default scripted)")
+
+
 def add_subcommand(subparsers) -> None:
+    """Add ``retrieve``, its flags generated from ``RetrieveConfig``."""
     parser = subparsers.add_parser("retrieve", help="run the full retrieval on a default scene")
-    parser.add_argument("--num-objects", type=int, default=3,
-                        help="objects in the bin (default 3)")
-    parser.add_argument("--objects", type=int, dest="num_objects", default=argparse.SUPPRESS,
-                        help=argparse.SUPPRESS)  # deprecated: the old name of --num-objects
-    parser.add_argument("--seed", type=int, default=0,
-                        help="the scene's seed (the env reset's; default 0)")
-    parser.add_argument("--target", default=None, help="name of the target object")
-    parser.add_argument("--split", default="val", choices=("train", "val", "test"),
-                        help="the object split the scene draws from (default val)")
-    parser.add_argument("--object-set", default=None, help="folder of your own meshes")
-    parser.add_argument("--out", type=Path, default=Path("retrieve_out"),
-                        help="folder for occupancy.png, taps.png and retrieve.mp4 "
-                             "(default retrieve_out)")
-    parser.add_argument("--video", action="store_true", help="also write retrieve.mp4 (slower)")
-    parser.add_argument("--policy", default="scripted", choices=("scripted", "learned"),
-                        help="the paper's scripted pipeline or the shipped learned Retrieve agent")
+    add_config_arguments(parser, RetrieveConfig)
     parser.set_defaults(func=run)
 
 
@@ -149,20 +161,22 @@ def run(args) -> int:
     import tactofind_envs  # noqa: F401  (registers the ids)
     from tactofind_policies.retrieve_plots import plot_occupancy, plot_taps
 
-    args.out.mkdir(parents=True, exist_ok=True)
-    env = gym.make("TactoFind/Retrieve-v1", num_objects=args.num_objects, object_split=args.split,
-                   object_set=args.object_set,
-                   render_mode="rgb_array" if args.video else None, width=640, height=480)
-    if args.video:
+    cfg = RetrieveConfig(**config_kwargs(RetrieveConfig, args))
+    out = Path(cfg.out)
+    out.mkdir(parents=True, exist_ok=True)
+    env = gym.make("TactoFind/Retrieve-v1", num_objects=cfg.num_objects,
+                   object_split=cfg.object_split, object_set=cfg.object_set,
+                   render_mode="rgb_array" if cfg.video else None, width=640, height=480)
+    if cfg.video:
         from tactofind_envs.video import SubstepVideo
 
-        env = SubstepVideo(env, args.out, name_prefix="retrieve", fps=VIDEO_FPS,
+        env = SubstepVideo(env, out, name_prefix="retrieve", fps=VIDEO_FPS,
                            speedup=VIDEO_SPEEDUP)
     base = env.unwrapped
-    policy = make_policy(args.policy, env)
-    masks = {"action_masks": base.action_masks} if args.policy == "learned" else {}
+    policy = make_policy(cfg.policy, env)
+    masks = {"action_masks": base.action_masks} if cfg.policy == "learned" else {}
     start = time.perf_counter()
-    obs, info = env.reset(seed=args.seed, options=_reset_options(env, args.target, args.seed))
+    obs, info = env.reset(seed=cfg.seed, options=_reset_options(env, cfg.target, cfg.seed))
     names = [a.name for a in base.world.objects]
     print(f"bin: {', '.join(names)}; target: {names[base.target_index]} "
           f"({len(base.taps.target.sequence()[0])} contacts at the known pose)")
@@ -194,13 +208,13 @@ def run(args) -> int:
 
     localized = seen.get("localized")
     predicted, truth = localized if localized else _snapshot(base)
-    plot_occupancy(base, predicted, truth, args.out / "occupancy.png",
+    plot_occupancy(base, predicted, truth, out / "occupancy.png",
                    when=f"after {info.get('probes')} probes, at the K-means answer")
-    plot_taps(base, args.out / "taps.png")
+    plot_taps(base, out / "taps.png")
     written = ["occupancy.png", "taps.png"]
     env.close()
-    if args.video:  # the wrapper names videos by episode; this command makes one
-        env.last_path.replace(args.out / "retrieve.mp4")
+    if cfg.video:  # the wrapper names videos by episode; this command makes one
+        env.last_path.replace(out / "retrieve.mp4")
         written.append("retrieve.mp4")
-    print(f"wrote {', '.join(str(args.out / w) for w in written)}")
+    print(f"wrote {', '.join(str(out / w) for w in written)}")
     return 0

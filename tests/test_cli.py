@@ -4,6 +4,7 @@ one name per concept across subcommands, and help text on every flag."""
 from __future__ import annotations
 
 import argparse
+import re
 import subprocess
 import sys
 from importlib.metadata import version
@@ -112,7 +113,11 @@ OWN = list(_loaded(build_parser()))  # `objects` (tactofind_envs.objects.builder
 @pytest.mark.parametrize("path, action", OWN, ids=[f"{' '.join(p)} {a.option_strings[0]}"
                                                    for p, a in OWN])
 def test_every_flag_has_help(path, action):
-    assert action.help, f"tactofind {' '.join(path)} {action.option_strings[0]} has no help"
+    """Help that says something: more than a generated "(default: ...)" or "without"."""
+    if action.help == argparse.SUPPRESS:  # a hidden, deprecated alias of a shown flag
+        return
+    words = re.sub(r"\(default: [^)]*\)|^without", "", action.help or "").strip()
+    assert words, f"tactofind {' '.join(path)} {action.option_strings[0]} has no help"
 
 
 def test_one_name_per_concept():
@@ -121,6 +126,9 @@ def test_one_name_per_concept():
     shown = {flag for _, action in OWN if action.help != argparse.SUPPRESS
              for flag in action.option_strings}
     assert {"--workers", "--num-objects"} <= shown and not {"--jobs", "--objects"} & shown
+    # and --object-split (never --split), --log-dir (never --logdir), --budget-minutes
+    assert {"--object-split", "--log-dir", "--budget-minutes"} <= shown
+    assert not {"--split", "--logdir", "--minutes"} & shown
     parser = build_parser()
     assert parser.parse_args(["retrieve", "--objects", "2"]).num_objects == 2
     assert parser.parse_args(["retrieve"]).num_objects == 3
@@ -129,6 +137,48 @@ def test_one_name_per_concept():
     assert parser.parse_args(["objects", "build", "--jobs", "3"]).jobs == 3
     assert parser.parse_args(["objects", "build", "--workers", "4"]).jobs == 4
     assert parser.parse_args(["objects", "build"]).jobs == 2
+    for argv, key, value in [(["retrieve", "--split", "test"], "object_split", "test"),
+                             (["encoder", "data", "--out", "d", "--split", "val"],
+                              "object_split", "val"),
+                             (["encoder", "eval", "--split", "test"], "object_split", "test"),
+                             (["encoder", "train", "--data", "d", "--minutes", "2"],
+                              "budget_minutes", 2.0),
+                             (["encoder", "train", "--data", "d", "--logdir", "l"], "log_dir", "l"),
+                             (["objects", "show", "--split", "val"], "split", "val")]:
+        assert getattr(parser.parse_args(argv), key) == value, argv
+
+
+@pytest.mark.parametrize("command, configs", [
+    (["retrieve"], ("tactofind_policies.retrieve_cli:RetrieveConfig",)),
+    (["encoder", "data"], ("tactofind_policies.encoder.config:DataConfig",)),
+    (["encoder", "train"], ("tactofind_policies.encoder.config:TrainFiles",
+                            "tactofind_policies.encoder.config:TrainConfig")),
+    (["encoder", "eval"], ("tactofind_policies.encoder.config:EvalConfig",)),
+    (["bench", "rl"], ("tactofind_policies.rl.config:RLConfig",))])
+def test_flags_are_generated_from_the_commands_configs(command, configs):
+    """Each field of the command's configs is a flag of it, with the field's help, and the
+    defaults parse back to the configs' defaults."""
+    import dataclasses
+    import importlib
+
+    from tactofind_policies.options import config_flags, config_kwargs
+
+    flags = {a.option_strings[0]: a for p, a in OWN if list(p) == command}
+    required = {"encoder data": ["--out", "d"], "encoder train": ["--data", "d"]}
+    args = build_parser().parse_args([*command, *required.get(" ".join(command), [])])
+    for path in configs:
+        module, name = path.split(":")
+        cls = getattr(importlib.import_module(module), name)
+        for flag in config_flags(cls):
+            assert flag.flag in flags, f"{' '.join(command)}: no {flag.flag} for {flag.field}"
+            assert cls.__dataclass_fields__[flag.field].metadata["help"] in flags[flag.flag].help
+        parsed = config_kwargs(cls, args)
+        for f in dataclasses.fields(cls):
+            required = dataclasses.MISSING is f.default and dataclasses.MISSING is f.default_factory
+            if "cli_default" in f.metadata or required:
+                continue  # a command-line default of its own, or a required flag
+            default = f.default_factory() if f.default is dataclasses.MISSING else f.default
+            assert parsed[f.name] == default, f"{' '.join(command)}: {f.name}"
 
 
 def test_outputs_go_to_out_and_only_publish_writes_the_published_folder():

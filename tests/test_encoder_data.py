@@ -165,10 +165,11 @@ def test_cli_parses_the_documented_commands():
     parser = argparse.ArgumentParser()
     add_subcommand(parser.add_subparsers(dest="command", required=True))
     a = parser.parse_args(["encoder", "data", "--out", "d", "--split", "val", "--poses", "5"])
-    assert (a.out, a.split, a.poses, a.workers, a.seed) == ("d", "val", 5, 2, 0) and callable(a.func)
+    assert (a.out, a.object_split, a.poses, a.workers, a.seed) == ("d", "val", 5, 2, 0)
+    assert callable(a.func)
     a = parser.parse_args(["encoder", "train", "--data", "d", "--arch", "lstm", "--loss",
                            "triplet", "--minutes", "1.5", "--resume"])
-    assert (a.arch, a.loss, a.minutes, a.resume) == ("lstm", "triplet", 1.5, True)
+    assert (a.arch, a.loss, a.budget_minutes, a.resume) == ("lstm", "triplet", 1.5, True)
     a = parser.parse_args(["encoder", "eval", "--split", "test", "--candidates", "5", "3"])
     assert a.candidates == [5, 3] and a.trials == 500
 

@@ -3,7 +3,7 @@
 ``build [--workers N] [--out DIR] [--only NAME]`` regenerates every object (or one) of the plan
 in parallel worker processes with a progress bar and rewrites ``catalog.json``; the same plan
 gives the same bytes; a full build removes object folders the plan no longer names.
-``show --split S --out sheet.png`` renders the split's objects with MuJoCo.
+``show --object-split S --out sheet.png`` renders the split's objects with MuJoCo.
 ``import FOLDER [--rescale M] [--workers N] [--timeout S] [--strict] [--out DIR]`` imports a
 folder of the user's meshes into the cache (``$TACTOFIND_CACHE``) in isolated workers, prints
 the summary table and writes ``DIR/import_report.md``, ``DIR/import_report.json`` and
@@ -225,8 +225,10 @@ def add_subcommand(subparsers) -> None:
     p_build.add_argument("--only", default=None, help="rebuild one object by name")
     p_build.set_defaults(func=_cmd_build)
     p_show = sub.add_parser("show", help="render a contact sheet of a split")
-    p_show.add_argument("--split", choices=SPLITS, default="train",
+    p_show.add_argument("--object-split", dest="split", choices=SPLITS, default="train",
                         help="the object split to show (default train)")
+    p_show.add_argument("--split", dest="split", choices=SPLITS, default=argparse.SUPPRESS,
+                        help=argparse.SUPPRESS)  # deprecated: the old name of --object-split
     p_show.add_argument("--object-set", default=None, help="a folder of your own meshes instead")
     p_show.add_argument("--out", default="sheet.png", help="PNG to write")
     p_show.add_argument("--size", type=int, default=160, help="pixels per tile")
