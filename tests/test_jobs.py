@@ -232,3 +232,21 @@ def test_records_carry_the_commit_they_were_measured_at(tmp_path):
     assert measured_at_summary([{"row": "a", "commit": "x"}, {"row": "b", "commit": "y"},
                                 {"row": "c"}]) == "x (rows: a); y (rows: b); unrecorded (rows: c)"
     assert measured_at_summary([{"row": "a"}]) == ""
+
+
+def test_records_carry_their_world_and_a_record_of_another_world_runs_again(tmp_path):
+    """Every new record carries the world fingerprint it was measured in; a resumed run keeps
+    the records of the checked-out world and re-runs those of another (its code changed)."""
+    from tactofind.bench.world_fingerprint import world_fingerprint
+
+    out = tmp_path / "out"
+    first = run_table(fake_table(tmp_path), 3, 0, LocalPool(1), out, progress=False)
+    assert [r["world"] for r in first["records"]] == [world_fingerprint()] * 3
+    data = json.loads((out / "fake.json").read_text())
+    data["records"]["r|1"]["world"] = "0123456789ab"  # as if measured in an earlier world
+    del data["records"]["r|2"]["world"]  # as if measured before fingerprints
+    (out / "fake.json").write_text(json.dumps(data))
+    again = run_table(fake_table(tmp_path), 3, 0, LocalPool(1), out, progress=False)
+    assert again["ran"] == 2
+    assert {r["world"] for r in again["records"]} == {world_fingerprint()}
+    assert f"- world: {world_fingerprint()}" in again["markdown"].read_text()

@@ -26,10 +26,12 @@ from pathlib import Path
 from tactofind.bench.provenance import REPO
 from tactofind.bench.records import scene_count, scored
 from tactofind.bench.stats import fmt_mean_se, table_head
+from tactofind.bench.world_fingerprint import world_fingerprint
 from tactofind_envs.atomic import atomic_write
 from tactofind_envs.registration import task_name
 
 START, END = "<!-- results:start -->", "<!-- results:end -->"
+STALE_MARK = " **stale**"  # after a row's figures: measured in another world than the table's
 # (label, table, rows, metrics as (record key, scale, digits, unit), paper's figure); a table is
 # a results file without .json; a row given as (table, row) comes from that other table
 LINES = [
@@ -167,18 +169,33 @@ def row_commit(records: dict, row: str, file_commit: str) -> str:
 HEADLINE = (0, 1, 2, 11, 18, 25)
 
 
+def row_is_stale(records: dict, row: str, world: str) -> bool:
+    """A row with records measured in another world than ``world`` (or before fingerprints)."""
+    return any(r.get("world") != world for r in records.values() if r["row"] == row)
+
+
+def world_intro(world: str) -> list[str]:
+    """The line above a results table naming the world its rows should come from."""
+    return [f"Rows measured in world `{world}` (the fingerprint of the code, models, objects and "
+            "weights that decide results, `tactofind.bench.world_fingerprint`); a row marked "
+            "**stale** was measured in another world and is due for regeneration.", ""]
+
+
 def table_lines(results: Path, only: tuple[int, ...] | None = None,
-                links_to: str = "benchmarks/results/") -> list[str]:
-    lines = table_head("what", "ours (scenes)", "paper (sim)", "file")
+                links_to: str = "benchmarks/results/", world: str | None = None) -> list[str]:
+    world = world or world_fingerprint()
+    lines = world_intro(world) + table_head("what", "ours (scenes)", "paper (sim)", "file")
     for index, (label, table, rows, metrics, paper) in enumerate(LINES):
         if only is not None and index not in only:
             continue
         rows = (rows,) if isinstance(rows, str) else rows
         rows = [(table, row) if isinstance(row, str) else row for row in rows]
         cells, commits = [], {}  # source -> the commits of its rows, in row order
+        stale = False
         for source, row in rows:
             records, commit = load(results, source)
             cells.append(cell(records, row, metrics))
+            stale = stale or row_is_stale(records, row, world)
             commit = row_commit(records, row, commit)
             seen = commits.setdefault(source, [])
             if commit and commit not in seen:
@@ -188,7 +205,8 @@ def table_lines(results: Path, only: tuple[int, ...] | None = None,
                  for source, seen in commits.items()]
         ours = " / ".join(text for text, _ in cells)
         counts = ", ".join(str(n) for _, n in cells)
-        lines.append(f"| {label} | {ours} ({counts}) | {paper} | {'; '.join(links)} |")
+        mark = STALE_MARK if stale else ""
+        lines.append(f"| {label} | {ours} ({counts}){mark} | {paper} | {'; '.join(links)} |")
     return lines
 
 
@@ -284,13 +302,33 @@ def write_between_markers(path: Path, body: list[str]) -> None:
     atomic_write(path, head + START + "\n".join(["", *body, ""]) + END + tail)
 
 
+def check(results: Path) -> int:
+    """Print the published rows measured in another world than the checked-out one."""
+    from tactofind.bench.world_fingerprint import stale_rows
+
+    tables = tuple(dict.fromkeys(line[1] for line in LINES))
+    world = world_fingerprint()
+    stale = stale_rows(results, tables, world)
+    for table, rows in stale.items():
+        for row, worlds in rows.items():
+            print(f"stale: {table} / {row}: measured in {', '.join(worlds)}, not {world}")
+    if not stale:
+        print(f"every published row was measured in the checked-out world {world}")
+    return 1 if stale else 0
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--results", type=Path, default=Path("benchmarks/results"))
     parser.add_argument("--readme", type=Path, default=Path("README.md"))
     parser.add_argument("--docs", type=Path, default=Path("docs/results.md"),
                         help="the docs page that shows every row and the RL table")
+    parser.add_argument("--check", action="store_true",
+                        help="write nothing: list the published rows not measured in the "
+                             "checked-out world and exit 1 if there are any")
     args = parser.parse_args(argv)
+    if args.check:
+        return check(args.results)
     write_between_markers(args.readme, table_lines(args.results, HEADLINE))
     docs = "../benchmarks/results/"  # from docs/, as its other pages link the reports
     write_between_markers(args.docs, [*table_lines(args.results, links_to=docs),

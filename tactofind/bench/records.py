@@ -13,9 +13,9 @@ import numpy as np
 from tactofind_envs.atomic import atomic_write
 
 # Fields that may differ between runs of the same seeds: timings (also any ``*_wall``, such as
-# the twin's per-episode seconds), and the commit a record was measured at (``run_table``
-# stamps it on every new record).
-TIMING_FIELDS = ("wall", "cpu", "commit")
+# the twin's per-episode seconds), and the commit and world fingerprint a record was measured
+# at (``run_table`` stamps them on every new record).
+TIMING_FIELDS = ("wall", "cpu", "commit", "world")
 SAVE_EVERY_S = 5.0
 
 

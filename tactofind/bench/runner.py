@@ -22,6 +22,7 @@ from pathlib import Path
 
 from tactofind.bench.provenance import commit as checked_out_commit
 from tactofind.bench.provenance import measured_at_summary, provenance, with_measured_at
+from tactofind.bench.world_fingerprint import world_fingerprint, world_line
 from tactofind.bench.records import (
     RecordStore,
     physics_error_lines,
@@ -140,7 +141,8 @@ def _write_markdown(table, out: Path, records: list[dict], units: list[dict], se
                     wall: float, workers: str, measured_at: str, rendered: bool = False,
                     config: dict | None = None) -> Path:
     lines = table.render(scored(records), units) + ["", *task_line(config or {}),
-                                                    *split_line(config or {}), *provenance(
+                                                    *split_line(config or {}),
+                                                    world_line(records), *provenance(
         seeds, wall, workers, getattr(table, "EXTRA_PACKAGES", ())), *physics_error_lines(records)]
     lines = with_measured_at(lines, measured_at)
     path = out / f"{table.NAME}.md"
@@ -198,7 +200,10 @@ def run_table(table, scenes: int, seed_start: int, pool, out: str | Path, progre
     store = RecordStore(out / f"{table.NAME}.json", table.NAME, table_config(table, options),
                         fresh=fresh)
     keys = [unit_key(u) for u in units]
-    todo = [u for u, k in zip(units, keys, strict=True) if k not in store.records]
+    world = world_fingerprint()
+    # a record of another world (its code, models or objects changed since) is run again
+    todo = [u for u, k in zip(units, keys, strict=True)
+            if store.records.get(k, {}).get("world", world) != world or k not in store.records]
     start = time.perf_counter()
     run_at = checked_out_commit()
     bar = tqdm(total=len(units), initial=len(units) - len(todo), desc=table.NAME, unit="scene",
@@ -206,7 +211,7 @@ def run_table(table, scenes: int, seed_start: int, pool, out: str | Path, progre
     finished = pool.imap_unordered(Timed(table.run_unit), todo)
     try:
         for i, record in finished:
-            store.add(unit_key(todo[i]), {**record, "commit": run_at})
+            store.add(unit_key(todo[i]), {**record, "commit": run_at, "world": world})
             bar.update(1)
             if budget_s is not None and time.perf_counter() - start >= budget_s:
                 break
