@@ -130,7 +130,8 @@ def add_subcommand(subparsers) -> None:
                     help="env_kwargs' object_split (the mesh set's split)")
     rl.add_argument("--num-objects", type=int, default=None, help="env_kwargs' num_objects")
     rl.add_argument("--ship", action="store_true",
-                    help="copy training seed 0's agent to tactofind_policies/agents/")
+                    help="copy training seed 0's agent to tactofind_policies/agents/ of the "
+                         "source checkout (refused for an installed package)")
     rl.add_argument("--out", default=None,
                     help="folder for the report (.md), its episodes (.json) and learning curve "
                          f"(.png) (default: ./{DEFAULT_OUT})")
@@ -254,11 +255,15 @@ def run_rl(args) -> int:
     if args.seeds < 1:
         print("--seeds must be at least 1", file=sys.stderr)
         return 2
+    from tactofind_policies.shipping import ShipError
+
     try:
         cfg = rl_config(args)
         out = output_folder(args.out, args.publish, cfg.eval_seed_base)
+        if args.ship:  # before training: an installed package is refused now, not in an hour
+            ship_folder(cfg)
         check_env_kwargs(cfg)
-    except (TypeError, ValueError) as error:
+    except (TypeError, ValueError, ShipError) as error:
         print(f"tactofind bench rl: {error}", file=sys.stderr)
         return 2
     with pool_from_args(args) as pool:
@@ -281,6 +286,17 @@ def run_rl(args) -> int:
         shipped = ship_agent(results, measured_at=commit())
         print(f"shipped {shipped} ({shipped.stat().st_size / 1e6:.2f} MB)")
     return 0
+
+
+def ship_folder(cfg):
+    """The checkout's agents folder that ``--ship`` writes into (ShipError for an installed
+    package, ValueError for a run that keeps no model to ship)."""
+    from tactofind_policies import learned
+    from tactofind_policies.shipping import checkout_folder
+
+    if not cfg.log_dir:
+        raise ValueError("--ship ships the model saved in --log-dir: leave out --log-dir ''")
+    return checkout_folder(learned.AGENTS_DIR, "tactofind bench rl --ship")
 
 
 def check_env_kwargs(cfg) -> None:

@@ -43,18 +43,22 @@ def _data(args) -> int:
 
 
 def _train(args) -> int:
-    from .weights import DEFAULT_WEIGHTS, WEIGHTS_DIR
+    from tactofind_policies.shipping import ShipError, checkout_folder
+
+    from . import weights
 
     try:
         cfg = TrainConfig(**config_kwargs(TrainConfig, args))
         files = TrainFiles(**config_kwargs(TrainFiles, args))
-    except ValueError as error:
+        if files.ship:  # before training: an installed package is refused now, not in an hour
+            checkout_folder(weights.WEIGHTS_DIR, "tactofind encoder train --ship")
+    except (ValueError, ShipError) as error:
         print(f"tactofind encoder train: {error}", file=sys.stderr)
         return 2
     from .train import train
 
     logdir = files.log_dir or f"runs/encoder-{cfg.arch}-{cfg.loss}"
-    out = DEFAULT_WEIGHTS if files.ship else files.out
+    out = weights.DEFAULT_WEIGHTS if files.ship else files.out
     data = files.data[0] if len(files.data) == 1 else list(files.data)
     summary = train(data, cfg, logdir=logdir, out=out, resume=files.resume)
     if files.ship:
@@ -63,7 +67,7 @@ def _train(args) -> int:
 
         val = resolve_split(data, "val")
         if val is not None:  # the excerpt the shipped-weights test scores
-            save_sample(val, WEIGHTS_DIR / "val_sample.json")
+            save_sample(val, weights.WEIGHTS_DIR / "val_sample.json")
     keep = ("weights", "steps", "train_seconds", "final_loss", "val_accuracy_5",
             "train_objects", "train_sequences")
     print(json.dumps({k: summary[k] for k in keep}, indent=2))

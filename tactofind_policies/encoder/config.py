@@ -105,7 +105,8 @@ class TrainFiles:
                              help="weights file (default: LOG_DIR/encoder.pt)")
     resume: bool = option(False, help="continue from LOG_DIR/checkpoint.pt")
     ship: bool = option(False, help="write the package's default weights (and a val excerpt for "
-                                    "its test)")
+                                    "its test) into the source checkout; refused for an "
+                                    "installed package")
 
 
 @dataclass
