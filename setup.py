@@ -22,5 +22,7 @@ setup(
         # PEP 561: the packages' type hints are for type checkers
         "tactofind": ["py.typed"],
         "tactofind_envs": ["py.typed"],
+        # the scripted localization's measured errors, where Identify and Grasp start
+        "tactofind_envs.components": ["localization_errors.json"],
     },
 )

@@ -6,7 +6,7 @@ from this file's measurement. Per object count K, the scripted localization (the
 runs Localize-v1 on development scenes of the default world; each predicted center is matched
 one-to-one to the object it stands for (at the end of the episode, where the objects then lie)
 and its error vector, predicted minus true (x, y, m), is kept, outliers included. Writes the
-vectors to ``tactofind_envs/world/localization_errors.json`` (read by the tasks) and a summary to
+vectors to ``tactofind_envs/components/localization_errors.json`` (read by the tasks) and a summary to
 ``benchmarks/results/localization_errors.md``.
 
     python benchmarks/localization_errors.py --scenes 100 --workers 2
@@ -23,7 +23,7 @@ from pathlib import Path
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
-DATA = ROOT / "tactofind_envs" / "world" / "localization_errors.json"
+DATA = ROOT / "tactofind_envs" / "components" / "localization_errors.json"
 RESULTS = ROOT / "benchmarks" / "results" / "localization_errors.md"
 OBJECT_COUNTS = (1, 3, 5)
 SEED_START = 300_000  # development seeds (below 1,000,000): no published scene is measured
@@ -52,7 +52,7 @@ def summary_lines(runs: list[dict], wall: float, workers: int) -> list[str]:
              "development seeds: each predicted center's distance from the object it is matched "
              "to. Identify-v1 and Grasp-v1 (`candidate_start=\"localization\"`, the default) "
              "start from the true centers plus error vectors drawn from these "
-             "(`tactofind_envs/world/localization_errors.json`), so that identification and "
+             "(`tactofind_envs/components/localization_errors.json`), so that identification and "
              "grasping start where a real localization leaves them, outliers included.", "",
              "| objects | scenes | centers | mean (cm) | median (cm) | 90th pct (cm) | max (cm) "
              "| over 3 cm | over 7.5 cm | localization success | wall s / episode |",

@@ -1,9 +1,10 @@
 """The grasping phase alone: the scripted caging grasp on Grasp-v1, and why it fails.
 
 The paper reports no table for its grasp; Table IV folds it into the full retrieval. This table
-isolates it: one novel `test` object per scene, the hand above its center plus the localizer's error
-(``candidate_center_noise``), one caging grasp. Each failure gets a measured cause from the
-episode's final ``info`` (``caged``, ``surface_tilt``, ground truth read for the table only):
+isolates it: one novel `test` object per scene, the hand above its center plus the localizer's
+error (``candidate_start``: drawn from the scripted localization's measured errors), one caging
+grasp. Each failure gets a measured cause from the episode's final ``info`` (``caged``,
+``surface_tilt``, ground truth read for the table only):
 
 - *not caged*: fewer than three tips touched with enough area (the center estimate was off,
   or the object is too small or too wide for the open hand);
@@ -103,8 +104,9 @@ def render(records: list[dict], units_: list[dict]) -> list[str]:
 
     lines = [
         f"# The grasping phase alone, Grasp, `{CONFIG['object_split']}` objects", "",
-        "One object per scene, the hand above its center plus the localizer's error "
-        "(`candidate_center_noise`), one scripted caging grasp; success: lifted 10 cm and held "
+        "One object per scene, the hand above its center plus an error vector drawn from the "
+        "scripted localization's measured errors (`candidate_start`), one scripted caging "
+        "grasp; success: lifted 10 cm and held "
         "1 s. The paper has no table for it (Table IV, the full retrieval, includes it). "
         "Causes of failure, as a share of all scenes (module `tactofind.bench.grasp`): "
         "*not caged* (fewer than three tips touched), *beyond the friction cone* (caged on a "

@@ -10,7 +10,7 @@ from tactofind_envs import constants as C
 from tactofind_envs.actions import ActionLayout
 from tactofind_envs.base_env import TactoFindEnv, robot_observation_space
 from tactofind_envs.components import GraspCheck
-from tactofind_envs.metrics import noisy_centers
+from tactofind_envs.components.candidate_starts import candidate_centers
 
 GRASP_LEVELS = 10  # grasp heights: fingertips 1.5 .. 10.5 cm above the table
 SHIFT = 0.01  # m, one shift action moves the center estimate this far
@@ -53,8 +53,10 @@ class GraspEnv(TactoFindEnv):
     observation stays the robot's.
 
     ## Starting State
-    Object 0 at a random stable pose; the hand 0.45 m above its localized center (true center
-    plus Gaussian noise whose mean distance is ``candidate_center_noise``).
+    Object 0 at a random stable pose; the hand 0.45 m above its localized center: the true
+    center plus an error vector drawn from the scripted localization's measured errors for the
+    scene's object count (``candidate_start="localization"``, the default), or plus Gaussian
+    noise whose mean distance is ``candidate_center_noise`` (``"noise"``, the ideal scenario).
 
     ## Episode End
     ``terminated`` after a grasp action (primitive) or when the object has been held 10 cm up
@@ -99,6 +101,10 @@ class GraspEnv(TactoFindEnv):
       contact (it was the latest reading's: a false contact, gone a frame later, showed zero
       area); world setting ``joint_encoder_noise`` (4.4e-4 rad by default, 0 in ``ideal``) on
       the ten revolute joints of the ``joints`` observation.
+    - v1: the candidate centers start where the scripted localization leaves them: true
+      centers plus error vectors drawn from its measured errors (world setting
+      ``candidate_start="localization"``, default); ``"noise"`` keeps the isotropic Gaussian
+      start of ``-v0`` (the ideal scenario's).
     """
 
     time_limits = {"primitive": 20, "joint": 300}
@@ -125,7 +131,9 @@ class GraspEnv(TactoFindEnv):
 
     def _task_reset(self, options: dict) -> dict:
         truth = self.world.initial_object_positions[:1]
-        center = noisy_centers(self.np_random, truth, self.settings.candidate_center_noise)[0]
+        center = candidate_centers(self.np_random, truth, self.settings.candidate_start,
+                                   self.settings.candidate_center_noise,
+                                   num_objects=self.num_objects)[0]
         self.check.reset(self.world.initial_object_positions[:, 2], center)
         self.world.hover(center)
         self._contact = np.zeros(C.NUM_FINGERS, bool)

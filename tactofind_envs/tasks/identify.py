@@ -11,7 +11,7 @@ from tactofind_envs.actions import ActionLayout
 from tactofind_envs.base_env import TactoFindEnv, robot_observation_space
 from tactofind_envs.components import TapBuffer, TapMemory
 from tactofind_envs.components.tap_memory import tap_object_up
-from tactofind_envs.metrics import noisy_centers
+from tactofind_envs.components.candidate_starts import candidate_centers
 from tactofind_envs.world.tapping import MAX_LEVELS
 
 
@@ -44,8 +44,10 @@ class IdentifyEnv(TactoFindEnv):
     known pose (bin center, its most likely resting pose, yaw 0) with the reference tapping
     routine; that touch sequence is the ``target_*`` observation. Then all candidates (the
     target among them) stand at random poses in the bin, and the agent gets their localized
-    centers: true centers plus Gaussian noise whose mean distance is
-    ``candidate_center_noise`` (default: our measured localization error in the default world).
+    centers: with ``candidate_start="localization"`` (the default) the true centers plus error
+    vectors drawn from the scripted localization's measured errors for N objects, outliers
+    included (``benchmarks/results/localization_errors.md``); with ``"noise"`` (the ideal
+    scenario) Gaussian noise whose mean distance is ``candidate_center_noise``.
 
     ## Action Space
     ``control="primitive"``: ``Discrete(N * 20 + N + N)`` for N candidates;
@@ -133,6 +135,10 @@ class IdentifyEnv(TactoFindEnv):
       contact (it was the latest reading's: a false contact, gone a frame later, showed zero
       area); world setting ``joint_encoder_noise`` (4.4e-4 rad by default, 0 in ``ideal``) on
       the ten revolute joints of the ``joints`` observation.
+    - v1: the candidate centers start where the scripted localization leaves them: true
+      centers plus error vectors drawn from its measured errors (world setting
+      ``candidate_start="localization"``, default); ``"noise"`` keeps the isotropic Gaussian
+      start of ``-v0`` (the ideal scenario's).
     """
 
     supports_kinematic = True
@@ -158,8 +164,9 @@ class IdentifyEnv(TactoFindEnv):
         drawn = int(self.np_random.integers(n))  # drawn even when options name it: one stream
         self.target_index = int(options.get("target_index", drawn))
         target = present_target(self.world, self.target_index)
-        centers = noisy_centers(self.np_random, self.world.initial_object_positions,
-                                self.settings.candidate_center_noise)
+        centers = candidate_centers(self.np_random, self.world.initial_object_positions,
+                                    self.settings.candidate_start,
+                                    self.settings.candidate_center_noise)
         self.taps.reset(centers, target)
         self._contact = np.zeros(C.NUM_FINGERS, bool)
         self._area = None

@@ -48,6 +48,7 @@ SCENARIOS = {
               "joint_encoder_noise": 0.0,
               "overtravel_budget": None,
               # 1 cm of Gaussian noise per axis: a mean distance of 1 cm x sqrt(pi/2)
+              "candidate_start": "noise",
               "candidate_center_noise": 0.01 * math.sqrt(math.pi / 2)},
     "clutter": _CLUTTER,
     # 20-100 g objects diverge under implicitfast (a lying bottle spins up while it waits

@@ -39,6 +39,8 @@ MAX_NUM_OBJECTS = 8
 MAX_GRASP_SQUEEZE = 0.5
 MAX_DEBOUNCE = 5  # readings; 5 camera frames are 0.13 s of extra delay on every stop
 POSES = ("stable", "any")
+# Where Identify's and Grasp's candidate centers start (components/candidate_starts.py)
+CANDIDATE_STARTS = ("localization", "noise")
 JOINT_ENCODER_SIGMA = 2 * math.pi / 4096 / math.sqrt(12)  # rad, one count's rounding (4.4e-4)
 # MuJoCo integrators a world may use. implicitfast drops the Coriolis derivatives: fast, but a
 # light (< ~0.1 kg) object rolling on its side can spin up until the solver diverges; implicit
@@ -272,9 +274,17 @@ class WorldSettings:
         source=PAPER, basis="\"The occupancy map is clustered using K-means algorithm, "
         "with a known value of K corresponding to the number of objects in the bin.\" (Object "
         "Localization with Tactile Sensing)")
+    candidate_start: str = setting(
+        "localization", "where Identify's and Grasp's candidate centers start: localization: "
+        "each true center plus an error vector drawn from the scripted localization's measured "
+        "errors for that object count, outliers included; noise: Gaussian noise of mean "
+        "distance candidate_center_noise", kind="choice", choices=CANDIDATE_STARTS,
+        source=ASSUMED, basis="the paper identifies after its localization, so identification "
+        "starts from that localization's centers; drawing its measured errors "
+        "(benchmarks/results/localization_errors.md, development seeds) is ours")
     candidate_center_noise: float = setting(
-        MEASURED_LOCALIZATION_ERROR, "mean distance of Identify's and Grasp's starting centers "
-        "from the truth (the measured 3-object localization error)", unit="m",
+        MEASURED_LOCALIZATION_ERROR, "with candidate_start noise: mean distance of Identify's "
+        "and Grasp's starting centers from the truth", unit="m",
         low=0.0, high=0.05,
         source=ASSUMED, basis="the paper does not say where identification starts; "
         "ours: the mean error of our 3-object localization on 12 development scenes (Table I's "
