@@ -75,7 +75,17 @@ so the probe line drifted sideways): ten keep every action (center errors moved:
 at most 1 mm, ``paper/`` Localize-v0 seed 1 from 1.7 to 3.7 cm after a push), ``paper/``
 Retrieve-v0 seeds 1 and 2 part later on (same outcomes). Every Identify-v0 and Grasp-v0,
 joint and twin golden reproduced. The free-air fast-forward before it (golden worlds replay
-``fast_forward=False``) reproduced every golden bit for bit.
+``fast_forward=False``) reproduced every golden bit for bit, and so did the exclusion of the
+palm-world collision pairs.
+
+The 15 Identify-v0 and Grasp-v0 episodes of ``paper/`` and ``twin/`` were re-recorded when the
+candidate centers started from the scripted localization's measured errors (world setting
+``candidate_start="localization"``) instead of isotropic Gaussian noise: replayed with
+``candidate_start="noise"`` all 15 reproduced bit for bit, so the start is the only change.
+Scripted Identify-v0 keeps its first 44 to 124 actions (``paper/`` seed 2 failure to success);
+scripted Grasp-v0's one grasp lands elsewhere (``paper/`` seeds 0 and 2 failure to success);
+joint Grasp-v0's shaping rewards moved (the hand starts above another center). ``ideal``
+(``"noise"``) reproduced.
 
 Actions must match exactly; rewards and info values to 1e-9 (sums may reorder).
 """
