@@ -19,7 +19,8 @@ CYLINDER = PrimitiveAsset("grasp_cylinder", "cylinder", (0.04, 0.06), density=40
 
 
 def _grasp(asset, level: int, **kwargs) -> dict:
-    env = gym.make("TactoFind/Grasp-v1", object_set=[asset], candidate_center_noise=0.0, **kwargs)
+    env = gym.make("TactoFind/Grasp-v1", object_set=[asset], candidate_start="noise",
+                   candidate_center_noise=0.0, **kwargs)
     env.reset(seed=0)
     *_, info = env.step(env.unwrapped.action_layout.encode("grasp", level))
     info["mu"] = pair_friction(env.unwrapped.config)

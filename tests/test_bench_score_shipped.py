@@ -40,7 +40,9 @@ def test_rescoring_the_joint_grasp_agent_reproduces_its_training_runs_episodes()
     evaluation episodes come back the same. That world: every body awake (island sleeping came
     later), joint control reading contacts at every substep with no delay (before readings at
     the camera rate, joint control skipped the sensing model), the time reward of then
-    (``time_cost`` 0.005), exact joint readings (``joint_encoder_noise`` came later), on the
+    (``time_cost`` 0.005), exact joint readings (``joint_encoder_noise`` came later), the
+    Gaussian start (``candidate_start="noise"``: starts drawn from the localization's errors
+    came later), on the
     objects it was evaluated on then (`train`; RL evaluates on `val` since). One change has no
     setting to undo it: since -v1 an observed contact's area is that of the reading that
     reported the contact (fbd17e8), which the agent observes; its episodes keep their lengths
@@ -50,7 +52,7 @@ def test_rescoring_the_joint_grasp_agent_reproduces_its_training_runs_episodes()
     assert published["config"]["steps"] == meta["steps"]
     assert published["config"]["keep_clone"] == meta["keep_clone"]
     then_world = {"island_sleep": False, "sensor_rate": None, "contact_latency": 0.0,
-                  "time_cost": 0.005, "joint_encoder_noise": 0.0}
+                  "time_cost": 0.005, "joint_encoder_noise": 0.0, "candidate_start": "noise"}
     result = shipped.score("grasp_joint", episodes=2, world=then_world, object_split="train")
     assert result["eval_object_split"] == "train"
     now = result["episodes"]["learned"]

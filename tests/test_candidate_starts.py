@@ -57,6 +57,17 @@ def test_a_bad_start_names_the_setting_and_the_choices():
         gym.make("TactoFind/Identify-v1", candidate_start="localised")
 
 
+def test_a_noise_level_without_the_noise_start_is_refused():
+    """candidate_center_noise alone would be ignored by the default start: an error says so."""
+    with pytest.raises(ValueError, match="candidate_center_noise.*candidate_start='noise'"):
+        gym.make("TactoFind/Grasp-v1", candidate_center_noise=0.0)
+    env = gym.make("TactoFind/Grasp-v1", candidate_start="noise", candidate_center_noise=0.0)
+    env.reset(seed=0)
+    truth = env.unwrapped.world.initial_object_positions[0, :2]
+    np.testing.assert_allclose(env.unwrapped.check.center, truth, atol=1e-12)
+    env.close()
+
+
 def test_a_missing_errors_file_says_how_to_regenerate_it(tmp_path, monkeypatch):
     monkeypatch.setattr(candidate_starts, "ERRORS_FILE", tmp_path / "localization_errors.json")
     candidate_starts.measured_errors.cache_clear()

@@ -17,6 +17,9 @@ import tactofind_envs  # noqa: F401  (registers the ids)
 
 STEPS = {"Localize": 20, "Identify": 25, "Grasp": 5, "Retrieve": 30}  # scripted steps per episode
 SEEDS = (500, 501)  # development seeds
+# Grasp: one grasp per scene, and at 5 % false contacts per frame most closings stop short of
+# the object, so a few scenes report no contact at all: ten scenes report some (measured: 2)
+GRASP_SEEDS = tuple(range(500, 510))
 FALSE_RATE = 0.05  # per frame and tip
 
 
@@ -25,7 +28,7 @@ def zero_area_share(task: str, scenario: str, false_contact_rate: float) -> tupl
     from tactofind_policies import scripted_policy
 
     zero = total = 0
-    for seed in SEEDS:
+    for seed in GRASP_SEEDS if task == "Grasp" else SEEDS:
         env = gym.make(f"TactoFind/{task}-v1", scenario=scenario,
                        false_contact_rate=false_contact_rate)
         try:

@@ -76,8 +76,12 @@ def test_the_published_tables_mark_every_row_of_another_world(page):
     included), so a reader never takes a row of an earlier world for the shipped one's."""
     text = (ROOT / page).read_text()
     body = text.split(readme_results.START, 1)[1].split(readme_results.END, 1)[0]
-    world = re.search(r"Rows measured in world `([^`]+)`", body).group(1)
     results = ROOT / "benchmarks" / "results"
+    stated = re.search(r"Rows measured in world `([^`]+)`", body)
+    world = stated.group(1) if stated else None
+    assert world == readme_results.published_world(results)
+    if world is None:
+        assert "No row carries a world fingerprint yet" in body
     shown = {line.split(" | ")[0].lstrip("| "): line for line in body.splitlines()
              if line.startswith("| ")}
     checked = 0
@@ -93,6 +97,21 @@ def test_the_published_tables_mark_every_row_of_another_world(page):
         assert (readme_results.STALE_MARK in shown[label]) == stale, label
         checked += 1
     assert checked >= len(readme_results.HEADLINE)
+
+
+def test_every_published_row_is_of_the_checked_out_world():
+    """The published rows and the checked-out world: while the regeneration is under way (or
+    after a change to the code, models, objects or weights that decide results) this names
+    the stale rows as an expected failure; it passes once every row is of this world."""
+    from tactofind.bench.cli import TABLES
+
+    world = world_fingerprint()
+    stale = stale_rows(ROOT / "benchmarks" / "results", TABLES, world)
+    if stale:
+        rows = [f"{table} / {row}" for table, of in stale.items() for row in of]
+        pytest.xfail(f"{len(rows)} published rows were not measured in the checked-out world "
+                     f"{world} (`python benchmarks/readme_results.py --check` lists them): "
+                     + "; ".join(rows[:5]) + ("; ..." if len(rows) > 5 else ""))
 
 
 def test_check_lists_the_stale_rows_and_fails_on_them(tmp_path, capsys):

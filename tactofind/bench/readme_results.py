@@ -169,21 +169,40 @@ def row_commit(records: dict, row: str, file_commit: str) -> str:
 HEADLINE = (0, 1, 2, 11, 18, 25)
 
 
-def row_is_stale(records: dict, row: str, world: str) -> bool:
-    """A row with records measured in another world than ``world`` (or before fingerprints)."""
-    return any(r.get("world") != world for r in records.values() if r["row"] == row)
+def row_is_stale(records: dict, row: str, world: str | None) -> bool:
+    """A row with records measured in another world than ``world`` (or before fingerprints);
+    with no world (no record carries one) every row is."""
+    return world is None or any(r.get("world") != world for r in records.values()
+                                if r["row"] == row)
 
 
-def world_intro(world: str) -> list[str]:
-    """The line above a results table naming the world its rows should come from."""
+def published_world(results: Path) -> str | None:
+    """The world most of the published records were measured in (None: none carries one).
+    The tables are generated for it, not for the checked-out tree, so a code commit does not
+    change README; ``--check`` compares with the checked-out world."""
+    from collections import Counter
+
+    worlds = Counter()
+    for table in dict.fromkeys(line[1] for line in LINES):
+        records, _ = load(results, table)
+        worlds.update(r["world"] for r in records.values() if "world" in r)
+    return worlds.most_common(1)[0][0] if worlds else None
+
+
+def world_intro(world: str | None) -> list[str]:
+    """The line above a results table naming the world its rows come from."""
+    if world is None:
+        return ["No row carries a world fingerprint yet (`tactofind.bench.world_fingerprint`): "
+                "every row below was measured in an earlier world than the one that ships and "
+                "is marked **stale** until it is regenerated.", ""]
     return [f"Rows measured in world `{world}` (the fingerprint of the code, models, objects and "
             "weights that decide results, `tactofind.bench.world_fingerprint`); a row marked "
             "**stale** was measured in another world and is due for regeneration.", ""]
 
 
 def table_lines(results: Path, only: tuple[int, ...] | None = None,
-                links_to: str = "benchmarks/results/", world: str | None = None) -> list[str]:
-    world = world or world_fingerprint()
+                links_to: str = "benchmarks/results/") -> list[str]:
+    world = published_world(results)
     lines = world_intro(world) + table_head("what", "ours (scenes)", "paper (sim)", "file")
     for index, (label, table, rows, metrics, paper) in enumerate(LINES):
         if only is not None and index not in only:

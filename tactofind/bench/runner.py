@@ -203,7 +203,7 @@ def run_table(table, scenes: int, seed_start: int, pool, out: str | Path, progre
     world = world_fingerprint()
     # a record of another world (its code, models or objects changed since) is run again
     todo = [u for u, k in zip(units, keys, strict=True)
-            if store.records.get(k, {}).get("world", world) != world or k not in store.records]
+            if k not in store.records or store.records[k].get("world") != world]
     start = time.perf_counter()
     run_at = checked_out_commit()
     bar = tqdm(total=len(units), initial=len(units) - len(todo), desc=table.NAME, unit="scene",

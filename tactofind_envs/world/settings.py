@@ -334,6 +334,11 @@ class WorldSettings:
         values = {**task_defaults, **SCENARIOS[scenario]}
         values.update({k: v for k, v in explicit.items() if v is not DEFAULT})
         values["scenario"] = scenario
+        if (explicit.get("candidate_center_noise", DEFAULT) is not DEFAULT
+                and values.get("candidate_start", "localization") != "noise"):
+            raise ValueError("candidate_center_noise sets the Gaussian start, which only "
+                             "candidate_start='noise' uses; pass candidate_start='noise' too "
+                             f"(candidate_start is {values.get('candidate_start', 'localization')!r})")
         return cls(**values)
 
     def as_config(self, **extra) -> MappingProxyType:
