@@ -181,10 +181,12 @@ def test_flags_are_generated_from_the_commands_configs(command, configs):
             assert parsed[f.name] == default, f"{' '.join(command)}: {f.name}"
 
 
-def test_outputs_go_to_out_and_only_publish_writes_the_published_folder():
+def test_outputs_go_to_out_and_only_publish_writes_the_published_folder(monkeypatch):
+    from tactofind.bench import world_fingerprint
     from tactofind.bench.cli import DEFAULT_OUT, output_folder
     from tactofind.bench.provenance import RESULTS
 
+    monkeypatch.setattr(world_fingerprint, "world_fingerprint", lambda: "0123456789ab")
     assert output_folder(None, False, 0) == DEFAULT_OUT == "bench_results"
     assert output_folder("mine", False, 0) == "mine"
     assert output_folder(None, True, 1_000_000) == str(RESULTS)
@@ -192,6 +194,10 @@ def test_outputs_go_to_out_and_only_publish_writes_the_published_folder():
         output_folder("mine", True, 1_000_000)
     with pytest.raises(ValueError, match="seeds from 1,000,000, not 999,999"):
         output_folder(None, True, 999_999)
+    for world in ("0123456789ab+dirty", "unknown"):  # not a world anyone can check out
+        monkeypatch.setattr(world_fingerprint, "world_fingerprint", lambda w=world: w)
+        with pytest.raises(ValueError, match=f"--publish: the world is {re.escape(world)}"):
+            output_folder(None, True, 1_000_000)
 
 
 @pytest.mark.parametrize("argv", [["bench", "tables", "--publish", "--seed-start", "5"],

@@ -145,7 +145,8 @@ def add_subcommand(subparsers) -> None:
 def output_folder(out: str | None, publish: bool, first_seed: int) -> str:
     """Where a bench command writes: ``--out`` (default ``./bench_results``), or with
     ``--publish`` the checkout's ``benchmarks/results``. ValueError for ``--publish`` with
-    ``--out``, with development seeds (below ``EVAL_SEED_START``) or outside a checkout."""
+    ``--out``, with development seeds (below ``EVAL_SEED_START``), outside a checkout or with
+    uncommitted changes to the world (``tactofind.bench.world_fingerprint``)."""
     from tactofind.bench.provenance import REPO, RESULTS
 
     if not publish:
@@ -158,6 +159,13 @@ def output_folder(out: str | None, publish: bool, first_seed: int) -> str:
     if not (REPO / "pyproject.toml").is_file():
         raise ValueError(f"--publish writes into a checkout's benchmarks/results; {REPO} is an "
                          "installed package")
+    from tactofind.bench.world_fingerprint import WORLD_PATHS, is_reproducible, world_fingerprint
+
+    world = world_fingerprint()
+    if not is_reproducible(world):
+        raise ValueError(f"--publish: the world is {world}: commit the changes under "
+                         f"{', '.join(WORLD_PATHS)} first, so that published records name a "
+                         "world others can check out")
     return str(RESULTS)
 
 
