@@ -11,7 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
-from tactofind.bench.stats import fmt_rate, mean_se, table_head, table_row, wilson
+from tactofind.bench.stats import fmt_rate, t_half_width, table_head, table_row, wilson
 from tactofind_envs.atomic import atomic_write
 from tactofind_policies.rl.harness import learned_rows, summarize
 
@@ -28,14 +28,15 @@ COLUMNS = {
 
 
 def _fmt(values, scale=1.0, fmt=".2f", percent=False) -> str:
+    """Mean ± the half-width of its 95 % t interval (none from one value or identical ones)."""
     values = np.asarray(values, float)
     values = values[np.isfinite(values)] * (100.0 if percent else scale)
     if len(values) == 0:
         return "-"
-    mean, se = mean_se(values)
+    mean, half = float(values.mean()), t_half_width(values)
     unit = " %" if percent else ""
-    se_txt = "" if not np.isfinite(se) or se == 0 else f" ± {se:{fmt}}"  # never "± 0.0"
-    return f"{mean:{fmt}}{se_txt}{unit}"
+    half_txt = "" if not np.isfinite(half) or half == 0 else f" ± {half:{fmt}}"  # never "± 0.0"
+    return f"{mean:{fmt}}{half_txt}{unit}"
 
 
 def table_lines(results: dict) -> list[str]:
@@ -109,8 +110,9 @@ def write_report(results: dict, out_dir, provenance_lines: list[str],
              verdict(results), ""] + table_lines(results) + [
         "",
         "Success: the rate over every evaluation episode with its 95 % Wilson interval. Other "
-        f"columns: learned, mean ± SE over training seeds ({seeds}) of each seed's mean over the "
-        "evaluation episodes; scripted, mean ± SE over the same episodes (the paper's policy, primitive "
+        f"columns: learned, mean ± the half-width of its 95 % t interval over training seeds "
+        f"({seeds}) of each seed's mean over the evaluation episodes; scripted, the same over "
+        "the episodes (the paper's policy, primitive "
         "control; a deterministic policy has no training seeds). Episode i of both is the env reset "
         f"with seed {results['scripted'][0]['seed']} + i, so both face the same scenes"
         + (" (joint-control agents: the same scenes, since the reset does not depend on the "
