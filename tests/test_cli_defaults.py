@@ -28,6 +28,13 @@ def _needs(extra: str, *modules: str) -> None:
         pytest.skip(f"needs the [{extra}] extra ({', '.join(missing)} not installed)")
 
 
+@pytest.fixture(autouse=True)
+def _the_command_line_needs_the_policies_extra():
+    """Every subcommand runs through the [policies] extra (torch, SB3): without it, each test
+    skips naming it (.ci/run also runs this file in a fresh install of that extra alone)."""
+    _needs("policies", "torch", "stable_baselines3", "sb3_contrib", "matplotlib", "tqdm")
+
+
 @pytest.fixture()
 def synthetic_data(tmp_path):
     """A tapping dataset of synthetic shapes (train and val), made without the simulator."""
