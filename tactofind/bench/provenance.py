@@ -19,11 +19,13 @@ SIMD_FLAGS = ("avx512f", "avx2", "fma", "sse4_2")
 
 
 def commit() -> str:
-    """The checked-out commit (with ``+dirty`` when tracked files differ), or 'unknown'."""
+    """The checked-out commit (with ``+dirty`` when tracked files differ, other than the
+    results a run is writing in ``benchmarks/results``), or 'unknown'."""
     try:
         sha = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=REPO, capture_output=True,
                              text=True, check=False).stdout.strip()
-        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"], cwd=REPO,
+        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no", "--",
+                                ".", ":(exclude)benchmarks/results"], cwd=REPO,
                                capture_output=True, text=True, check=False).stdout.strip()
     except OSError:
         return "unknown"
