@@ -183,9 +183,12 @@ class Controller:
 
     def _apply(self, mount_velocity: np.ndarray | None = None) -> None:
         ctrl = self.data.ctrl
-        lead = np.zeros(4) if mount_velocity is None else self.hand.mount_lead * mount_velocity
-        lead[3] = 0.0  # the yaw servo is a plain position actuator with its own kv
-        ctrl[self.hand.mount_act] = self.mount_setpoint + lead
+        if mount_velocity is None:  # no velocity lead: the setpoints as they are
+            ctrl[self.hand.mount_act] = self.mount_setpoint
+        else:
+            lead = self.hand.mount_lead * mount_velocity
+            lead[3] = 0.0  # the yaw servo is a plain position actuator with its own kv
+            ctrl[self.hand.mount_act] = self.mount_setpoint + lead
         ctrl[self.hand.finger_act.reshape(-1)] = self.finger_setpoint
 
     def substep(self) -> None:
@@ -236,8 +239,11 @@ class Controller:
         """Joint control: move the 13 setpoints (mount x, y, z, yaw, nine finger joints) by
         ``delta``, clipped to the actuator ranges, and run ``nstep`` substeps (_run_frames)."""
         low, high = self.hand.ctrl_low, self.hand.ctrl_high
-        self.mount_setpoint = np.clip(self.mount_setpoint + delta[:4], low[:4], high[:4])
-        self.finger_setpoint = np.clip(self.finger_setpoint + delta[4:], low[4:], high[4:])
+        # np.minimum(np.maximum(...)): np.clip's values, without its Python dispatch per call
+        self.mount_setpoint = np.minimum(np.maximum(self.mount_setpoint + delta[:4], low[:4]),
+                                         high[:4])
+        self.finger_setpoint = np.minimum(np.maximum(self.finger_setpoint + delta[4:], low[4:]),
+                                          high[4:])
         self._apply()
         self._run_frames(nstep)
         self.check_physics()

@@ -131,9 +131,9 @@ class SensingModel:
         them: Gaussian ``joint_encoder_noise`` on the ten revolute joints (rad); the mount's
         linear axes read exactly."""
         if self.joint_noise > 0:
-            noise = np.zeros(len(qpos))
-            noise[3:] = self.rng.normal(0.0, self.joint_noise, len(qpos) - 3)
-            return qpos + noise
+            readings = qpos.copy()
+            readings[3:] += self.rng.normal(0.0, self.joint_noise, len(qpos) - 3)
+            return readings
         return qpos
 
     # -- the camera ---------------------------------------------------------------------------

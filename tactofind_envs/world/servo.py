@@ -78,7 +78,7 @@ class ServoMotion(Motion):
 
     def joint_step(self, action: np.ndarray) -> np.ndarray:
         """The contacts of every reading received during the control period (latched)."""
-        action = np.clip(np.asarray(action, np.float64), -1.0, 1.0)
+        action = np.minimum(np.maximum(np.asarray(action, np.float64), -1.0), 1.0)
         sensing = self.bin_scene.sensing
         sensing.start_latch()
         self.controller.step_setpoints(action * JOINT_DELTA, self.bin_scene.frame_skip)
