@@ -101,7 +101,7 @@ LINES = [
     ("full retrieval in the scenarios ideal / clutter / hard: target lifted and held",
      "retrieval", ("ours, ideal", "ours, clutter (6, K unknown)", "ours, hard (6, K unknown)"),
      (("is_success", 100, 1, "%"),), "-"),
-    ("grasping phase alone (Grasp-v0, no paper table): lifted and held, adaptive / firm squeeze",
+    ("grasping phase alone (Grasp-v1, no paper table): lifted and held, adaptive / firm squeeze",
      "grasp", ("ours (level 0)", "firm squeeze (0.36 rad)"), (("is_success", 100, 1, "%"),), "-"),
     ("same, tips of friction 1.0 / caged higher (level 3, tips 4.5 cm up)", "grasp",
      ("grippy tips (tip friction 1.0)", "high grasp (level 3)"),
