@@ -113,7 +113,7 @@ def main(argv=None) -> int:
              if (t, v, s) not in done]
     start = time.perf_counter()
     with ProcessPoolExecutor(args.workers) as pool, RECORDS.open("a") as out:
-        for record in pool.map(episode, *zip(*units)) if units else ():
+        for record in pool.map(episode, *zip(*units, strict=True)) if units else ():
             out.write(json.dumps(record) + "\n")
             out.flush()
             done[(record["task"], record["value"], record["seed"])] = record

@@ -92,7 +92,7 @@ def main(argv=None) -> int:
              for s in range(args.seed_start, args.seed_start + args.scenes)]
     start = time.perf_counter()
     with ProcessPoolExecutor(args.workers) as pool:
-        runs = list(pool.map(episode, *zip(*units)))
+        runs = list(pool.map(episode, *zip(*units, strict=True)))
     wall = time.perf_counter() - start
     DATA.write_text(json.dumps({
         "about": "scripted Localize-v1 error vectors (predicted minus true center, x y m) per "

@@ -9,9 +9,9 @@ import numpy as np
 import pytest
 
 import tactofind_envs  # noqa: F401
-from tactofind_envs.seeds import EVAL_SEED_START
 from tactofind_envs.components import candidate_starts
 from tactofind_envs.components.candidate_starts import candidate_centers, errors_for, measured_errors
+from tactofind_envs.seeds import EVAL_SEED_START
 from tactofind_envs.world.settings import WorldSettings
 
 
@@ -72,7 +72,8 @@ def test_a_missing_errors_file_says_how_to_regenerate_it(tmp_path, monkeypatch):
     monkeypatch.setattr(candidate_starts, "ERRORS_FILE", tmp_path / "localization_errors.json")
     candidate_starts.measured_errors.cache_clear()
     try:
-        with pytest.raises(RuntimeError, match="localization_errors.json.*reinstall.*benchmarks/results/localization_errors.md"):
+        with pytest.raises(RuntimeError, match="localization_errors.json.*reinstall.*"
+                           "benchmarks/results/localization_errors.md"):
             measured_errors()
     finally:
         candidate_starts.measured_errors.cache_clear()

@@ -1,17 +1,17 @@
 """The touch encoder's identification accuracy, trial by trial, under our offline protocol.
 
-A scene is one trial, run in the simulator: five distinct objects of the novel ``test`` split (the published one);
-the target is tapped alone in the bin at one random pose (the touch "outside the bin") and
-every candidate at another random pose, by the radial-tapping policy from the object's true
-center, with the row's tapping options. Rows with distractors tap each object among other
-``test`` objects, never candidates of the trial; rows naming a scenario tap in that scenario's
-world. The trial succeeds for an embedder when the target's candidate has the highest cosine
-similarity to the query; the 3-candidate trial keeps the target and the first two other
+A scene is one trial, run in the simulator: five distinct objects of the novel ``test`` split
+(the published one); the target is tapped alone in the bin at one random pose (the touch
+"outside the bin") and every candidate at another random pose, by the radial-tapping policy from
+the object's true center, with the row's tapping options. Rows with distractors tap each object
+among other ``test`` objects, never candidates of the trial; rows naming a scenario tap in that
+scenario's world. The trial succeeds for an embedder when the target's candidate has the highest
+cosine similarity to the query; the 3-candidate trial keeps the target and the first two other
 candidates. Every embedder (the shipped encoder, the radial-histogram baseline and any
 ``weights`` given as ``NAME=PATH``) scores the same rollouts.
 
-The protocol is ours: the paper's identification figures (its Tables II and III) are measured
-in the bin, from localized centers, which is the interaction table (tactofind.bench.interaction);
+The protocol is ours: the paper's identification figures (its Tables II and III) are measured in
+the bin, from localized centers, which is the interaction table (tactofind.bench.interaction);
 no paper figure is set against these rows.
 """
 

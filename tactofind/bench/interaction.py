@@ -1,10 +1,10 @@
-"""Tables II, V and VI of the paper: interaction strategies for identification, in the env
-(moving objects: Table II; static: Table V; friction: Table VI).
+"""Tables II, V and VI of the paper: interaction strategies for identification, in the env (moving
+objects: Table II; static: Table V; friction: Table VI).
 
-Each row runs Identify-v1 episodes (5 candidates from the novel ``test`` split, the published one) with a scripted
-tapping variant and records identification success (the default matcher: the shipped touch
-encoder, else the radial-histogram baseline), successful taps (contact points recorded over all
-five candidates) and the mean object displacement.
+Each row runs Identify-v1 episodes (5 candidates from the novel ``test`` split, the published
+one) with a scripted tapping variant and records identification success (the default matcher:
+the shipped touch encoder, else the radial-histogram baseline), successful taps (contact points
+recorded over all five candidates) and the mean object displacement.
 """
 
 from __future__ import annotations

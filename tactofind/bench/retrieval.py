@@ -1,11 +1,10 @@
 """Table IV of the paper (simulation): the full scripted retrieval on Retrieve-v1.
 
-Scenes of 3 novel objects (``test`` split, the published one). Per scene, from the episode's final ``info``: overall
-success (the target lifted 10 cm and held 1 s), localization success and center error after
-clustering, ``identified`` (the grasped candidate stands for the target under the candidates'
-one-to-one matching to the objects, ``RetrieveEnv``'s info), the
-paper's ``localized_and_identified`` (both), successful taps, probes, displacement; and the
-wall time.
+Scenes of 3 novel objects (``test`` split, the published one). Per scene, from the episode's
+final ``info``: overall success (the target lifted 10 cm and held 1 s), localization success and
+center error after clustering, ``identified`` (the grasped candidate stands for the target under
+the candidates' one-to-one matching to the objects, ``RetrieveEnv``'s info), the paper's
+``localized_and_identified`` (both), successful taps, probes, displacement; and the wall time.
 """
 
 from __future__ import annotations

@@ -22,7 +22,6 @@ from pathlib import Path
 
 from tactofind.bench.provenance import commit as checked_out_commit
 from tactofind.bench.provenance import measured_at_summary, provenance, with_measured_at
-from tactofind.bench.world_fingerprint import world_fingerprint, world_line
 from tactofind.bench.records import (
     RecordStore,
     physics_error_lines,
@@ -31,6 +30,7 @@ from tactofind.bench.records import (
     unit_key,
     without_task_versions,
 )
+from tactofind.bench.world_fingerprint import world_fingerprint, world_line
 from tactofind_envs.atomic import atomic_write
 from tactofind_policies.base import run_episode  # the one episode loop
 
@@ -45,9 +45,8 @@ def scripted_episode(env_id: str, variant: str, seed: int, **env_kwargs) -> tupl
     import gymnasium as gym
 
     import tactofind_envs  # noqa: F401  (registers the ids in a fresh worker)
-    from tactofind_policies import scripted_policy
-
     from tactofind_envs.world.controllers import PhysicsError
+    from tactofind_policies import scripted_policy
 
     env = gym.make(env_id, **env_kwargs)
     try:
