@@ -20,6 +20,8 @@ from pathlib import Path
 
 import numpy as np
 
+from tactofind_envs.seeds import EVAL_SEED_START
+
 ROOT = Path(__file__).resolve().parents[1]
 RESULTS = ROOT / "benchmarks" / "results" / "candidate_start.md"
 RECORDS = ROOT / "benchmarks" / "results" / "candidate_start.jsonl"
@@ -101,7 +103,7 @@ def main(argv=None) -> int:
                         help="first development seed (below 1,000,000)")
     parser.add_argument("--workers", type=int, default=1, help="processes")
     args = parser.parse_args(argv)
-    if args.seed_start + args.scenes > 1_000_000:
+    if args.seed_start + args.scenes > EVAL_SEED_START:
         parser.error("--seed-start: the seeds must stay below 1,000,000")
     done = {}
     if RECORDS.exists():  # a stopped run resumes

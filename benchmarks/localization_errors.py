@@ -22,6 +22,8 @@ from pathlib import Path
 
 import numpy as np
 
+from tactofind_envs.seeds import EVAL_SEED_START
+
 ROOT = Path(__file__).resolve().parents[1]
 DATA = ROOT / "tactofind_envs" / "components" / "localization_errors.json"
 RESULTS = ROOT / "benchmarks" / "results" / "localization_errors.md"
@@ -85,7 +87,7 @@ def main(argv=None) -> int:
                         help="first development seed (below 1,000,000)")
     parser.add_argument("--workers", type=int, default=1, help="processes")
     args = parser.parse_args(argv)
-    if args.seed_start + args.scenes > 1_000_000:
+    if args.seed_start + args.scenes > EVAL_SEED_START:
         parser.error("--seed-start: the seeds must stay below 1,000,000 (published seeds are "
                      "never measured for tuning)")
     units = [(k, s) for k in OBJECT_COUNTS

@@ -26,7 +26,7 @@ from pathlib import Path
 from tactofind.bench.provenance import REPO
 from tactofind.bench.records import scene_count, scored
 from tactofind.bench.stats import fmt_mean_se, table_head
-from tactofind.bench.world_fingerprint import world_fingerprint
+from tactofind.bench.world_fingerprint import row_is_stale, world_fingerprint
 from tactofind_envs.atomic import atomic_write
 from tactofind_envs.registration import task_name
 
@@ -167,13 +167,6 @@ def row_commit(records: dict, row: str, file_commit: str) -> str:
 
 # The rows README shows (indices into LINES); docs/results.md shows every row and the RL table.
 HEADLINE = (0, 1, 2, 11, 18, 25)
-
-
-def row_is_stale(records: dict, row: str, world: str | None) -> bool:
-    """A row with records measured in another world than ``world`` (or before fingerprints);
-    with no world (no record carries one) every row is."""
-    return world is None or any(r.get("world") != world for r in records.values()
-                                if r["row"] == row)
 
 
 def published_world(results: Path) -> str | None:

@@ -46,28 +46,28 @@ def is_reproducible(fingerprint: str) -> bool:
     return fingerprint != UNKNOWN and not fingerprint.endswith(DIRTY)
 
 
-def row_worlds(path: Path) -> dict[str, set[str]]:
-    """Row -> the fingerprints of its records in the record file ``path`` (``NAME.json``);
-    records from before fingerprints count as ``unrecorded``."""
-    records = json.loads(Path(path).read_text()).get("records", {})
-    worlds: dict[str, set[str]] = {}
-    for record in records.values():
-        worlds.setdefault(record["row"], set()).add(record.get("world", "unrecorded"))
-    return worlds
+def row_is_stale(records: dict, row: str, world: str | None) -> bool:
+    """A row with records measured in another world than ``world`` (or before fingerprints);
+    with no world (no record carries one) every row is."""
+    return world is None or any(r.get("world") != world for r in records.values()
+                                if r["row"] == row)
 
 
 def stale_rows(results: Path, tables: tuple[str, ...], current: str | None = None) -> dict:
     """Per table of ``tables`` with records in ``results``, the rows not measured wholly in the
-    world ``current`` (default: the checked-out one): ``{table: {row: fingerprints}}``."""
+    world ``current`` (default: the checked-out one): ``{table: {row: fingerprints}}``, records
+    from before fingerprints counted as ``unrecorded``."""
     current = current or world_fingerprint()
     stale: dict[str, dict[str, list[str]]] = {}
     for table in tables:
         path = Path(results) / f"{table}.json"
         if not path.exists():
             continue
-        for row, worlds in row_worlds(path).items():
-            if worlds != {current}:
-                stale.setdefault(table, {})[row] = sorted(worlds)
+        records = json.loads(path.read_text()).get("records", {})
+        for row in dict.fromkeys(r["row"] for r in records.values()):
+            if row_is_stale(records, row, current):
+                stale.setdefault(table, {})[row] = sorted(
+                    {r.get("world", "unrecorded") for r in records.values() if r["row"] == row})
     return stale
 
 
