@@ -32,13 +32,18 @@ ROOT = Path(__file__).resolve().parents[1]
 RESULTS = ROOT / "benchmarks" / "results"
 # (row, task id, env keywords, the info key of the row's error figure or None). The labels
 # are the keys of development records measured at -v0 (benchmarks/results/agreement_*): kept.
+# Those Identify and Grasp records predate candidate_start="localization" (issue 40), so their
+# rows pin the start they measured ("noise"); the "-v1" rows measure today's default start.
 ROWS = (
     ("Localize-v0, 1 object", "TactoFind/Localize-v1", {"num_objects": 1}, "center_error"),
     ("Localize-v0, 3 objects", "TactoFind/Localize-v1", {}, "center_error"),
-    ("Identify-v0", "TactoFind/Identify-v1", {}, None),
-    ("Grasp-v0", "TactoFind/Grasp-v1", {}, None),
+    ("Identify-v0", "TactoFind/Identify-v1", {"candidate_start": "noise"}, None),
+    ("Identify-v1, localization start", "TactoFind/Identify-v1", {}, None),
+    ("Grasp-v0", "TactoFind/Grasp-v1", {"candidate_start": "noise"}, None),
+    ("Grasp-v1, localization start", "TactoFind/Grasp-v1", {}, None),
     ("Retrieve-v0", "TactoFind/Retrieve-v1", {}, None),
 )
+ROW_NAMES = tuple(row for row, *_ in ROWS)
 SEED_START = 2_000  # development seeds
 
 
@@ -119,12 +124,15 @@ def _records(path: Path) -> dict:
 
 
 def run(keyword: str, value, scenes: int, path: Path, seed_start: int = SEED_START,
-        units=None, nudge: float = 0.0) -> None:
-    """Append the missing episodes of ``scenes`` seeds from ``seed_start`` (or only ``units``,
-    (row, seed) pairs) to ``path``."""
+        units=None, nudge: float = 0.0, rows: tuple[str, ...] = ROW_NAMES) -> None:
+    """Append the missing episodes of ``scenes`` seeds from ``seed_start`` of ``rows`` (or only
+    ``units``, (row, seed) pairs) to ``path``; each record names the commit it was made at."""
+    from tactofind.bench.provenance import commit
+
+    made_at = commit()
     done = _done(path)
     todo = units or [(row, seed) for seed in range(seed_start, seed_start + scenes)
-                     for row, *_ in ROWS]
+                     for row in rows]
     spec = {row: (task, keywords, error_key) for row, task, keywords, error_key in ROWS}
     with path.open("a") as out:
         for row, seed in todo:
@@ -132,7 +140,7 @@ def run(keyword: str, value, scenes: int, path: Path, seed_start: int = SEED_STA
                 continue
             task, keywords, error_key = spec[row]
             record = episode(task, {**keywords, keyword: value}, seed, error_key, nudge)
-            out.write(json.dumps({"row": row, **record}) + "\n")
+            out.write(json.dumps({"row": row, **record, "commit": made_at}) + "\n")
             out.flush()
 
 
@@ -229,7 +237,7 @@ def _cause(parting: dict, baseline: dict, nudged: dict | None, reset: dict | Non
 
 
 def summarise(keyword: str, values: tuple[str, str], out: Path, made_at: str = "") -> None:
-    from tactofind.bench.provenance import provenance
+    from tactofind.bench.provenance import measured_at_summary, provenance
 
     off, on = (_records(RESULTS / f"agreement_{keyword}_{v}.jsonl") for v in values)
     resets_path = RESULTS / f"agreement_{keyword}_resets.jsonl"
@@ -239,7 +247,10 @@ def summarise(keyword: str, values: tuple[str, str], out: Path, made_at: str = "
     nudges = {r.get("nudge") for r in control.values()}
     nudge_text = ", ".join(f"{n:g} m" for n in sorted(n for n in nudges if n)) or "-"
     seeds = sorted({seed for _, seed in off if any(k[1] == seed for k in on)})
-    made = f" The records were made at commit {made_at}." if made_at else ""
+    paired = [r for k, r in (*off.items(), *on.items()) if k in off and k in on]
+    made_at = measured_at_summary([{**r, "commit": r.get("commit", made_at or "unrecorded")}
+                                   for r in paired])
+    made = f" The records were made at {made_at}." if made_at else ""
     lines = [f"# Agreement: `{keyword}={values[1]}` against `{keyword}={values[0]}`", "",
              "Scripted policy (the paper's method), default world, the same development scenes "
              f"(seeds {seeds[0]:,}..{seeds[-1]:,}) with the keyword at each value, paired by "
@@ -330,7 +341,9 @@ def main() -> None:
     parser.add_argument("--resets", action="store_true",
                         help="for the scenes that differ, whether the resets already differ")
     parser.add_argument("--made-at", default="",
-                        help="for --summarise: the commit the records were made at")
+                        help="for --summarise: the commit the records without one were made at")
+    parser.add_argument("--rows", nargs="+", choices=ROW_NAMES, default=ROW_NAMES,
+                        metavar="ROW", help=f"rows to run (default: all of {', '.join(ROW_NAMES)})")
     args = parser.parse_args()
     if args.summarise:
         summarise(args.keyword, tuple(args.values), RESULTS / f"agreement_{args.keyword}.md",
@@ -349,7 +362,8 @@ def main() -> None:
             nudge=args.nudge)
         return
     run(args.keyword, _value(args.value), args.scenes,
-        RESULTS / f"agreement_{args.keyword}_{args.value}.jsonl", args.seed_start)
+        RESULTS / f"agreement_{args.keyword}_{args.value}.jsonl", args.seed_start,
+        rows=tuple(args.rows))
 
 
 if __name__ == "__main__":
