@@ -3,24 +3,29 @@
     tactofind record --task TactoFind/Localize-v1 --policy scripted --episodes 10
     python -c "import minari; print(minari.load_dataset('tactofind/localize/scripted-v0'))"
 
-Each episode's ``infos`` hold only ``action_masks`` (per observation, the valid actions; all
-True in joint control: the env's own infos change keys at the end), as MaskablePPO and the warm start
-(``tactofind_policies.rl.warm_start.minari_demonstrations``) read them. The dataset holds the env spec (``gym.make`` keywords, world settings included, so
+Each episode's ``infos`` hold only ``action_masks`` (per observation, the valid actions;
+all True in joint control: the env's own infos change keys at the end), as MaskablePPO
+and the warm start (``tactofind_policies.rl.warm_start.minari_demonstrations``) read
+them. The dataset holds the env spec (``gym.make`` keywords, world settings included, so
 ``dataset.recover_environment()`` rebuilds the env), the code permalink (package version and
 commit) and reference scores for ``minari.get_normalized_score``: the mean returns of the
 random policy (0) and of the scripted method (1) on the recorded seeds. Minari writes under
-``MINARI_DATASETS_PATH`` (default ``~/.minari/datasets``); ``--out`` sets that root.
+``MINARI_DATASETS_PATH`` (default ``~/.minari/datasets``); ``--out`` sets that root. The
+flags are generated from ``RecordConfig`` (``tactofind_policies.options``).
 """
 
 from __future__ import annotations
 
-import argparse
 import json
 import os
 import warnings
+from dataclasses import dataclass
 from pathlib import Path
 
+from tactofind_policies.options import add_config_arguments, config_kwargs, option
+
 POLICIES = ("scripted", "learned", "random")
+CONTROLS = ("primitive", "joint")
 
 
 class RandomPolicy:
@@ -158,50 +163,67 @@ def record(task_id: str, policy: str = "scripted", episodes: int = 10, seed: int
     return dataset
 
 
-def _keyword(text: str) -> tuple[str, object]:
-    """``KEY=VALUE``, the value read as JSON when it parses (numbers, booleans, lists)."""
-    key, sep, value = text.partition("=")
-    if not sep or not key:
-        raise argparse.ArgumentTypeError(f"--env-kwarg wants KEY=VALUE, got {text!r}")
-    try:
-        return key, json.loads(value)
-    except json.JSONDecodeError:
-        return key, value
+def env_keywords(pairs: list[str] | None) -> dict:
+    """``["KEY=VALUE", ...]`` as ``gym.make`` keywords, each value read as JSON when it parses
+    (numbers, booleans, lists), else kept as text; ValueError naming ``--env-kwarg``."""
+    keywords = {}
+    for text in pairs or ():
+        key, sep, value = text.partition("=")
+        if not sep or not key:
+            raise ValueError(f"--env-kwarg wants KEY=VALUE, got {text!r}")
+        try:
+            keywords[key] = json.loads(value)
+        except json.JSONDecodeError:
+            keywords[key] = value
+    return keywords
+
+
+@dataclass
+class RecordConfig:
+    """``tactofind record``: which task and policy, how many episodes, and where they go."""
+
+    task: str = option("TactoFind/Localize-v1", help="the registered task id")
+    policy: str = option("scripted", choices=POLICIES,
+                         help="the scripted method, the shipped learned agent or random valid "
+                              "actions (default scripted)")
+    episodes: int = option(10, help="episodes to record")
+    seed: int = option(0, help="the first episode's reset seed; the next ones count up")
+    control: str = option("primitive", choices=CONTROLS,
+                          help="the env's control mode (default primitive)")
+    env_kwarg: list[str] = option(factory=list, action="append", metavar="KEY=VALUE",
+                                  cli_default=None, to_field=lambda pairs: list(pairs or ()),
+                                  help="a gym.make keyword (a world setting, num_objects, ...; "
+                                       "the value read as JSON where it parses); repeat it")
+    dataset_id: str | None = option(None, help="the Minari dataset id (default "
+                                               "tactofind/<task>/<policy>-v0)")
+    reference_episodes: int = option(5, help="episodes of the random and the scripted policy "
+                                             "for the reference scores")
+    out: str | None = option(None, metavar="DIR",
+                             help="the Minari datasets root (default $MINARI_DATASETS_PATH, "
+                                  "else ~/.minari/datasets)")
 
 
 def add_subcommand(subparsers) -> None:
+    """Add ``record``, its flags generated from ``RecordConfig``."""
     parser = subparsers.add_parser("record", help="record episodes as a Minari dataset",
                                    description=__doc__.splitlines()[0])
-    parser.add_argument("--task", default="TactoFind/Localize-v1",
-                        help="the registered task id (default TactoFind/Localize-v1)")
-    parser.add_argument("--policy", default="scripted", choices=POLICIES,
-                        help="the scripted method, the shipped learned agent or random valid "
-                             "actions (default scripted)")
-    parser.add_argument("--episodes", type=int, default=10, help="episodes to record (default 10)")
-    parser.add_argument("--seed", type=int, default=0,
-                        help="the first episode's reset seed; the next ones count up (default 0)")
-    parser.add_argument("--control", default="primitive", choices=("primitive", "joint"),
-                        help="the env's control mode (default primitive)")
-    parser.add_argument("--env-kwarg", type=_keyword, action="append", default=[],
-                        metavar="KEY=VALUE",
-                        help="a gym.make keyword (a world setting, num_objects, ...); repeat it")
-    parser.add_argument("--dataset-id", default=None,
-                        help="the Minari dataset id (default tactofind/<task>/<policy>-v0)")
-    parser.add_argument("--reference-episodes", type=int, default=5,
-                        help="episodes of the random and the scripted policy for the reference "
-                             "scores (default 5)")
-    parser.add_argument("--out", type=Path, default=None,
-                        help="the Minari datasets root (default $MINARI_DATASETS_PATH, else "
-                             "~/.minari/datasets)")
+    add_config_arguments(parser, RecordConfig)
     parser.set_defaults(func=run)
 
 
 def run(args) -> int:
-    if args.out is not None:
-        os.environ["MINARI_DATASETS_PATH"] = str(args.out.resolve())
-    env_kwargs = {"control": args.control, **dict(args.env_kwarg)}
-    dataset = record(args.task, args.policy, args.episodes, args.seed, env_kwargs,
-                     args.dataset_id, args.reference_episodes)
+    try:
+        cfg = RecordConfig(**config_kwargs(RecordConfig, args))
+    except ValueError as error:
+        raise SystemExit(f"tactofind record: {error}") from None
+    if cfg.out is not None:
+        os.environ["MINARI_DATASETS_PATH"] = str(Path(cfg.out).resolve())
+    try:
+        env_kwargs = {"control": cfg.control, **env_keywords(cfg.env_kwarg)}
+    except ValueError as error:
+        raise SystemExit(f"tactofind record: {error}") from None
+    dataset = record(cfg.task, cfg.policy, cfg.episodes, cfg.seed, env_kwargs,
+                     cfg.dataset_id, cfg.reference_episodes)
     meta = dataset.storage.metadata
     print(f"wrote {meta['dataset_id']}: {dataset.total_episodes} episodes, "
           f"{dataset.total_steps} steps; reference scores {meta['ref_min_score']:.3f} (random), "

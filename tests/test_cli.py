@@ -154,7 +154,8 @@ def test_one_name_per_concept():
     (["encoder", "train"], ("tactofind_policies.encoder.config:TrainFiles",
                             "tactofind_policies.encoder.config:TrainConfig")),
     (["encoder", "eval"], ("tactofind_policies.encoder.config:EvalConfig",)),
-    (["bench", "rl"], ("tactofind_policies.rl.config:RLConfig",))])
+    (["bench", "rl"], ("tactofind_policies.rl.config:RLConfig",)),
+    (["record"], ("tactofind.record:RecordConfig",))])
 def test_flags_are_generated_from_the_commands_configs(command, configs):
     """Each field of the command's configs is a flag of it, with the field's help, and the
     defaults parse back to the configs' defaults."""
@@ -179,6 +180,25 @@ def test_flags_are_generated_from_the_commands_configs(command, configs):
                 continue  # a command-line default of its own, or a required flag
             default = f.default_factory() if f.default is dataclasses.MISSING else f.default
             assert parsed[f.name] == default, f"{' '.join(command)}: {f.name}"
+
+
+@pytest.mark.parametrize("pair, message", [
+    ("num_objects", "--env-kwarg wants KEY=VALUE, got 'num_objects'"),
+    ("=3", "--env-kwarg wants KEY=VALUE, got '=3'")])
+def test_record_refuses_a_keyword_without_its_value_before_recording(pair, message, tmp_path):
+    with pytest.raises(SystemExit, match=re.escape(message)):
+        main(["record", "--env-kwarg", pair, "--out", str(tmp_path)])
+    assert not any(tmp_path.iterdir())  # nothing half-written
+
+
+def test_record_reads_each_keyword_value_as_json_where_it_parses():
+    from tactofind.record import env_keywords
+
+    assert env_keywords(["num_objects=1", "fidelity=kinematic", "friction=[0.5, 0.1]",
+                         "fast_forward=false"]) == {
+        "num_objects": 1, "fidelity": "kinematic", "friction": [0.5, 0.1],
+        "fast_forward": False}
+    assert env_keywords(None) == {}
 
 
 def test_outputs_go_to_out_and_only_publish_writes_the_published_folder(monkeypatch):
