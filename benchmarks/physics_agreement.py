@@ -236,8 +236,27 @@ def _cause(parting: dict, baseline: dict, nudged: dict | None, reset: dict | Non
     return f"{before}; stepping with the nudge parts too (step {control['step']})"
 
 
+def _made_at(off: dict, on: dict, default: str) -> str:
+    """" The records were made at ...": the commits of the paired records, per row where rows
+    differ (records without one, written before records named it, at ``default``)."""
+    commits: dict[str, set] = {}
+    for key in off.keys() & on.keys():
+        for record in (off[key], on[key]):
+            commits.setdefault(key[0], set()).add(record.get("commit", default or "unrecorded"))
+    rows: dict[str, list[str]] = {}
+    for row in ROW_NAMES:
+        if row in commits:
+            rows.setdefault(" and ".join(sorted(commits[row])), []).append(f"`{row}`")
+    if not rows or set(rows) == {"unrecorded"}:
+        return ""
+    if len(rows) == 1:
+        return f" The records were made at {next(iter(rows))}."
+    parts = [f"{commit} ({', '.join(names)})" for commit, names in rows.items()]
+    return f" The records were made at {'; '.join(parts)}."
+
+
 def summarise(keyword: str, values: tuple[str, str], out: Path, made_at: str = "") -> None:
-    from tactofind.bench.provenance import measured_at_summary, provenance
+    from tactofind.bench.provenance import provenance
 
     off, on = (_records(RESULTS / f"agreement_{keyword}_{v}.jsonl") for v in values)
     resets_path = RESULTS / f"agreement_{keyword}_resets.jsonl"
@@ -247,10 +266,7 @@ def summarise(keyword: str, values: tuple[str, str], out: Path, made_at: str = "
     nudges = {r.get("nudge") for r in control.values()}
     nudge_text = ", ".join(f"{n:g} m" for n in sorted(n for n in nudges if n)) or "-"
     seeds = sorted({seed for _, seed in off if any(k[1] == seed for k in on)})
-    paired = [r for k, r in (*off.items(), *on.items()) if k in off and k in on]
-    made_at = measured_at_summary([{**r, "commit": r.get("commit", made_at or "unrecorded")}
-                                   for r in paired])
-    made = f" The records were made at {made_at}." if made_at else ""
+    made = _made_at(off, on, made_at)
     lines = [f"# Agreement: `{keyword}={values[1]}` against `{keyword}={values[0]}`", "",
              "Scripted policy (the paper's method), default world, the same development scenes "
              f"(seeds {seeds[0]:,}..{seeds[-1]:,}) with the keyword at each value, paired by "
