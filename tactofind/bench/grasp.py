@@ -43,10 +43,6 @@ ROWS = {  # name -> (policy variant, env keywords)
     "mu 0.25": ("tactofind", {"friction": 0.25}),
     "mu 0.1": ("tactofind", {"friction": 0.1}),
     "ideal": ("tactofind", {"scenario": "ideal"}),
-    "clutter (object 0 of 6)": ("tactofind", {"scenario": "clutter"}),
-    "hard (object 0 of 6)": ("tactofind", {"scenario": "hard"}),
-    # controller ablation: a contact must hold over 2 readings (lone false contacts pass)
-    "hard, contact debounce 2": ("tactofind", {"scenario": "hard", "contact_debounce": 2}),
 }
 MAIN_ROW = "ours (level 0)"
 DIVERGED = "simulation diverged"  # a PhysicsError: a failure, its row shown when one occurred

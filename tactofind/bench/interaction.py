@@ -9,7 +9,6 @@ recorded over all five candidates) and the mean object displacement.
 
 from __future__ import annotations
 
-from tactofind.bench.ablations import DEFLECTION_GUARD
 from tactofind.bench.runner import scripted_episode, select_rows, target_family
 from tactofind.bench.stats import INTERVALS, PAPER_SETUP, family_table, row_lines, table_head
 
@@ -23,11 +22,9 @@ ROWS = {  # name -> (policy variant, env kwargs)
     "ours (static objects)": ("tactofind", {"static_objects": True}),
     "ours, mu 0.25": ("tactofind", {"friction": 0.25}),
     "ours, mu 0.1": ("tactofind", {"friction": 0.1}),
+    # the paper's idealised world (no latency, misses or deceleration): the world's share of
+    # the gap between ours and the paper's figures
     "ours, ideal": ("tactofind", {"scenario": "ideal"}),
-    "ours, clutter (6, touching)": ("tactofind", {"scenario": "clutter"}),
-    "ours, hard (6, touching)": ("tactofind", {"scenario": "hard"}),
-    "hard, contact debounce 2": ("tactofind", {"scenario": "hard", "contact_debounce": 2}),
-    "ours, deflection guard": ("tactofind", {"deflection_guard": DEFLECTION_GUARD}),
     # fallible readings without late detection (the hard scenario's rates per frame and tip):
     # isolates the paper's kind of sensor noise from our sensor_noise, which only delays
     # detection (the detector must clear the threshold by NOISE_MARGIN_SIGMAS sigma)

@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import numpy as np
 
-from tactofind.bench.ablations import DEFLECTION_GUARD
 from tactofind.bench.runner import scripted_episode, select_rows
 from tactofind.bench.stats import INTERVALS, PAPER_SETUP, fmt_mean_se, row_lines, table_head, table_row
 
@@ -30,24 +29,10 @@ ROWS = {  # name -> (num_objects, friction, policy variant, other env keywords)
     "particle filter, 3 objects": (3, 0.5, "particle_filter", {}),
     "ours, 3 objects, mu 0.25": (3, 0.25, "tactofind", {}),
     "ours, 3 objects, mu 0.1": (3, 0.1, "tactofind", {}),
+    # objects that cannot move, and the paper's idealised world: what pushing and the world
+    # take from the paper's figures
     "ours, 3 objects, static": (3, 0.5, "tactofind", {"static_objects": True}),
     "ours, 3 objects, ideal": (3, 0.5, "tactofind", {"scenario": "ideal"}),
-    "ours, clutter (6, K unknown)": (6, 0.5, "tactofind", {"scenario": "clutter"}),
-    # policy ablation: K answered as the number of groups of occupied cells
-    "clutter (6, K unknown), K by groups": (6, 0.5, "k_by_groups", {"scenario": "clutter"}),
-    "ours, hard (6, K unknown)": (6, 0.5, "tactofind", {"scenario": "hard"}),
-    # controller ablation: a contact must hold over 2 readings (lone false contacts pass)
-    "hard, contact debounce 2": (6, 0.5, "tactofind", {"scenario": "hard", "contact_debounce": 2}),
-    # controller ablation: probes also stop when a servo box presses (finger joint deflection)
-    "ours, 1 object, deflection guard": (1, 0.5, "tactofind", {"deflection_guard": DEFLECTION_GUARD}),
-    "ours, 3 objects, deflection guard": (3, 0.5, "tactofind", {"deflection_guard": DEFLECTION_GUARD}),
-    "ours, 3 objects, mu 0.1, deflection guard": (3, 0.1, "tactofind",
-                                                  {"deflection_guard": DEFLECTION_GUARD}),
-    "clutter (6, K unknown), deflection guard": (6, 0.5, "tactofind", {
-        "scenario": "clutter", "deflection_guard": DEFLECTION_GUARD}),
-    # policy ablation: K answered from the map's shape instead of its area
-    "clutter (6, K unknown), deflection guard, K by spread": (6, 0.5, "k_by_spread", {
-        "scenario": "clutter", "deflection_guard": DEFLECTION_GUARD}),
 }
 MAIN_ROW = "ours, 3 objects (mu 0.5)"  # the per-family breakdown is of this row
 COLUMNS = (("is_success", 100, 1, "%"), ("success_3cm", 100, 1, "%"), ("center_error", 100, 1, "cm"),

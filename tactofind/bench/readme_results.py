@@ -50,67 +50,30 @@ LINES = [
     ("localization, 3 objects, ideal scenario / static objects: success", "localization",
      ("ours, 3 objects, ideal", "ours, 3 objects, static"), (("is_success", 100, 1, "%"),),
      "- / -"),
-    ("localization, deflection guard (ablation), 1 / 3 objects: success", "localization",
-     ("ours, 1 object, deflection guard", "ours, 3 objects, deflection guard"),
-     (("is_success", 100, 1, "%"),), "99.2 % / 91.3 %"),
-    ("same, 3 objects: center error / displacement", "localization",
-     "ours, 3 objects, deflection guard", (("center_error", 100, 1, "cm"),
-                                           ("displacement", 100, 2, "cm")), "3.6 cm / 1.7 cm"),
-    ("same, 3 objects, friction 0.1: success", "localization",
-     "ours, 3 objects, mu 0.1, deflection guard", (("is_success", 100, 1, "%"),), "17.3 %"),
-    ("localization in clutter (6 touching objects, K unknown): success", "localization",
-     "ours, clutter (6, K unknown)", (("is_success", 100, 1, "%"),), "-"),
-    ("same, deflection guard (ablation): success", "localization",
-     "clutter (6, K unknown), deflection guard", (("is_success", 100, 1, "%"),), "-"),
-    ("same, deflection guard and K from the map's spread (ablations): success", "localization",
-     "clutter (6, K unknown), deflection guard, K by spread", (("is_success", 100, 1, "%"),), "-"),
     ("identification in the bin, 1 of 5 novel objects (moving / static; the paper's Tables II "
      "and III)", "interaction",
      ("ours (moving objects)", "ours (static objects)"),
      (("is_success", 100, 1, "%"),),
      "69.8 % / 86.2 %"),
-    ("identification, deflection guard (ablation)", "interaction", "ours, deflection guard",
-     (("is_success", 100, 1, "%"),), "69.8 %"),
+    ("identification, no relocalization / noisy sensors (the paper's Table II ablations)",
+     "interaction", ("no relocalization", "noisy sensors"), (("is_success", 100, 1, "%"),),
+     "58.5 % / 54.4 %"),
     ("identification, friction 0.25 / 0.1", "interaction",
      ("ours, mu 0.25", "ours, mu 0.1"), (("is_success", 100, 1, "%"),), "65.3 % / 53.8 %"),
-    ("identification in the scenarios ideal / clutter / hard (6 touching objects)", "interaction",
-     ("ours, ideal", "ours, clutter (6, touching)", "ours, hard (6, touching)"),
-     (("is_success", 100, 1, "%"),), "-"),
-    ("identification, hard, contact confirmed over 2 readings (ablation)", "interaction",
-     "hard, contact debounce 2", (("is_success", 100, 1, "%"),), "-"),
-    ("localization in the hard scenario (clutter, light objects, fallible sensor): success",
-     "localization", "ours, hard (6, K unknown)", (("is_success", 100, 1, "%"),), "-"),
-    ("same, contact confirmed over 2 readings (`contact_debounce=2`, ablation): success",
-     "localization", "hard, contact debounce 2", (("is_success", 100, 1, "%"),), "-"),
+    ("identification in the paper's idealised world (scenario ideal)", "interaction",
+     "ours, ideal", (("is_success", 100, 1, "%"),), "-"),
     ("full retrieval: localized and identified / target lifted and held", "retrieval", "ours",
      (("localized_and_identified", 100, 1, "%"), ("is_success", 100, 1, "%")), "76.8 % / -"),
-    ("full retrieval, deflection guard (ablation): localized and identified / lifted and held",
-     "retrieval", "ours, deflection guard",
-     (("localized_and_identified", 100, 1, "%"), ("is_success", 100, 1, "%")), "76.8 % / -"),
-    ("full retrieval, firm squeeze (ablation): target lifted and held", "retrieval",
-     "ours, firm squeeze", (("is_success", 100, 1, "%"),), "-"),
-    ("full retrieval, deflection guard and firm squeeze (ablations): localized and identified / "
-     "lifted and held", "retrieval", "ours, deflection guard, firm squeeze",
-     (("localized_and_identified", 100, 1, "%"), ("is_success", 100, 1, "%")), "76.8 % / -"),
-    ("same, with fingertips of friction 1.0 (`tip_friction=1.0`, a world ablation): localized "
-     "and identified / lifted and held", "retrieval",
-     "ours, deflection guard, firm squeeze, tip friction 1.0",
-     (("localized_and_identified", 100, 1, "%"), ("is_success", 100, 1, "%")), "76.8 % / -"),
-    ("full retrieval, grasp caged at 40 % of the tapped height (ablation): target lifted and held",
-     "retrieval", "high grasp (40 % of the tapped height)", (("is_success", 100, 1, "%"),), "-"),
-    ("full retrieval in the scenarios ideal / clutter / hard: target lifted and held",
-     "retrieval", ("ours, ideal", "ours, clutter (6, K unknown)", "ours, hard (6, K unknown)"),
-     (("is_success", 100, 1, "%"),), "-"),
+    ("full retrieval in the paper's idealised world (scenario ideal): localized and identified / "
+     "target lifted and held", "retrieval", "ours, ideal",
+     (("localized_and_identified", 100, 1, "%"), ("is_success", 100, 1, "%")), "- / -"),
     ("grasping phase alone (Grasp-v1, no paper table): lifted and held, adaptive / firm squeeze",
      "grasp", ("ours (level 0)", "firm squeeze (0.36 rad)"), (("is_success", 100, 1, "%"),), "-"),
     ("same, tips of friction 1.0 / caged higher (level 3, tips 4.5 cm up)", "grasp",
      ("grippy tips (tip friction 1.0)", "high grasp (level 3)"),
      (("is_success", 100, 1, "%"),), "-"),
-    ("same, in the scenarios ideal / clutter / hard (object 0 of 6)", "grasp",
-     ("ideal", "clutter (object 0 of 6)", "hard (object 0 of 6)"),
+    ("same, in the paper's idealised world (scenario ideal)", "grasp", "ideal",
      (("is_success", 100, 1, "%"),), "-"),
-    ("same, hard scenario with a 2-reading contact debounce (ablation)", "grasp",
-     "hard, contact debounce 2", (("is_success", 100, 1, "%"),), "-"),
     ("touch encoder, our offline protocol (each object tapped from its true center, the target "
      "alone; no paper figure shares it): one trial of 5 / 3 novel candidates", "encoder", "ours",
      (("is_success", 100, 1, "%"), ("is_success_3", 100, 1, "%")), "-"),
@@ -165,8 +128,18 @@ def row_commit(records: dict, row: str, file_commit: str) -> str:
     return ", ".join(stamped) if stamped else file_commit
 
 
-# The rows README shows (indices into LINES); docs/results.md shows every row and the RL table.
-HEADLINE = (0, 1, 2, 11, 18, 25)
+# The rows README shows (labels of LINES); docs/results.md shows every row and the RL table.
+HEADLINE_LABELS = (
+    "localization, 1 object: success / center error / displacement",
+    "localization, 3 objects",
+    "localization, particle-filter baseline, 1 / 3 objects: success",
+    "identification in the bin, 1 of 5 novel objects (moving / static; the paper's Tables II "
+    "and III)",
+    "full retrieval: localized and identified / target lifted and held",
+    "grasping phase alone (Grasp-v1, no paper table): lifted and held, adaptive / firm squeeze",
+)
+HEADLINE = tuple(i for i, line in enumerate(LINES) if line[0] in HEADLINE_LABELS)
+assert len(HEADLINE) == len(HEADLINE_LABELS), "a HEADLINE label is not a label of LINES"
 
 
 def published_world(results: Path) -> str | None:

@@ -9,7 +9,6 @@ the candidates' one-to-one matching to the objects, ``RetrieveEnv``'s info), the
 
 from __future__ import annotations
 
-from tactofind.bench.ablations import DEFLECTION_GUARD, GRASP_SQUEEZE
 from tactofind.bench.records import scene_count
 from tactofind.bench.runner import scripted_episode, select_rows, target_family
 from tactofind.bench.stats import INTERVALS, PAPER_SETUP, family_table, fmt_mean_se, table_head
@@ -19,18 +18,9 @@ NAME = "retrieval"
 CONFIG = {"env": "TactoFind/Retrieve-v1", "object_split": "test"}
 ROWS = {  # name -> (policy variant, env keywords)
     "ours": ("tactofind", {}),
-    "high grasp (40 % of the tapped height)": ("high_grasp", {}),
+    # the paper's idealised world: the world's share of the gap to the paper's figures (the
+    # grasp's own causes are isolated in the grasp table)
     "ours, ideal": ("tactofind", {"scenario": "ideal"}),
-    "ours, clutter (6, K unknown)": ("tactofind", {"scenario": "clutter"}),
-    "ours, hard (6, K unknown)": ("tactofind", {"scenario": "hard"}),
-    "ours, deflection guard": ("tactofind", {"deflection_guard": DEFLECTION_GUARD}),
-    "ours, firm squeeze": ("tactofind", {"grasp_squeeze": GRASP_SQUEEZE}),
-    "ours, deflection guard, firm squeeze": ("tactofind", {"deflection_guard": DEFLECTION_GUARD,
-                                                           "grasp_squeeze": GRASP_SQUEEZE}),
-    # The world, not the method: grippier fingertips, to measure what tip friction is worth.
-    "ours, deflection guard, firm squeeze, tip friction 1.0": (
-        "tactofind", {"deflection_guard": DEFLECTION_GUARD, "grasp_squeeze": GRASP_SQUEEZE,
-                      "tip_friction": 1.0}),
 }
 MAIN_ROW = "ours"
 METRICS = {"is_success": bool, "localized": bool, "center_error": float, "identified": bool,
@@ -74,13 +64,9 @@ def render(records: list[dict], units_: list[dict]) -> list[str]:
         f"# Full retrieval (paper Table IV, simulation), Retrieve, `{CONFIG['object_split']}` "
         "objects", "",
         "Columns are rows of the benchmark: `ours` is the paper's world (3 objects) and the "
-        "scripted method; `high grasp (40 % of the tapped height)` the same world with the "
-        "grasp caged higher (policy variant `high_grasp`: at 40 % of the highest tap level that "
-        "touched); the others name "
-        "their scenario or their ablation (deflection guard: `deflection_guard="
-        f"{DEFLECTION_GUARD}`; firm squeeze: `grasp_squeeze={GRASP_SQUEEZE}`; tip friction 1.0: "
-        "`tip_friction=1.0`, grippier fingertips than the paper world's 0.5, a change of the "
-        "world rather than of the method).", "",
+        "scripted method; `ours, ideal` the same method in the paper's idealised world (no "
+        "latency, misses or deceleration). The grasp's own causes of failure (its height, its "
+        "squeeze, the tips' friction) are isolated in the grasp table (`grasp.md`).", "",
         *table_head("metric", *rows, "paper (sim)"),
         line("overall: target lifted 10 cm for 1 s", "is_success", pct),
         line("localized and identified (paper's overall)", "localized_and_identified", pct,
