@@ -164,9 +164,10 @@ def test_rendering_keeps_the_machine_the_records_were_measured_on(tmp_path):
     assert [line for line in lines if line.startswith("- machine:")] == [
         "- machine: lab (x86_64, Z80, Linux, 64 CPUs)"]
     assert any(line.startswith("| ours, 1 object |") for line in lines)
-    # the committed records were run on Localize-v0: rendered as -v0 records, not refused
-    # as another configuration of the (now -v1) table
-    assert "- task: `TactoFind/Localize-v0`" in lines
+    # rendered as the task the records were run on (test_records_of_a_retired_task_version_
+    # render_as_themselves covers records of a retired version)
+    env = json.loads((results / "localization.json").read_text())["config"]["env"]
+    assert f"- task: `{env}`" in lines
 
 
 def test_records_of_a_retired_task_version_render_as_themselves(tmp_path):
