@@ -212,16 +212,13 @@ def add_subcommand(subparsers) -> None:
 
 
 def run(args) -> int:
-    try:
+    try:  # every flag checked before anything changes: the environment, the datasets root
         cfg = RecordConfig(**config_kwargs(RecordConfig, args))
+        env_kwargs = {"control": cfg.control, **env_keywords(cfg.env_kwarg)}
     except ValueError as error:
         raise SystemExit(f"tactofind record: {error}") from None
     if cfg.out is not None:
         os.environ["MINARI_DATASETS_PATH"] = str(Path(cfg.out).resolve())
-    try:
-        env_kwargs = {"control": cfg.control, **env_keywords(cfg.env_kwarg)}
-    except ValueError as error:
-        raise SystemExit(f"tactofind record: {error}") from None
     dataset = record(cfg.task, cfg.policy, cfg.episodes, cfg.seed, env_kwargs,
                      cfg.dataset_id, cfg.reference_episodes)
     meta = dataset.storage.metadata

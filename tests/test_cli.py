@@ -4,6 +4,7 @@ one name per concept across subcommands, and help text on every flag."""
 from __future__ import annotations
 
 import argparse
+import os
 import re
 import subprocess
 import sys
@@ -185,10 +186,13 @@ def test_flags_are_generated_from_the_commands_configs(command, configs):
 @pytest.mark.parametrize("pair, message", [
     ("num_objects", "--env-kwarg wants KEY=VALUE, got 'num_objects'"),
     ("=3", "--env-kwarg wants KEY=VALUE, got '=3'")])
-def test_record_refuses_a_keyword_without_its_value_before_recording(pair, message, tmp_path):
+def test_record_refuses_a_keyword_without_its_value_before_recording(pair, message, tmp_path,
+                                                                     monkeypatch):
+    monkeypatch.delenv("MINARI_DATASETS_PATH", raising=False)
     with pytest.raises(SystemExit, match=re.escape(message)):
         main(["record", "--env-kwarg", pair, "--out", str(tmp_path)])
     assert not any(tmp_path.iterdir())  # nothing half-written
+    assert "MINARI_DATASETS_PATH" not in os.environ  # nor the datasets root changed
 
 
 def test_record_reads_each_keyword_value_as_json_where_it_parses():
