@@ -237,8 +237,8 @@ def _cause(parting: dict, baseline: dict, nudged: dict | None, reset: dict | Non
 
 
 def _made_at(off: dict, on: dict, default: str) -> str:
-    """" The records were made at ...": the commits of the paired records, per row where rows
-    differ (records without one, written before records named it, at ``default``)."""
+    """The summary's sentence naming the commits the paired records were made at, per row
+    where rows differ (records written before they named one: at ``default``)."""
     commits: dict[str, set] = {}
     for key in off.keys() & on.keys():
         for record in (off[key], on[key]):
